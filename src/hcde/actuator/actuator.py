@@ -1,0 +1,337 @@
+"""The actuator: rest state, states under voltage and punch, and their stability.
+
+:class:`Actuator` turns an :class:`~hcde.design.ActuatorDesign` into the
+normalised :class:`~hcde.actuator.pair.Pair` and solves its equilibria. Loads
+are SI by default, normalised with ``normalized=True``.
+
+Stability under a fixed load (voltage, punch position or punch force) with the
+fluid volume fixed: the state is stable when dp_top/dV_top + dp_bot/dV_bot > 0,
+each derivative taken along that membrane's own characteristic at the fixed
+load (physics notes).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from hcde.actuator.pair import Pair, PairProblem
+from hcde.design import ActuatorDesign, table1_design
+from hcde.errors import ConfigError, FoldPassed, NoEquilibrium, NotConverged, SolverError
+from hcde.membrane import kernel as K
+from hcde.membrane.model import DEFAULT_STEPS, Membrane, status_error
+from hcde.results import State
+
+#: residual above which a state is not accepted (normalised units)
+ACCEPT_RESIDUAL = 1e-9
+
+
+def _finite(name: str, value, *, low: float | None = None, low_open: bool = False) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{name} must be finite, got {value!r}")
+    if low is not None and (v < low or (low_open and v == low)):
+        sign = ">" if low_open else ">="
+        raise ConfigError(f"{name} must be {sign} {low:g}, got {v:g}")
+    return v
+
+
+@dataclass
+class _Point:
+    """A solved point of a problem: unknowns and raw outputs."""
+
+    x: np.ndarray
+    top_out: np.ndarray
+    bottom_out: np.ndarray
+    residual: float
+
+
+class Actuator:
+    """Equilibria of one actuator design.
+
+    >>> act = Actuator()                      # the paper's Table 1 actuator
+    >>> state = act.solve(voltage=3000.0)     # SI: volts
+    >>> state.apical_displacement             # [m], downward
+    """
+
+    def __init__(self, design: ActuatorDesign | None = None, *, steps: int = DEFAULT_STEPS):
+        self.design = design if design is not None else table1_design()
+        d = self.design
+        top = Membrane(d.top.material, d.top.prestretch, steps)
+        bottom = top if d.identical else Membrane(d.bottom.material, d.bottom.prestretch, steps)
+        self.pair = Pair(top, bottom,
+                         kp=d.top.pressure_unit / d.bottom.pressure_unit,
+                         kv=d.bottom.volume_unit / d.top.volume_unit)
+        self.steps = steps
+        self._rest: State | None = None
+        self._voltage_branch = None  # coarse path from rest to the fold, cached
+
+    # --- units --------------------------------------------------------------------
+    @property
+    def a_ratio(self) -> float:
+        """A_bottom / A_top."""
+        return self.design.bottom.length_unit / self.design.top.length_unit
+
+    def e2_of(self, voltage: float, *, normalized: bool = False) -> float:
+        v = _finite("voltage", voltage, low=0.0)
+        e = v if normalized else v / self.design.bottom.voltage_unit
+        return e * e
+
+    def _length(self, name, value, normalized):
+        v = _finite(name, value)
+        return v if normalized else v / self.design.top.length_unit
+
+    # --- building states ----------------------------------------------------------
+    def _solve(self, problem: PairProblem, x0, what: str) -> _Point:
+        res = problem.solve(np.asarray(x0, float))
+        if not res.converged:
+            raise NotConverged(f"{what}: {res.message}")
+        ev = problem.evaluate(res.x)
+        if ev.status != 0:
+            raise status_error(ev.status, f"{what} ({ev.failed_membrane} membrane)")
+        residual = float(np.max(np.abs(ev.F)))
+        if residual > ACCEPT_RESIDUAL:
+            raise NotConverged(f"{what}: residual {residual:.2e} above {ACCEPT_RESIDUAL:g}")
+        bottom_out = ev.bottom_out
+        if bottom_out is None:
+            raise SolverError(f"{what}: the bottom membrane was not solved")
+        return _Point(res.x, ev.top_out, bottom_out, residual)
+
+    def _state(self, problem: PairProblem, pt: _Point, control: str, *, stability=True,
+               status="ok", message="") -> State:
+        v = problem.value
+        st, p, B = v(pt.x, "st"), v(pt.x, "p"), v(pt.x, "B")
+        sb, e2 = v(pt.x, "sb"), v(pt.x, "e2")
+        rest_h = self._rest.normalized("top_apex_height") if self._rest is not None else 0.0
+        if control == "rest":
+            rest_h = -float(pt.top_out[K.Z_END])
+        stab = self.stability_sum(st, p, B, sb, e2, control=control) if stability else math.nan
+        return State(
+            design=self.design, control=control, top_stretch=st, pressure_n=p,
+            reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,
+            bottom_out=pt.bottom_out, rest_top_height_n=rest_h, residual=pt.residual,
+            converged=True, stability=stab,
+            stable=None if not math.isfinite(stab) else bool(stab > 0.0),
+            status=status, message=message,
+        )
+
+    # --- stability ------------------------------------------------------------------
+    def _top_stiffness(self, st, p, B, control):
+        """dp/dV of the top membrane along its characteristic at the fixed load (top units)."""
+        top = self.pair.top
+        if B <= 0.0:
+            return top.stiffness(K.APEX, st, p)
+        sh = top.shot(K.PUNCH, st, p, 0.0, B, (0, 1, 3), central=True)
+        if not sh.ok:
+            raise status_error(sh.status, "stability of the top membrane")
+        r_row = sh.jac[K.R_END]
+        if control == "force":
+            g_row = np.array([2 * math.pi * st * B * B * p, math.pi * st * st * B * B,
+                              2 * math.pi * st * st * B * p])
+        else:  # punch held in place (displacement control; contact-radius states too)
+            g_row = sh.jac[K.Z_END]
+        t = np.cross(r_row, g_row)
+        return t[1] / float(sh.jac[K.V_END] @ t)
+
+    def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
+        """dp_top/dV_top + dp_bot/dV_bot in top units; > 0 means stable."""
+        k_top = self._top_stiffness(st, p, B, control)
+        k_bot = self.pair.bottom.stiffness(K.APEX, sb, self.pair.kp * p, e2)
+        return float(k_top + k_bot / (self.pair.kp * self.pair.kv))
+
+    # --- the rest state -----------------------------------------------------------------
+    def rest(self) -> State:
+        """The rest state: no voltage, no punch, the design's fluid (cached)."""
+        if self._rest is None:
+            self._rest = self._compute_rest()
+        return self._rest
+
+    def _compute_rest(self) -> State:
+        d, pair = self.design, self.pair
+        if d.apex_height is not None:
+            h0 = d.apex_height / d.top.length_unit
+            top = pair.top.free_state(apex_height=h0)
+            if pair.identical:
+                sb = top.apex_stretch
+            else:
+                guess = pair.bottom.cap_guess(apex_height=h0 / self.a_ratio)[0]
+                prob = PairProblem(pair, ("sb",), ("clamp_b",),
+                                   fixed={"st": top.apex_stretch, "p": top.pressure})
+                sb = self._solve(prob, [guess], "rest state (bottom membrane)").x[0]
+            bot = pair.bottom.shot(K.APEX, sb, pair.kp * top.pressure)
+            total = top.volume + pair.kv * bot.volume
+            x0 = [top.apex_stretch, top.pressure, sb]
+        else:
+            total = d.volume / d.top.volume_unit
+            top = pair.top.free_state(volume=total / 2)
+            if pair.identical:
+                x0 = [top.apex_stretch, top.pressure, top.apex_stretch]
+            else:
+                bot = pair.bottom.free_state(volume=total / 2 / pair.kv)
+                x0 = [top.apex_stretch, 0.5 * (top.pressure + bot.pressure / pair.kp),
+                      bot.apex_stretch]
+        self._total = total
+        prob = PairProblem(pair, ("st", "p", "sb"), ("clamp_t", "clamp_b", "volume"),
+                           targets={"volume": total})
+        pt = self._solve(prob, x0, "rest state")
+        return self._state(prob, pt, "rest")
+
+    @property
+    def total_volume(self) -> float:
+        """Total fluid volume 2 V0 in top units A^3."""
+        self.rest()
+        return self._total
+
+    # --- problems -------------------------------------------------------------------------
+    def _voltage_problem(self, e2):
+        return PairProblem(self.pair, ("st", "p", "sb"), ("clamp_t", "clamp_b", "volume"),
+                           fixed={"e2": e2}, targets={"volume": self.total_volume})
+
+    def _height_problem(self, h_top):
+        """Free top at a prescribed apex height; the voltage is the unknown."""
+        return PairProblem(self.pair, ("st", "p", "sb", "e2"),
+                           ("clamp_t", "height_t", "clamp_b", "volume"),
+                           targets={"volume": self.total_volume, "height_t": h_top})
+
+    def _punch_problem(self, e2, *, B=None, height=None, force=None, contact=None):
+        targets = {"volume": self.total_volume}
+        if B is not None:
+            return PairProblem(self.pair, ("st", "p", "sb"), ("clamp_t", "clamp_b", "volume"),
+                               fixed={"e2": e2, "B": B}, targets=targets)
+        if height is not None:
+            eq, targets["height_t"] = "height_t", height
+        elif force is not None:
+            eq, targets["force"] = "force", force
+        else:
+            eq, targets["contact"] = "contact", contact
+        return PairProblem(self.pair, ("st", "p", "B", "sb"),
+                           ("clamp_t", eq, "clamp_b", "volume"),
+                           fixed={"e2": e2}, targets=targets)
+
+    # --- voltage ----------------------------------------------------------------------------
+    def voltage_branch(self):
+        """Coarse continuation from rest through the maximum voltage (cached).
+
+        Returns a :class:`~hcde.continuation.VoltageBranch`.
+        """
+        if self._voltage_branch is None:
+            from hcde.continuation import trace_voltage_branch
+
+            self._voltage_branch = trace_voltage_branch(self)
+        return self._voltage_branch
+
+    def max_voltage(self):
+        """The fold of the voltage path from rest (snap-through): a :class:`~hcde.results.Fold`."""
+        return self.voltage_branch().fold
+
+    def solve_voltage(self, e2: float, *, guess=None) -> State:
+        """Equilibrium at squared normalised field e2 on the branch from rest (no punch)."""
+        if e2 == 0.0:
+            return self.rest()
+        branch = self.voltage_branch()
+        fold = branch.fold
+        if fold is not None and e2 > fold.state.e2 * (1 + 1e-12):
+            vmax = fold.state
+            raise FoldPassed(
+                f"voltage {math.sqrt(e2) * self.design.bottom.voltage_unit:.6g} V "
+                f"({math.sqrt(e2):.6g} normalised) is above the maximum voltage "
+                f"{vmax.voltage:.6g} V ({vmax.normalized('voltage'):.6g} normalised) at apical "
+                f"displacement {vmax.apical_displacement * 1e3:.4g} mm: no equilibrium on the branch "
+                "from rest (snap-through)",
+                limit=vmax.voltage, limit_name="max_voltage",
+            )
+        if guess is None:
+            guess = branch.guess_for_e2(e2)
+        prob = self._voltage_problem(e2)
+        pt = self._solve(prob, guess[:3], f"voltage state (e2 = {e2:.6g})")
+        return self._state(prob, pt, "voltage")
+
+    # --- punch ------------------------------------------------------------------------------
+    def _free_at(self, e2) -> State:
+        return self.solve_voltage(e2) if e2 > 0 else self.rest()
+
+    def solve_punch(self, e2: float = 0.0, *, B=None, height=None, force=None, contact=None,
+                    guess=None) -> State:
+        """Top membrane pressed by the flat punch (normalised loads), bottom at e2.
+
+        Exactly one of: reference contact radius ``B``, punch face ``height``
+        (above the ring plane), punch ``force``, deformed contact radius ``contact``.
+        """
+        free = self._free_at(e2)
+        h_free = free.normalized("top_apex_height")
+        control = ("contact_radius" if B is not None or contact is not None
+                   else "displacement" if height is not None else "force")
+        if height is not None and height >= h_free:
+            return free  # the punch does not reach the membrane: no force
+        if force is not None and force == 0.0:
+            return free
+        if (B is not None and B == 0.0) or (contact is not None and contact == 0.0):
+            return free
+        if guess is None:
+            from hcde.continuation import punch_guess
+
+            guess = punch_guess(self, e2, B=B, height=height, force=force, contact=contact)
+        prob = self._punch_problem(e2, B=B, height=height, force=force, contact=contact)
+        x0 = guess if B is None else np.asarray(guess)[[0, 1, 3]]
+        pt = self._solve(prob, x0, f"punch state ({control})")
+        if B is None and not (0.0 < pt.x[2] < 1.0):
+            raise NoEquilibrium(f"punch state ({control}): contact radius left (0, A)")
+        return self._state(prob, pt, control)
+
+    # --- the public entry point --------------------------------------------------------------
+    def solve(self, *, voltage: float = 0.0, contact_radius: float | None = None,
+              reference_contact_radius: float | None = None,
+              punch_displacement: float | None = None, force: float | None = None,
+              normalized: bool = False) -> State:
+        """One equilibrium under a voltage and/or a punch load.
+
+        voltage : float  on the bottom membrane [V] (normalised: Phi / (H sqrt(mu/eps)))
+        contact_radius : float  deformed radius b of the punch contact [m] (or / A)
+        reference_contact_radius : float  the same, in the reference state, B [m] (or / A)
+        punch_displacement : float  punch face below the rest apex height [m] (or / A)
+        force : float  punch force [N] (or / (mu A H))
+        """
+        punch = {k: v for k, v in (("contact_radius", contact_radius),
+                                   ("reference_contact_radius", reference_contact_radius),
+                                   ("punch_displacement", punch_displacement),
+                                   ("force", force)) if v is not None}
+        if len(punch) > 1:
+            raise ConfigError(f"give at most one punch load, got {', '.join(punch)}")
+        e2 = self.e2_of(voltage, normalized=normalized)
+        top = self.design.top
+        if not punch:
+            return self.solve_voltage(e2)
+        (key, value), = punch.items()
+        if key == "force":
+            f = _finite("force", value, low=0.0)
+            return self.solve_punch(e2, force=f if normalized else f / top.force_unit)
+        if key == "punch_displacement":
+            dn = self._length("punch_displacement", value, normalized)
+            h0 = self.rest().normalized("top_apex_height")
+            if not 0.0 <= dn < h0:
+                raise ConfigError(f"punch_displacement must be in [0, {h0 * top.length_unit:g}) m "
+                                  f"(the rest apex height), got {value!r}")
+            return self.solve_punch(e2, height=h0 - dn)
+        bn = self._length(key, value, normalized)
+        limit = self.pair.top.prestretch if key == "contact_radius" else 1.0
+        if not 0.0 <= bn < limit:
+            raise ConfigError(f"{key} must be in [0, {limit * top.length_unit:g}) m "
+                              f"(inside the ring), got {value!r}")
+        if key == "contact_radius":
+            return self.solve_punch(e2, contact=bn)
+        return self.solve_punch(e2, B=bn)
+
+    # --- fields -----------------------------------------------------------------------------
+    def profiles(self, state: State):
+        """(top, bottom) profiles of the fields along R, each in its own membrane's units."""
+        B = state.reference_contact_radius_n
+        kind = K.PUNCH if B > 0 else K.APEX
+        top = self.pair.top.profile(kind, state.top_stretch, state.pressure_n, 0.0, B)
+        bottom = self.pair.bottom.profile(K.APEX, state.bottom_stretch,
+                                          self.pair.kp * state.pressure_n, state.e2)
+        return top, bottom

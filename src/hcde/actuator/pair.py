@@ -1,0 +1,184 @@
+"""The fluid-coupled pair of membranes as one small nonlinear system.
+
+Both membranes are integrated in their own normalised units; the top
+membrane's units are the reference of the pair: pressure p (top units), the
+bottom membrane feels p_b = kp p, and its volume counts kv V_b in top units.
+
+Unknowns (any subset, by name):
+    st  start stretch of the top membrane (apex stretch, or contact-disc stretch)
+    p   fluid pressure, top units
+    B   contact radius of the punch on the top membrane (reference, / A_top)
+    sb  apex stretch of the bottom membrane
+    e2  squared nominal field of the bottom membrane (its own units)
+
+Equations (any subset, as many as unknowns):
+    clamp_t   r_top(1) = lambda_top
+    clamp_b   r_bot(1) = lambda_bot
+    volume    V_top + kv V_bot = total volume (top units)
+    height_t  apex (or punch face) height of the top membrane = target
+    volume_t  V_top = target
+    force     pi (st B)^2 p = target (force on the punch, top units mu A H)
+    contact   st B = target (deformed contact radius b, / A_top)
+
+Every evaluation returns the residuals and the Jacobian; the Jacobian of each
+membrane comes from finite differences of its discrete map (kernel.shoot).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcde.errors import ConfigError
+from hcde.membrane import kernel as K
+from hcde.membrane.model import Membrane
+from hcde.numerics import NewtonResult, newton
+
+UNKNOWNS = ("st", "p", "B", "sb", "e2")
+EQUATIONS = ("clamp_t", "clamp_b", "volume", "height_t", "volume_t", "force", "contact")
+
+
+@dataclass(frozen=True)
+class Pair:
+    """Two membranes coupled by one incompressible fluid (normalised by the top's units)."""
+
+    top: Membrane
+    bottom: Membrane
+    kp: float = 1.0  #: bottom pressure per top pressure (equal physical pressure)
+    kv: float = 1.0  #: bottom volume in top units per bottom normalised volume
+
+    @property
+    def identical(self) -> bool:
+        return self.top == self.bottom and self.kp == 1.0 and self.kv == 1.0
+
+
+@dataclass
+class Evaluation:
+    """Residual, Jacobian and the raw shots at one point of a :class:`PairProblem`."""
+
+    F: np.ndarray
+    J: np.ndarray
+    top_out: np.ndarray
+    bottom_out: np.ndarray | None
+    status: int
+    failed_membrane: str = ""
+
+
+@dataclass
+class PairProblem:
+    """A square system over a subset of the pair's unknowns (see module docstring)."""
+
+    pair: Pair
+    unknowns: tuple[str, ...]
+    equations: tuple[str, ...]
+    fixed: dict = field(default_factory=dict)  #: values of the parameters that are not unknown
+    targets: dict = field(default_factory=dict)  #: right-hand sides: volume, height_t, volume_t, force
+
+    def __post_init__(self):
+        if len(self.unknowns) != len(self.equations):
+            raise ConfigError(f"{len(self.unknowns)} unknowns but {len(self.equations)} equations")
+        for u in self.unknowns:
+            if u not in UNKNOWNS:
+                raise ConfigError(f"unknown {u!r}; allowed: {UNKNOWNS}")
+        for e in self.equations:
+            if e not in EQUATIONS:
+                raise ConfigError(f"equation {e!r}; allowed: {EQUATIONS}")
+        self._index = {u: i for i, u in enumerate(self.unknowns)}
+        B = self.fixed.get("B", 0.0)
+        self._punched = "B" in self._index or B > 0.0
+        self._kind = K.PUNCH if self._punched else K.APEX
+        self._needs_bottom = any(e in ("clamp_b", "volume") for e in self.equations)
+        # which kernel parameters (0 s, 1 p, 2 e2, 3 B) each membrane differentiates
+        top_map = {"st": 0, "p": 1, "B": 3}
+        bot_map = {"sb": 0, "p": 1, "e2": 2}
+        self._top_cols = [(self._index[u], top_map[u]) for u in self.unknowns if u in top_map]
+        self._bot_cols = [(self._index[u], bot_map[u]) for u in self.unknowns if u in bot_map]
+        self._top_want = np.array([k for _, k in self._top_cols], dtype=np.int64)
+        self._bot_want = np.array([k for _, k in self._bot_cols], dtype=np.int64)
+        self._central = False
+
+    def value(self, x: np.ndarray, name: str) -> float:
+        i = self._index.get(name)
+        if i is not None:
+            return float(x[i])
+        return float(self.fixed.get(name, 0.0))
+
+    def evaluate(self, x: np.ndarray) -> Evaluation:
+        pair = self.pair
+        n = len(self.unknowns)
+        st, p, B = self.value(x, "st"), self.value(x, "p"), self.value(x, "B")
+        F = np.empty(n)
+        J = np.zeros((n, n))
+        top = pair.top.shot(self._kind, st, p, 0.0, B, self._top_want, central=self._central)
+        if not top.ok:
+            return Evaluation(F, J, top.out, None, top.status, "top")
+        bot = None
+        if self._needs_bottom:
+            sb, e2 = self.value(x, "sb"), self.value(x, "e2")
+            bot = pair.bottom.shot(K.APEX, sb, pair.kp * p, e2, 0.0, self._bot_want,
+                                   central=self._central)
+            if not bot.ok:
+                return Evaluation(F, J, top.out, bot.out, bot.status, "bottom")
+        for row, eq in enumerate(self.equations):
+            if eq == "clamp_t":
+                F[row] = top.out[K.R_END] - pair.top.prestretch
+                for c, (col, _) in enumerate(self._top_cols):
+                    J[row, col] += top.jac[K.R_END, c]
+            elif eq == "clamp_b":
+                F[row] = bot.out[K.R_END] - pair.bottom.prestretch
+                for c, (col, k) in enumerate(self._bot_cols):
+                    J[row, col] += bot.jac[K.R_END, c] * (pair.kp if k == 1 else 1.0)
+            elif eq == "volume":
+                F[row] = top.out[K.V_END] + pair.kv * bot.out[K.V_END] - self.targets["volume"]
+                for c, (col, _) in enumerate(self._top_cols):
+                    J[row, col] += top.jac[K.V_END, c]
+                for c, (col, k) in enumerate(self._bot_cols):
+                    J[row, col] += pair.kv * bot.jac[K.V_END, c] * (pair.kp if k == 1 else 1.0)
+            elif eq == "height_t":
+                F[row] = -top.out[K.Z_END] - self.targets["height_t"]
+                for c, (col, _) in enumerate(self._top_cols):
+                    J[row, col] -= top.jac[K.Z_END, c]
+            elif eq == "volume_t":
+                F[row] = top.out[K.V_END] - self.targets["volume_t"]
+                for c, (col, _) in enumerate(self._top_cols):
+                    J[row, col] += top.jac[K.V_END, c]
+            elif eq == "force":
+                b = st * B
+                F[row] = math.pi * b * b * p - self.targets["force"]
+                for u, d in (("st", 2 * math.pi * st * B * B * p),
+                             ("B", 2 * math.pi * st * st * B * p),
+                             ("p", math.pi * b * b)):
+                    if u in self._index:
+                        J[row, self._index[u]] += d
+            elif eq == "contact":
+                F[row] = st * B - self.targets["contact"]
+                for u, d in (("st", B), ("B", st)):
+                    if u in self._index:
+                        J[row, self._index[u]] += d
+        return Evaluation(F, J, top.out, None if bot is None else bot.out, 0)
+
+    def _fun(self, x):
+        ev = self.evaluate(x)
+        if ev.status != 0:
+            return None, None, ev.status
+        return ev.F, ev.J, 0
+
+    def lower_bounds(self) -> np.ndarray:
+        lo = {"st": 1e-3, "sb": 1e-3, "B": 1e-9, "p": -np.inf, "e2": -np.inf}
+        return np.array([lo[u] for u in self.unknowns])
+
+    def solve(self, x0, *, tol: float = 1e-11, maxiter: int = 30) -> NewtonResult:
+        max_step = np.array([{"st": 0.5, "sb": 0.5, "B": 0.1, "p": np.inf, "e2": 0.05}[u]
+                             for u in self.unknowns])
+        return newton(self._fun, x0, tol=tol, maxiter=maxiter, lower=self.lower_bounds(),
+                      max_step=max_step)
+
+    def jacobian(self, x: np.ndarray, *, central: bool = True) -> Evaluation:
+        """Evaluation at x with (by default) central-difference Jacobians (error ~1e-10)."""
+        self._central = central
+        try:
+            return self.evaluate(x)
+        finally:
+            self._central = False

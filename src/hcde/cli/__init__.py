@@ -1,0 +1,74 @@
+"""The ``hcde`` command line.
+
+Each subcommand lives in its own module of this package with a
+``register(subparsers)`` function; :data:`COMMANDS` lists them. Errors of the
+input (:class:`~hcde.errors.ConfigError`, any :class:`ValueError`) and
+diagnosed failures (:class:`~hcde.errors.HCDEError`) print one line and exit
+with status 2; anything else is a bug and keeps its traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from hcde.errors import HCDEError
+
+#: subcommand modules, in the order of ``hcde --help``
+COMMANDS = (
+    "reproduce",
+    "solve",
+    "sweep",
+    "bistability",
+    "envelope",
+    "cycle",
+    "experiment",
+    "fit",
+    "survey",
+    "optimize",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own usage errors: one line, exit 2
+        self.exit(2, f"hcde: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from hcde import __version__
+
+    parser = _Parser(prog="hcde", description="Hydrostatically coupled dielectric elastomer actuators.")
+    parser.add_argument("--version", action="version", version=f"hcde {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            module = importlib.import_module(f"hcde.cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"hcde.cli.{name}":
+                continue  # a command not built yet
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 2
+    try:
+        result = args.func(args)
+    except (HCDEError, ValueError) as exc:
+        message = " ".join(str(exc).split())
+        print(f"hcde: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hcde: interrupted", file=sys.stderr)
+        return 130
+    return int(result or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,168 @@
+"""Designs of membranes and actuators, in SI, validated when built.
+
+A :class:`MembraneDesign` is one clamped membrane; an :class:`ActuatorDesign`
+is the passive top membrane, the active bottom membrane and the sealed fluid
+between them. All values are SI; :mod:`hcde.io.config` reads them with units
+from TOML. Each design also carries the units of the normalisation of the
+physics notes (length A, pressure mu H / A, voltage H sqrt(mu/eps), ...).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from hcde.errors import ConfigError
+from hcde.materials import Material, NeoHookean
+
+#: vacuum permittivity [F/m]
+EPSILON_0 = 8.8541878128e-12
+
+
+def _require(name: str, value, low: float, high: float = math.inf, *, low_open=True, unit=""):
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    if ok:
+        ok = (value > low if low_open else value >= low) and value <= high
+    if not ok:
+        lo = "(" if low_open else "["
+        hi = f"{high:g}]" if math.isfinite(high) else "inf)"
+        u = f" {unit}" if unit else ""
+        raise ConfigError(f"{name} must be a finite number in {lo}{low:g}, {hi}{u}; got {value!r}")
+
+
+@dataclass(frozen=True)
+class MembraneDesign:
+    """One prestretched, clamped elastomer membrane (SI)."""
+
+    ring_radius: float = 10e-3  #: radius a of the clamping ring [m], > 0
+    prestretch: float = 4.0  #: equi-biaxial prestretch a/A [-], > 1
+    thickness: float = 60.6e-6  #: prestretched thickness [m], > 0 (undeformed H = thickness * prestretch^2)
+    material: Material = field(default_factory=NeoHookean)  #: stretch energy (normalised by mu)
+    shear_modulus: float = 12.5e3  #: small-strain shear modulus mu [Pa], > 0
+    relative_permittivity: float = 4.7  #: eps / eps0 [-], > 0
+
+    def __post_init__(self):
+        _require("ring_radius", self.ring_radius, 0.0, unit="m")
+        _require("prestretch", self.prestretch, 1.0, 50.0)
+        _require("thickness", self.thickness, 0.0, unit="m")
+        _require("shear_modulus", self.shear_modulus, 0.0, unit="Pa")
+        _require("relative_permittivity", self.relative_permittivity, 0.0)
+        if not isinstance(self.material, Material):
+            raise ConfigError(f"material must be a hcde Material, got {type(self.material).__name__}")
+        if self.thickness >= self.ring_radius:
+            raise ConfigError(
+                f"thickness ({self.thickness:g} m) must be much smaller than ring_radius "
+                f"({self.ring_radius:g} m): hcde is a membrane model"
+            )
+
+    # --- the units of the normalisation -------------------------------------------------
+    @property
+    def undeformed_radius(self) -> float:
+        """A = a / lambda_p [m]: the unit of length."""
+        return self.ring_radius / self.prestretch
+
+    @property
+    def undeformed_thickness(self) -> float:
+        """H = thickness * lambda_p^2 [m]."""
+        return self.thickness * self.prestretch**2
+
+    @property
+    def permittivity(self) -> float:
+        """eps [F/m]."""
+        return self.relative_permittivity * EPSILON_0
+
+    @property
+    def field_unit(self) -> float:
+        """sqrt(mu / eps) [V/m]: the unit of nominal and true field."""
+        return math.sqrt(self.shear_modulus / self.permittivity)
+
+    @property
+    def voltage_unit(self) -> float:
+        """H sqrt(mu / eps) [V]."""
+        return self.undeformed_thickness * self.field_unit
+
+    @property
+    def pressure_unit(self) -> float:
+        """mu H / A [Pa]."""
+        return self.shear_modulus * self.undeformed_thickness / self.undeformed_radius
+
+    @property
+    def force_unit(self) -> float:
+        """mu A H [N]."""
+        return self.shear_modulus * self.undeformed_radius * self.undeformed_thickness
+
+    @property
+    def volume_unit(self) -> float:
+        """A^3 [m^3]."""
+        return self.undeformed_radius**3
+
+    @property
+    def length_unit(self) -> float:
+        """A [m]."""
+        return self.undeformed_radius
+
+    def with_field_unit(self, field_unit: float) -> MembraneDesign:
+        """The same membrane with mu set so that sqrt(mu/eps) equals ``field_unit`` [V/m]."""
+        _require("field_unit", field_unit, 0.0, unit="V/m")
+        return replace(self, shear_modulus=field_unit**2 * self.permittivity)
+
+
+@dataclass(frozen=True)
+class ActuatorDesign:
+    """Passive top membrane, active bottom membrane and the sealed fluid (SI).
+
+    The fluid is given by exactly one of ``apex_height`` (the rest apex height
+    h0 of the top membrane; for identical membranes, of both) or ``volume``
+    (the total fluid volume 2 V0 between the membranes, rest state symmetric
+    when the membranes are identical).
+    """
+
+    top: MembraneDesign = field(default_factory=MembraneDesign)
+    bottom: MembraneDesign = field(default_factory=MembraneDesign)
+    apex_height: float | None = 1.78e-3  #: rest apex height h0 [m], > 0
+    volume: float | None = None  #: total fluid volume 2 V0 [m^3], > 0
+    name: str = "design"
+
+    def __post_init__(self):
+        if (self.apex_height is None) == (self.volume is None):
+            raise ConfigError("fluid: give exactly one of apex_height or volume")
+        if self.apex_height is not None:
+            _require("apex_height", self.apex_height, 0.0, unit="m")
+            if self.apex_height > 5.0 * self.top.ring_radius:
+                raise ConfigError(
+                    f"apex_height must be in (0, {5 * self.top.ring_radius:g}] m (5 ring radii); "
+                    f"got {self.apex_height:g}"
+                )
+        if self.volume is not None:
+            _require("volume", self.volume, 0.0, unit="m^3")
+
+    @property
+    def identical(self) -> bool:
+        """True when both membranes are the same design (the symmetric actuator)."""
+        return self.top == self.bottom
+
+    def with_membranes(self, **changes) -> ActuatorDesign:
+        """A copy with the same change applied to both membranes."""
+        return replace(self, top=replace(self.top, **changes), bottom=replace(self.bottom, **changes))
+
+
+def table1_design(*, shear_modulus: float | None = None, field_unit: float | None = 1.73e7) -> ActuatorDesign:
+    """The actuator of the paper's Table 1 (VHB 4910, lambda_p = 4, h0 = 1.78 mm).
+
+    By default mu is set so that sqrt(mu/eps) = 1.73e7 V/m with eps = 4.7 eps0
+    (the paper's fit to the voltage curve, mu = 12.5 kPa); pass
+    ``shear_modulus=15e3`` for the paper's fit to the force curve.
+    """
+    membrane = MembraneDesign(
+        ring_radius=10e-3,
+        prestretch=4.0,
+        thickness=60.6e-6,
+        material=NeoHookean(),
+        shear_modulus=12.5e3,
+        relative_permittivity=4.7,
+    )
+    if shear_modulus is not None:
+        membrane = replace(membrane, shear_modulus=shear_modulus)
+    elif field_unit is not None:
+        membrane = membrane.with_field_unit(field_unit)
+    return ActuatorDesign(top=membrane, bottom=membrane, apex_height=1.78e-3, name="table1")

@@ -1,0 +1,57 @@
+"""The one exception tree of hcde.
+
+Every failure the package can diagnose is an :class:`HCDEError`. Errors of the
+input (a design, a load, a data file) also subclass :class:`ValueError`, so
+that callers that only know the standard library still catch them.
+"""
+
+from __future__ import annotations
+
+
+class HCDEError(Exception):
+    """Base class of every error raised by hcde."""
+
+
+class ConfigError(HCDEError, ValueError):
+    """A design, load or option is out of its allowed range or of the wrong kind."""
+
+
+class UnitError(ConfigError):
+    """A quantity was given in a unit of the wrong kind, or without a needed unit."""
+
+
+class DataError(ConfigError):
+    """A measured-data file is malformed (missing column, bad cell, unit mismatch)."""
+
+
+class SolverError(HCDEError):
+    """The numerical solution could not be obtained or failed verification."""
+
+
+class NoEquilibrium(SolverError):
+    """No equilibrium state exists for the requested load or fluid volume."""
+
+
+class NotConverged(SolverError):
+    """Newton iterations did not reach the tolerance; the state is not trustworthy."""
+
+
+class FoldPassed(NoEquilibrium):
+    """The requested load lies beyond a fold (e.g. above the maximum voltage)."""
+
+    def __init__(self, message: str, *, limit: float | None = None, limit_name: str = ""):
+        super().__init__(message)
+        self.limit = limit
+        self.limit_name = limit_name
+
+
+class StretchLimit(SolverError):
+    """The material reached its stretch limit (e.g. Gent locking, I - 3 -> Jm)."""
+
+
+class MaterialInstability(SolverError):
+    """ds1/dl1 <= 0 somewhere: the membrane equations are singular (electromechanical instability)."""
+
+
+class LossOfTension(SolverError):
+    """A principal stress became non-positive: the membrane wrinkles and membrane theory fails."""

@@ -1,0 +1,256 @@
+"""Material laws as frozen dataclasses.
+
+Every law is normalised by its small-strain shear modulus mu: ``energy``
+returns W_s / mu and ``derivatives`` returns (dW/dl1, dW/dl2, d2W/dl1^2,
+d2W/dl1 dl2) / mu for arrays of stretches. The physical modulus lives in the
+membrane design, not here, so that one law serves every modulus.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcde.errors import ConfigError
+from hcde.materials import kernels
+
+
+def _check_positive(name: str, value: float, *, upper: float = math.inf) -> None:
+    if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0 or value > upper:
+        bound = f"(0, {upper:g}]" if math.isfinite(upper) else "> 0"
+        raise ConfigError(f"{name} must be a finite number {bound}, got {value!r}")
+
+
+class Material:
+    """Interface shared by every stretch energy (normalised by mu)."""
+
+    #: name used in design files
+    name: str = ""
+
+    def parameters(self) -> np.ndarray:
+        """Parameter vector for the compiled kernel (``[code, constants...]``)."""
+        raise NotImplementedError
+
+    #: numba function (l1, l2, mp) -> (W1, W2, W11, W12); None for the built-in dispatch
+    kernel_derivs: Callable | None = None
+
+    def energy(self, l1, l2):
+        """Stretch energy W_s / mu [-] at stretches l1, l2 [-]."""
+        raise NotImplementedError
+
+    def derivatives(self, l1, l2) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(W1, W2, W11, W12) / mu at stretches l1, l2; NaN beyond the stretch limit."""
+        l1, l2 = np.broadcast_arrays(np.asarray(l1, float), np.asarray(l2, float))
+        shape = l1.shape
+        out = kernels.builtin_derivs_array(l1.ravel(), l2.ravel(), self.parameters())
+        return tuple(out[i].reshape(shape) for i in range(4))
+
+    def stretch_margin(self, l1, l2):
+        """Distance to the stretch limit, 1 at no stretch and 0 at the limit (inf if none)."""
+        return np.full(np.broadcast(np.asarray(l1), np.asarray(l2)).shape, np.inf)
+
+    def describe(self) -> dict:
+        """Design-file keys of this law (constants dimensionless)."""
+        return {"material": self.name}
+
+
+@dataclass(frozen=True)
+class NeoHookean(Material):
+    """W_s = (mu/2) (l1^2 + l2^2 + l1^-2 l2^-2 - 3): the paper's law."""
+
+    name = "neo-hookean"
+
+    def parameters(self):
+        return np.array([kernels.NEO_HOOKEAN, 0.0])
+
+    def energy(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        return 0.5 * (l1**2 + l2**2 + (l1 * l2) ** -2 - 3.0)
+
+
+@dataclass(frozen=True)
+class Gent(Material):
+    """W_s = -(mu Jm / 2) ln(1 - (I - 3)/Jm); locks as I - 3 -> Jm (VHB: Jm ~ 100)."""
+
+    jm: float = 100.0  #: locking value of I - 3 [-], > 0
+
+    name = "gent"
+
+    def __post_init__(self):
+        _check_positive("jm", self.jm)
+
+    def parameters(self):
+        return np.array([kernels.GENT, float(self.jm)])
+
+    def energy(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        excess = l1**2 + l2**2 + (l1 * l2) ** -2 - 3.0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(excess < self.jm, -0.5 * self.jm * np.log1p(-excess / self.jm), np.nan)
+
+    def stretch_margin(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        return 1.0 - (l1**2 + l2**2 + (l1 * l2) ** -2 - 3.0) / self.jm
+
+    def describe(self):
+        return {"material": self.name, "jm": self.jm}
+
+
+@dataclass(frozen=True)
+class MooneyRivlin(Material):
+    """W_s = C1 (I1 - 3) + C2 (I2 - 3), with mu = 2 (C1 + C2).
+
+    ``c2_fraction`` = 2 C2 / mu, in [0, 1]: 0 is neo-Hookean.
+    """
+
+    c2_fraction: float = 0.1  #: share of mu carried by the second invariant [-], in [0, 1]
+
+    name = "mooney-rivlin"
+
+    def __post_init__(self):
+        f = self.c2_fraction
+        if not isinstance(f, (int, float)) or not math.isfinite(f) or not 0.0 <= f <= 1.0:
+            raise ConfigError(f"c2_fraction must be in [0, 1] (2 C2 / mu), got {f!r}")
+
+    def parameters(self):
+        return np.array([kernels.MOONEY_RIVLIN, float(self.c2_fraction)])
+
+    def energy(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        i1 = l1**2 + l2**2 + (l1 * l2) ** -2
+        i2 = l1**-2 + l2**-2 + (l1 * l2) ** 2
+        f = self.c2_fraction
+        return 0.5 * (1.0 - f) * (i1 - 3.0) + 0.5 * f * (i2 - 3.0)
+
+    def describe(self):
+        return {"material": self.name, "c2_fraction": self.c2_fraction}
+
+
+@dataclass(frozen=True)
+class Ogden(Material):
+    """W_s = sum_k (2 mu_k / alpha_k^2) (l1^a_k + l2^a_k + l3^a_k - 3), with sum mu_k = mu.
+
+    ``shares`` are mu_k / mu (they must sum to 1, so that mu is the small-strain
+    shear modulus); ``exponents`` are alpha_k. One to four terms.
+    """
+
+    shares: tuple[float, ...] = (1.0,)  #: mu_k / mu [-], summing to 1
+    exponents: tuple[float, ...] = (2.0,)  #: alpha_k [-], nonzero
+
+    name = "ogden"
+
+    def __post_init__(self):
+        shares = tuple(float(s) for s in self.shares)
+        exps = tuple(float(a) for a in self.exponents)
+        object.__setattr__(self, "shares", shares)
+        object.__setattr__(self, "exponents", exps)
+        if not 1 <= len(shares) <= kernels.OGDEN_MAX_TERMS or len(shares) != len(exps):
+            raise ConfigError(
+                f"ogden needs 1 to {kernels.OGDEN_MAX_TERMS} terms, as many shares as exponents"
+            )
+        if not all(math.isfinite(a) and a != 0 for a in exps):
+            raise ConfigError(f"ogden exponents must be finite and nonzero, got {exps}")
+        if not all(math.isfinite(s) for s in shares) or abs(sum(shares) - 1.0) > 1e-9:
+            raise ConfigError(f"ogden shares (mu_k / mu) must sum to 1, got {shares}")
+        if any(s * a <= 0 for s, a in zip(shares, exps)) and len(shares) == 1:
+            raise ConfigError("ogden share and exponent of a single term must share a sign")
+
+    def parameters(self):
+        mp = [kernels.OGDEN, float(len(self.shares))]
+        for s, a in zip(self.shares, self.exponents):
+            mp += [s, a]
+        return np.array(mp)
+
+    def energy(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        l3 = 1.0 / (l1 * l2)
+        return sum(
+            2.0 * s / a**2 * (l1**a + l2**a + l3**a - 3.0) for s, a in zip(self.shares, self.exponents)
+        )
+
+    def describe(self):
+        return {"material": self.name, "shares": list(self.shares), "exponents": list(self.exponents)}
+
+
+@dataclass(frozen=True)
+class CustomMaterial(Material):
+    """A user's stretch energy, given by a numba-compiled derivative function.
+
+    ``derivs(l1, l2, mp)`` must be decorated with ``numba.njit`` and return the
+    tuple (dW/dl1, dW/dl2, d2W/dl1^2, d2W/dl1 dl2) of W_s / mu, with ``mp`` the
+    float array ``params``; return NaN beyond a stretch limit. ``energy`` (a
+    NumPy function of (l1, l2)) is optional and serves checks and energetics.
+    The small-strain shear modulus of the law must be 1 (W11 - W12 = 4 at rest
+    is checked when the material is built)::
+
+        @numba.njit
+        def yeoh_derivs(l1, l2, mp): ...
+        mat = CustomMaterial("yeoh", yeoh_derivs, params=(1.0, -0.01))
+    """
+
+    label: str = "custom"
+    derivs: Callable = field(default=None, repr=False, compare=False)
+    params: tuple[float, ...] = ()
+    energy_function: Callable | None = field(default=None, repr=False, compare=False)
+
+    name = "custom"
+
+    def __post_init__(self):
+        if self.derivs is None or not hasattr(self.derivs, "py_func"):
+            raise ConfigError("CustomMaterial.derivs must be a numba.njit function (l1, l2, mp)")
+        object.__setattr__(self, "params", tuple(float(p) for p in self.params))
+        w1, w2, w11, w12 = self.derivs(1.0, 1.0, self.parameters())
+        if abs(w1) > 1e-9 or abs(w2) > 1e-9:
+            raise ConfigError(f"custom material {self.label!r}: stresses must vanish at l1 = l2 = 1")
+        # at rest, d s1/d l1 - d s1/d l2 = 4 mu for any isotropic incompressible law
+        if abs((w11 - w12) - 4.0) > 1e-6:
+            raise ConfigError(
+                f"custom material {self.label!r} must be normalised by its shear modulus "
+                f"(W11 - W12 = 4 at rest, got {w11 - w12:g})"
+            )
+
+    @property
+    def kernel_derivs(self):  # type: ignore[override]
+        return self.derivs
+
+    def parameters(self):
+        return np.array(self.params if self.params else (0.0,), dtype=float)
+
+    def derivatives(self, l1, l2):
+        l1, l2 = np.broadcast_arrays(np.asarray(l1, float), np.asarray(l2, float))
+        mp = self.parameters()
+        out = np.array([self.derivs(a, b, mp) for a, b in zip(l1.ravel(), l2.ravel())]).T
+        return tuple(out[i].reshape(l1.shape) for i in range(4))
+
+    def energy(self, l1, l2):
+        if self.energy_function is None:
+            raise NotImplementedError(f"custom material {self.label!r} has no energy function")
+        return self.energy_function(np.asarray(l1, float), np.asarray(l2, float))
+
+    def describe(self):
+        return {"material": self.label, "params": list(self.params)}
+
+
+#: Built-in laws by design-file name.
+MATERIALS: dict[str, type[Material]] = {
+    "neo-hookean": NeoHookean,
+    "gent": Gent,
+    "mooney-rivlin": MooneyRivlin,
+    "ogden": Ogden,
+}
+
+
+def make_material(name: str, **constants) -> Material:
+    """Build a law from its design-file name and dimensionless constants."""
+    key = str(name).strip().lower().replace("_", "-").replace(" ", "-")
+    aliases = {"neohookean": "neo-hookean", "nh": "neo-hookean", "mooneyrivlin": "mooney-rivlin"}
+    key = aliases.get(key, key)
+    if key not in MATERIALS:
+        raise ConfigError(f"material must be one of {', '.join(MATERIALS)}; got {name!r}")
+    try:
+        return MATERIALS[key](**constants)
+    except TypeError as exc:
+        raise ConfigError(f"material {key!r}: unexpected constant(s) {sorted(constants)}") from exc

@@ -1,0 +1,239 @@
+"""One membrane in normalised units: shots, profiles and free states.
+
+A :class:`Membrane` wraps the compiled kernel for one material and
+prestretch. All quantities here are normalised as in the physics notes
+(lengths by A, stresses by mu, pressure by mu H / A, volume by A^3, squared
+nominal field e2 = (Phi / (H sqrt(mu/eps)))^2).
+
+A free (unpunched) membrane at fixed e2 has a one-parameter family of
+equilibria; it is parametrised here by its volume or apex height, never by
+pressure, which is not monotone along an inflation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcde.errors import (
+    ConfigError,
+    LossOfTension,
+    MaterialInstability,
+    NotConverged,
+    SolverError,
+    StretchLimit,
+)
+from hcde.materials import Material, NeoHookean
+from hcde.materials.electro import nominal_stresses, stress_derivatives
+from hcde.membrane import kernel as K
+from hcde.numerics import newton
+
+#: default number of graded RK4 steps; error in volume ~1e-8 relative (see tests)
+DEFAULT_STEPS = 120
+
+_ERRORS = {
+    K.STRETCH_LIMIT: StretchLimit,
+    K.MATERIAL_INSTABILITY: MaterialInstability,
+    K.LOSS_OF_TENSION: LossOfTension,
+}
+
+
+def status_error(status: int, context: str = "") -> SolverError:
+    """The typed exception for a kernel status code."""
+    cls = _ERRORS.get(status, SolverError)
+    msg = K.STATUS_MESSAGES.get(status, f"kernel status {status}")
+    return cls(f"{context}: {msg}" if context else msg)
+
+
+@dataclass(frozen=True)
+class Shot:
+    """Result of one integration from the start to the clamp (normalised)."""
+
+    status: int
+    out: np.ndarray  #: (r, z, theta, l1, V) at R = 1 and extremes (see kernel.N_OUT)
+    jac: np.ndarray  #: d(r, z, theta, l1, V)/d(wanted parameters), 5 x k
+
+    @property
+    def ok(self) -> bool:
+        return self.status == K.OK
+
+    @property
+    def r_end(self) -> float:
+        return float(self.out[K.R_END])
+
+    @property
+    def apex_height(self) -> float:
+        """h = -z(1): height of the start (apex or punch face) above the ring plane."""
+        return -float(self.out[K.Z_END])
+
+    @property
+    def volume(self) -> float:
+        return float(self.out[K.V_END])
+
+
+@dataclass(frozen=True)
+class Profile:
+    """Fields along the reference radius of one membrane (normalised, arrays over R)."""
+
+    R: np.ndarray  #: reference radius / A
+    r: np.ndarray  #: radius / A
+    z: np.ndarray  #: height above the ring plane / A (apex or punch face at the top)
+    theta: np.ndarray  #: slope [rad]
+    l1: np.ndarray  #: longitudinal stretch
+    l2: np.ndarray  #: latitudinal stretch r / R
+    s1: np.ndarray  #: nominal stresses / mu
+    s2: np.ndarray
+    sigma1: np.ndarray  #: true stresses / mu (Maxwell stress included)
+    sigma2: np.ndarray
+    true_field: np.ndarray  #: E / sqrt(mu/eps)
+    volume: np.ndarray  #: volume of the bulge above the slice at R, / A^3
+    ds1_dl1: np.ndarray  #: tangent modulus, zero at the material's electromechanical instability
+    contact_radius: float  #: B of the flat contact disc (0 for a free membrane)
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__ if k != "contact_radius"}
+
+
+@dataclass(frozen=True)
+class FreeState:
+    """A free membrane in equilibrium (normalised)."""
+
+    apex_stretch: float
+    pressure: float
+    e2: float
+    volume: float
+    apex_height: float
+    residual: float
+    out: np.ndarray = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Membrane:
+    """One clamped membrane: material, prestretch and discretisation.
+
+    ``steps`` is the number of graded RK4 steps from the start to the clamp;
+    the error falls as steps^-4 (see the convergence tests).
+    """
+
+    material: Material = field(default_factory=NeoHookean)
+    prestretch: float = 4.0
+    steps: int = DEFAULT_STEPS
+
+    def __post_init__(self):
+        if not (isinstance(self.steps, int) and 8 <= self.steps <= 100_000):
+            raise ConfigError(f"steps must be an integer in [8, 100000], got {self.steps!r}")
+        if not (math.isfinite(self.prestretch) and self.prestretch > 1.0):
+            raise ConfigError(f"prestretch must be > 1, got {self.prestretch!r}")
+        object.__setattr__(self, "_mp", self.material.parameters())
+        object.__setattr__(self, "_derivs", self.material.kernel_derivs)
+
+    # --- raw kernel access ------------------------------------------------------------
+    def shot(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0,
+             want=(), *, central: bool = False) -> Shot:
+        """Integrate once; ``want`` lists parameter indices (0 s, 1 p, 2 e2, 3 B) to differentiate."""
+        out = np.empty(K.N_OUT)
+        want = np.asarray(want, dtype=np.int64)
+        jac = np.zeros((5, want.size))
+        x = np.array([s, p, e2, B], dtype=float)
+        st = K.shoot(self._derivs, self._mp, kind, x, self.steps, want, central, out, jac)
+        return Shot(int(st), out, jac)
+
+    def profile(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0) -> Profile:
+        """All fields along R for the given start (apex or punch edge)."""
+        ngeo = K.geometric_start_steps(kind, B, self.steps)
+        nodes = K.node_count(kind, self.steps, ngeo)
+        prof = np.empty((nodes, 6))
+        out = np.empty(K.N_OUT)
+        st = K.integrate(self._derivs, self._mp, kind, s, p, e2, B, self.steps, ngeo, out, prof)
+        if st != K.OK:
+            raise status_error(st, "profile")
+        R, r, z, th, l1, V = prof.T
+        if kind == K.APEX:
+            # prepend the apex itself, where the fields are equi-biaxial
+            R, r, z, th, l1, V = (np.concatenate([[v0], a]) for v0, a in
+                                  zip((0.0, 0.0, 0.0, 0.0, s, 0.0), (R, r, z, th, l1, V)))
+            l2 = np.concatenate([[s], r[1:] / R[1:]])
+        else:
+            # the flat contact disc R < B, equi-biaxial at stretch s
+            disc = np.linspace(0.0, B, 16)[:-1]
+            R = np.concatenate([disc, R])
+            r = np.concatenate([s * disc, r])
+            z = np.concatenate([np.zeros_like(disc), z])
+            th = np.concatenate([np.zeros_like(disc), th])
+            l1 = np.concatenate([np.full_like(disc, s), l1])
+            V = np.concatenate([np.zeros_like(disc), V])
+            l2 = np.where(R > 0, r / np.where(R > 0, R, 1.0), s)
+        s1, s2 = nominal_stresses(self.material, l1, l2, e2)
+        s11, _ = stress_derivatives(self.material, l1, l2, e2)
+        height = z - z[-1]  # above the ring plane
+        e = math.sqrt(max(e2, 0.0))
+        return Profile(R=R, r=r, z=height, theta=th, l1=l1, l2=l2, s1=s1, s2=s2,
+                       sigma1=l1 * s1, sigma2=l2 * s2, true_field=e * l1 * l2, volume=V,
+                       ds1_dl1=s11, contact_radius=float(B if kind == K.PUNCH else 0.0))
+
+    # --- free membrane ------------------------------------------------------------------
+    def cap_guess(self, *, volume: float | None = None, apex_height: float | None = None,
+                  e2: float = 0.0) -> tuple[float, float]:
+        """(apex stretch, pressure) of a spherical cap of the given volume or height."""
+        lam = self.prestretch
+        if apex_height is None:
+            if volume is None:
+                raise ConfigError("cap_guess needs volume or apex_height")
+            # cap volume pi h (3 a^2 + h^2) / 6 is monotone in h: solve the cubic
+            roots = np.roots([math.pi / 6.0, 0.0, math.pi * lam**2 / 2.0, -volume])
+            apex_height = float(np.real(roots[np.argmin(np.abs(np.imag(roots)))]))
+        h = apex_height
+        if abs(h) < 1e-12:
+            return lam, 0.0
+        rho = (lam**2 + h**2) / (2.0 * h)
+        phi = math.asin(min(1.0, lam / abs(rho)))
+        if abs(h) > lam:
+            phi = math.pi - phi
+        l0 = max(abs(rho) * phi, lam) * 1.0
+        w1 = float(self.material.derivatives(l0, l0)[0])
+        s0 = w1 - e2 * l0**3
+        return l0, 2.0 * s0 / (l0 * rho)
+
+    def free_state(self, *, volume: float | None = None, apex_height: float | None = None,
+                   e2: float = 0.0, guess: tuple[float, float] | None = None,
+                   tol: float = 1e-11) -> FreeState:
+        """The free membrane at squared field e2 with the given volume or apex height."""
+        if (volume is None) == (apex_height is None):
+            raise ConfigError("free_state needs exactly one of volume or apex_height")
+        if guess is None:
+            guess = self.cap_guess(volume=volume, apex_height=apex_height, e2=e2)
+        lam = self.prestretch
+        target = volume if volume is not None else apex_height
+        row = K.V_END if volume is not None else K.Z_END
+        sign = 1.0 if volume is not None else -1.0
+
+        def fun(x):
+            sh = self.shot(K.APEX, x[0], x[1], e2, 0.0, (0, 1))
+            if not sh.ok:
+                return None, None, sh.status
+            F = np.array([sh.out[K.R_END] - lam, sign * sh.out[row] - target])
+            J = np.array([sh.jac[K.R_END], sign * sh.jac[row]])
+            return F, J, 0
+
+        res = newton(fun, np.array(guess, float), tol=tol, lower=np.array([1e-3, -np.inf]))
+        if not res.converged:
+            raise NotConverged(f"free membrane (e2={e2:g}, target={target:g}): {res.message}")
+        sh = self.shot(K.APEX, res.x[0], res.x[1], e2)
+        return FreeState(apex_stretch=float(res.x[0]), pressure=float(res.x[1]), e2=e2,
+                         volume=sh.volume, apex_height=sh.apex_height, residual=res.residual,
+                         out=sh.out)
+
+    def stiffness(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0) -> float:
+        """dp/dV along the free membrane's characteristic at fixed e2 (kind APEX).
+
+        With the clamp r(1; s, p) = lambda fixed: dp/ds = -r_s / r_p and
+        dV/ds = V_s + V_p dp/ds. Central differences (error ~1e-10).
+        """
+        sh = self.shot(kind, s, p, e2, B, (0, 1), central=True)
+        if not sh.ok:
+            raise status_error(sh.status, "stiffness")
+        (r_s, r_p), (v_s, v_p) = sh.jac[K.R_END], sh.jac[K.V_END]
+        dp_ds = -r_s / r_p
+        return dp_ds / (v_s + v_p * dp_ds)

@@ -1,0 +1,80 @@
+"""Small dense Newton solver with a status, used by every equilibrium problem."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class NewtonResult:
+    x: np.ndarray
+    converged: bool
+    residual: float  #: max |F| at x
+    iterations: int
+    message: str
+    jacobian: np.ndarray | None = None
+
+
+def newton(
+    fun: Callable,
+    x0: np.ndarray,
+    *,
+    tol: float = 1e-11,
+    maxiter: int = 30,
+    lower: np.ndarray | None = None,
+    max_step: np.ndarray | None = None,
+) -> NewtonResult:
+    """Solve F(x) = 0 by damped Newton.
+
+    ``fun(x)`` returns (F, J, status): residual vector, Jacobian and a kernel
+    status (nonzero when the evaluation failed, e.g. a stretch limit). A failed
+    evaluation or a growing residual halves the step (at most 12 times).
+    ``lower`` keeps components above a bound (stretches stay positive);
+    ``max_step`` caps the size of each component's update.
+    """
+    x = np.array(x0, dtype=float)
+    F, J, status = fun(x)
+    if status != 0 or F is None:
+        return NewtonResult(x, False, np.inf, 0, f"evaluation failed at the initial guess (status {status})")
+    norm = float(np.max(np.abs(F)))
+    last_status = 0
+    for it in range(1, maxiter + 1):
+        if norm < tol:
+            return NewtonResult(x, True, norm, it - 1, "converged", J)
+        try:
+            dx = np.linalg.solve(J, -F)
+        except np.linalg.LinAlgError:
+            return NewtonResult(x, False, norm, it, "singular Jacobian (a fold or branch point?)", J)
+        if not np.all(np.isfinite(dx)):
+            return NewtonResult(x, False, norm, it, "non-finite Newton step", J)
+        if max_step is not None:
+            scale = np.max(np.abs(dx) / max_step)
+            if scale > 1.0:
+                dx = dx / scale
+        t = 1.0
+        accepted = False
+        for _ in range(13):
+            xn = x + t * dx
+            if lower is not None and np.any(xn <= lower):
+                t *= 0.5
+                continue
+            Fn, Jn, st = fun(xn)
+            if st == 0 and Fn is not None:
+                nn = float(np.max(np.abs(Fn)))
+                if nn < norm or nn < tol or t < 1e-3:
+                    accepted = True
+                    break
+            else:
+                last_status = st
+            t *= 0.5
+        if not accepted:
+            return NewtonResult(x, False, norm, it, f"line search failed (last status {last_status})", J)
+        step = float(np.max(np.abs(xn - x)))
+        x, F, J, norm = xn, Fn, Jn, nn
+        if norm < tol or (step < 1e-14 * (1.0 + float(np.max(np.abs(x)))) and norm < 1e3 * tol):
+            return NewtonResult(x, True, norm, it, "converged", J)
+    return NewtonResult(x, norm < tol, norm, maxiter, "converged" if norm < tol else
+                        f"no convergence in {maxiter} iterations (|F| = {norm:.3g})", J)

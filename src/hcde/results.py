@@ -1,0 +1,211 @@
+"""Equilibrium states and paths of states, in SI and normalised.
+
+A :class:`State` keeps the normalised solution of the pair (top membrane's
+units: lengths / A, pressure / (mu H / A), force / (mu A H); voltage and field
+in the active (bottom) membrane's H sqrt(mu/eps) and sqrt(mu/eps)) and turns it
+into SI on request. :class:`Path` is an ordered list of states with the folds
+found along it; it writes CSV with labelled columns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcde.design import ActuatorDesign
+from hcde.membrane import kernel as K
+
+#: (key, SI unit, normalised unit) of every quantity a state reports
+QUANTITIES = (
+    ("voltage", "V", "H sqrt(mu/eps)"),
+    ("pressure", "Pa", "mu H / A"),
+    ("apical_displacement", "m", "A"),
+    ("top_apex_height", "m", "A"),
+    ("bottom_apex_height", "m", "A"),
+    ("force", "N", "mu A H"),
+    ("contact_radius", "m", "A"),
+    ("reference_contact_radius", "m", "A"),
+    ("max_true_field", "V/m", "sqrt(mu/eps)"),
+    ("top_volume", "m^3", "A^3"),
+    ("bottom_volume", "m^3", "A^3"),
+)
+
+
+@dataclass(frozen=True)
+class State:
+    """One equilibrium of the actuator (see the module docstring for the units)."""
+
+    design: ActuatorDesign = field(repr=False)
+    control: str  #: "rest", "voltage", "displacement", "force", "contact_radius", "path"
+    top_stretch: float  #: apex stretch, or stretch of the contact disc under a punch
+    pressure_n: float  #: fluid pressure / (mu H / A) of the top membrane
+    reference_contact_radius_n: float  #: B / A_top (0 without contact)
+    bottom_stretch: float  #: apex stretch of the bottom membrane
+    e2: float  #: squared nominal field of the bottom membrane, (Phi / (H sqrt(mu/eps)))^2
+    top_out: np.ndarray = field(repr=False)
+    bottom_out: np.ndarray = field(repr=False)
+    rest_top_height_n: float = 0.0  #: rest apex height of the top membrane / A_top
+    residual: float = 0.0  #: max |residual| of the equilibrium equations (normalised)
+    converged: bool = True
+    stability: float = math.nan  #: dp_top/dV_top + dp_bot/dV_bot (top units); > 0 is stable
+    stable: bool | None = None
+    status: str = "ok"  #: "ok", "fold", or the failure that ends a path
+    message: str = ""
+
+    # --- unit factors ----------------------------------------------------------------
+    @property
+    def _scales(self) -> dict[str, float]:
+        top, bot = self.design.top, self.design.bottom
+        return {
+            "voltage": bot.voltage_unit,
+            "pressure": top.pressure_unit,
+            "apical_displacement": top.length_unit,
+            "top_apex_height": top.length_unit,
+            "bottom_apex_height": top.length_unit,
+            "force": top.force_unit,
+            "contact_radius": top.length_unit,
+            "reference_contact_radius": top.length_unit,
+            "max_true_field": bot.field_unit,
+            "top_volume": top.volume_unit,
+            "bottom_volume": top.volume_unit,
+        }
+
+    def normalized(self, key: str) -> float:
+        """A quantity of :data:`QUANTITIES` in the normalised units."""
+        a_ratio = self.design.bottom.length_unit / self.design.top.length_unit
+        if key == "voltage":
+            return math.sqrt(max(self.e2, 0.0))
+        if key == "pressure":
+            return self.pressure_n
+        if key == "top_apex_height":
+            return -float(self.top_out[K.Z_END])
+        if key == "apical_displacement":
+            return self.rest_top_height_n + float(self.top_out[K.Z_END])
+        if key == "bottom_apex_height":
+            return -float(self.bottom_out[K.Z_END]) * a_ratio
+        if key == "force":
+            b = self.top_stretch * self.reference_contact_radius_n
+            return math.pi * b * b * self.pressure_n
+        if key == "contact_radius":
+            return self.top_stretch * self.reference_contact_radius_n
+        if key == "reference_contact_radius":
+            return self.reference_contact_radius_n
+        if key == "max_true_field":
+            return math.sqrt(max(self.e2, 0.0)) * float(self.bottom_out[K.MAX_AREAL])
+        if key == "top_volume":
+            return float(self.top_out[K.V_END])
+        if key == "bottom_volume":
+            return float(self.bottom_out[K.V_END]) * a_ratio**3
+        raise KeyError(key)
+
+    def si(self, key: str) -> float:
+        """A quantity of :data:`QUANTITIES` in SI."""
+        return self.normalized(key) * self._scales[key]
+
+    # convenient SI attributes
+    voltage = property(lambda self: self.si("voltage"))  #: [V]
+    pressure = property(lambda self: self.si("pressure"))  #: [Pa]
+    apical_displacement = property(lambda self: self.si("apical_displacement"))  #: [m], down > 0
+    top_apex_height = property(lambda self: self.si("top_apex_height"))  #: [m]
+    bottom_apex_height = property(lambda self: self.si("bottom_apex_height"))  #: [m]
+    force = property(lambda self: self.si("force"))  #: [N]
+    contact_radius = property(lambda self: self.si("contact_radius"))  #: deformed b [m]
+    max_true_field = property(lambda self: self.si("max_true_field"))  #: [V/m]
+
+    @property
+    def margins(self) -> dict[str, float]:
+        """Normalised extremes along both membranes (min stresses / mu, min ds1/dl1, max stretch)."""
+        t, b = self.top_out, self.bottom_out
+        return {
+            "min_s1": float(min(t[K.MIN_S1], b[K.MIN_S1])),
+            "min_s2": float(min(t[K.MIN_S2], b[K.MIN_S2])),
+            "min_ds1_dl1": float(min(t[K.MIN_S11], b[K.MIN_S11])),
+            "max_stretch": float(max(t[K.MAX_L1], t[K.MAX_L2], b[K.MAX_L1], b[K.MAX_L2])),
+        }
+
+    def to_dict(self) -> dict:
+        """Every quantity in SI with its ``_normalized`` twin, plus the status flags."""
+        d: dict = {}
+        for key, _, _ in QUANTITIES:
+            d[key] = self.si(key)
+            d[key + "_normalized"] = self.normalized(key)
+        d.update(
+            stable=self.stable,
+            stability=self.stability,
+            converged=bool(self.converged),
+            residual=self.residual,
+            status=self.status,
+            message=self.message,
+            control=self.control,
+            top_stretch=self.top_stretch,
+            bottom_stretch=self.bottom_stretch,
+            **self.margins,
+        )
+        return d
+
+    def profiles(self):
+        """(top, bottom) :class:`~hcde.membrane.model.Profile` of the fields along R."""
+        from hcde.actuator.actuator import Actuator  # late: results sit below actuator
+
+        return Actuator(self.design).profiles(self)
+
+
+def column_label(key: str, unit: str) -> str:
+    return f"{key} [{unit}]"
+
+
+def normalized_label(key: str, unit: str) -> str:
+    return f"{key} / ({unit})" if " " in unit else f"{key} / {unit}"
+
+
+@dataclass(frozen=True)
+class Fold:
+    """A limit point located along a path: where the control parameter turns back."""
+
+    kind: str  #: "max_voltage", "max_force", ...
+    state: State
+    parameter: str  #: the path's continuation parameter
+    value: float  #: its value at the fold (normalised)
+
+
+@dataclass
+class Path:
+    """An ordered list of equilibria, with the folds passed and how the path ended."""
+
+    states: list[State]
+    parameter: str  #: what the path was continued in (e.g. "apical_displacement")
+    folds: list[Fold] = field(default_factory=list)
+    status: str = "ok"  #: "ok", or the reason the path stopped early
+    message: str = ""
+
+    def __len__(self):
+        return len(self.states)
+
+    def __iter__(self):
+        return iter(self.states)
+
+    def array(self, key: str, *, normalized: bool = False) -> np.ndarray:
+        if normalized:
+            return np.array([s.normalized(key) for s in self.states])
+        return np.array([s.si(key) for s in self.states])
+
+    def to_frame(self):
+        """A pandas DataFrame: SI columns ``key [unit]`` and normalised twins ``key / (unit)``."""
+        import pandas as pd
+
+        cols: dict[str, list] = {}
+        for key, si_unit, n_unit in QUANTITIES:
+            cols[column_label(key, si_unit)] = [s.si(key) for s in self.states]
+            cols[normalized_label(key, n_unit)] = [s.normalized(key) for s in self.states]
+        cols["stable"] = [s.stable for s in self.states]
+        cols["stability"] = [s.stability for s in self.states]
+        cols["status"] = [s.status for s in self.states]
+        cols["residual"] = [s.residual for s in self.states]
+        for k in ("min_s1", "min_s2", "min_ds1_dl1", "max_stretch"):
+            cols[k] = [s.margins[k] for s in self.states]
+        return pd.DataFrame(cols)
+
+    def to_csv(self, path) -> None:
+        self.to_frame().to_csv(path, index=False, float_format="%.10g")
