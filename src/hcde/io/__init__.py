@@ -1,0 +1,31 @@
+"""Input and output at the boundary of hcde: quantities with units and design files.
+
+Everything inside hcde is SI; :mod:`hcde.io.units` turns text such as
+``"60.6 um"`` into SI floats and back, and :mod:`hcde.io.config` reads and
+writes actuator designs as TOML files with units.
+"""
+
+from hcde.io.config import (
+    KEY_KINDS,
+    design_from_dict,
+    design_to_dict,
+    dump_design,
+    load_design,
+    loads_design,
+    override,
+)
+from hcde.io.units import SI_UNITS, format_quantity, parse_quantity, unit_registry
+
+__all__ = [
+    "KEY_KINDS",
+    "SI_UNITS",
+    "design_from_dict",
+    "design_to_dict",
+    "dump_design",
+    "format_quantity",
+    "load_design",
+    "loads_design",
+    "override",
+    "parse_quantity",
+    "unit_registry",
+]

@@ -1,0 +1,536 @@
+"""Design files: TOML with units <-> :class:`~hcde.design.ActuatorDesign` (SI).
+
+The format (key names are a contract shared with the CLI, fitting and surveys)::
+
+    name = "my actuator"          # optional
+    [membrane]                    # both membranes; [top] / [bottom] override any key
+    ring_radius = "10 mm"
+    prestretch = 4.0              # a/A, equal-biaxial
+    thickness = "60.6 um"         # prestretched
+    material = "neo-hookean"      # "gent" (jm), "mooney-rivlin" (c2_fraction, or c1 and c2),
+                                  # "ogden" (shares = [...], exponents = [...])
+    shear_modulus = "12.5 kPa"    # or field_unit = "1.73e7 V/m" (= sqrt(mu/eps)), not both
+    relative_permittivity = 4.7
+    [fluid]
+    apex_height = "1.78 mm"       # rest apex height h0; or volume = "563.53 mm^3", not both
+
+Keys absent everywhere take the values of :func:`~hcde.design.table1_design`.
+Every error is a one-line :class:`~hcde.errors.ConfigError` (or its subclass
+:class:`~hcde.errors.UnitError`) whose message starts with the table and the
+key, e.g. ``[top] thickness: must be ...``, so that a typo in a long file is
+found without a traceback.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import math
+import numbers
+import os
+import re
+from collections.abc import Mapping
+from dataclasses import replace
+from pathlib import Path
+
+from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, table1_design
+from hcde.errors import ConfigError
+from hcde.io.units import SI_UNITS, format_quantity, parse_quantity
+from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
+
+try:  # Python >= 3.11
+    import tomllib
+except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+#: unit kind of every numeric design-file key (membrane keys, then fluid keys)
+KEY_KINDS: dict[str, str] = {
+    "ring_radius": "length",
+    "prestretch": "dimensionless",
+    "thickness": "length",
+    "shear_modulus": "pressure",
+    "field_unit": "field",
+    "relative_permittivity": "dimensionless",
+    "jm": "dimensionless",
+    "c1": "pressure",
+    "c2": "pressure",
+    "c2_fraction": "dimensionless",
+    "apex_height": "length",
+    "volume": "volume",
+}
+
+#: material constants each built-in law accepts in a design file
+MATERIAL_CONSTANTS: dict[str, tuple[str, ...]] = {
+    "neo-hookean": (),
+    "gent": ("jm",),
+    "mooney-rivlin": ("c2_fraction", "c1", "c2"),
+    "ogden": ("shares", "exponents"),
+}
+
+MEMBRANE_KEYS: tuple[str, ...] = (
+    "ring_radius",
+    "prestretch",
+    "thickness",
+    "material",
+    "jm",
+    "c2_fraction",
+    "c1",
+    "c2",
+    "shares",
+    "exponents",
+    "shear_modulus",
+    "field_unit",
+    "relative_permittivity",
+)
+FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
+TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "membrane", "top", "bottom", "fluid")
+
+_ALL_CONSTANTS = frozenset(k for keys in MATERIAL_CONSTANTS.values() for k in keys)
+# keys that set mu: a [top] table giving one of them replaces all of them from [membrane]
+_MODULUS_KEYS = frozenset({"shear_modulus", "field_unit", "c1", "c2"})
+# units suggested when a unit is missing, where the kind's display unit would be odd
+_EXAMPLE_UNITS = {"thickness": "um"}
+# units written by dump_design (format_quantity's display units otherwise)
+_DUMP_UNITS = {"thickness": "um"}
+
+
+@functools.lru_cache(maxsize=1)
+def _table1() -> ActuatorDesign:
+    return table1_design()
+
+
+# --- reading -----------------------------------------------------------------------------
+
+
+def load_design(path: str | os.PathLike | None) -> ActuatorDesign:
+    """Read a design file (TOML with units); ``None`` gives :func:`~hcde.design.table1_design`.
+
+    Without a ``name`` key the design is named after the file's stem (or
+    ``"table1"`` when it equals Table 1). Errors are one-line
+    :class:`~hcde.errors.ConfigError`\\ s naming the table and key, followed by
+    the path.
+    """
+    if path is None:
+        return table1_design()
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read design file: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: design file is not UTF-8 text: {exc}") from exc
+    data = _parse_toml(text, str(path))
+    try:
+        return design_from_dict(data, default_name=path.stem)
+    except ConfigError as exc:
+        raise type(exc)(f"{exc} (in {path})") from exc
+
+
+def loads_design(text: str) -> ActuatorDesign:
+    """Read a design from TOML text (see :func:`load_design`); unnamed designs are ``"design"``."""
+    return design_from_dict(_parse_toml(text, "design text"))
+
+
+def _parse_toml(text: str, source: str) -> dict:
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        message = " ".join(str(exc).split())
+        raise ConfigError(f"{source}: invalid TOML: {message}") from exc
+
+
+def design_from_dict(data: Mapping, *, default_name: str = "design") -> ActuatorDesign:
+    """Build a design from the parsed TOML tables (values as in a design file, with units).
+
+    ``default_name`` names a design without a ``name`` key, unless the design
+    equals Table 1, which is then named ``"table1"`` like
+    :func:`~hcde.design.table1_design`.
+    """
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"design: expected a table of keys, got {type(data).__name__}")
+    for key in data:
+        if key not in TOP_LEVEL_KEYS:
+            raise ConfigError(
+                f"{key}: unknown top-level key or table; allowed: name, [membrane], [top], "
+                "[bottom], [fluid]"
+            )
+    tables = {}
+    for table in ("membrane", "top", "bottom", "fluid"):
+        if table in data:
+            if not isinstance(data[table], Mapping):
+                raise ConfigError(
+                    f"[{table}]: must be a table ([{table}] header with keys), got {data[table]!r}"
+                )
+            allowed = FLUID_KEYS if table == "fluid" else MEMBRANE_KEYS
+            _check_keys(f"[{table}]", data[table], allowed)
+            tables[table] = dict(data[table])
+
+    base = tables.get("membrane", {})
+    top = _membrane("[top]", base, tables.get("top"))
+    bottom = _membrane("[bottom]", base, tables.get("bottom"))
+    apex_height, volume = _fluid(tables.get("fluid", {}))
+
+    name = data.get("name")
+    if name is not None and not isinstance(name, str):
+        raise ConfigError(f"name: must be a string, got {name!r}")
+    try:
+        design = ActuatorDesign(
+            top=top, bottom=bottom, apex_height=apex_height, volume=volume, name=name or "design"
+        )
+    except ConfigError as exc:
+        raise _wrap(exc, FLUID_KEYS, lambda key: "[fluid]", tables.get("fluid", {})) from exc
+    if name is None:
+        unnamed_table1 = replace(design, name=_table1().name) == _table1()
+        design = replace(design, name=_table1().name if unnamed_table1 else default_name)
+    return design
+
+
+def _check_keys(table: str, entries: Mapping, allowed: tuple[str, ...]) -> None:
+    for key in entries:
+        if key not in allowed:
+            raise ConfigError(f"{table} {key}: unknown key; allowed keys: {', '.join(allowed)}")
+
+
+def _canonical_material(name, where: str) -> str:
+    if not isinstance(name, str):
+        raise ConfigError(f'{where} material: must be a string such as "gent", got {name!r}')
+    try:
+        return make_material(name).name
+    except ConfigError as exc:
+        raise ConfigError(f"{where} material: {_strip_key(str(exc), 'material')}") from exc
+
+
+def _membrane(table: str, base: dict, own: dict | None) -> MembraneDesign:
+    """One membrane from the [membrane] keys overridden by its own [top]/[bottom] keys."""
+    entries: dict[str, tuple[object, str]] = {k: (v, "[membrane]") for k, v in base.items()}
+    base_material = _canonical_material(base.get("material", "neo-hookean"), "[membrane]")
+    if own is not None:
+        if "material" in own:
+            # constants of the shared law do not carry over to another law
+            if _canonical_material(own["material"], table) != base_material:
+                entries = {k: e for k, e in entries.items() if k not in _ALL_CONSTANTS}
+        if _MODULUS_KEYS & own.keys():
+            entries = {k: e for k, e in entries.items() if k not in _MODULUS_KEYS}
+        entries.update({k: (v, table) for k, v in own.items()})
+    fallback = table if own is not None else "[membrane]"
+
+    def where(key: str) -> str:
+        return entries[key][1] if key in entries else fallback
+
+    def get(key: str, default: float | None = None) -> float | None:
+        if key not in entries:
+            return default
+        value, origin = entries[key]
+        return parse_quantity(
+            value, KEY_KINDS[key], f"{origin} {key}", example_unit=_EXAMPLE_UNITS.get(key)
+        )
+
+    defaults = _table1().top
+    material_name = (
+        _canonical_material(entries["material"][0], where("material"))
+        if "material" in entries
+        else "neo-hookean"
+    )
+    for key in entries:
+        if key in _ALL_CONSTANTS and key not in MATERIAL_CONSTANTS[material_name]:
+            takes = ", ".join(MATERIAL_CONSTANTS[material_name]) or "no constants"
+            raise ConfigError(
+                f"{where(key)} {key}: not a constant of material {material_name} "
+                f"(which takes {takes})"
+            )
+
+    relative_permittivity = get("relative_permittivity", defaults.relative_permittivity)
+    shear_modulus = get("shear_modulus")
+    field_unit = get("field_unit")
+    if shear_modulus is not None and field_unit is not None:
+        raise ConfigError(
+            f"{where('field_unit')} field_unit: give either shear_modulus or field_unit "
+            "(= sqrt(shear_modulus / permittivity)), not both"
+        )
+    if field_unit is not None:
+        if field_unit <= 0:
+            raise ConfigError(f"{where('field_unit')} field_unit: must be > 0, got {field_unit!r}")
+        # the same expression as MembraneDesign.with_field_unit, so that Table 1 is reproduced
+        shear_modulus = field_unit**2 * (relative_permittivity * EPSILON_0)
+
+    constants: dict[str, object] = {}
+    if material_name == "gent" and "jm" in entries:
+        constants["jm"] = get("jm")
+    elif material_name == "mooney-rivlin":
+        shear_modulus, constants = _mooney_rivlin(entries, get, where, shear_modulus)
+    elif material_name == "ogden":
+        for key in ("shares", "exponents"):
+            if key in entries:
+                constants[key] = _number_list(*entries[key], key)
+    try:
+        material = make_material(material_name, **constants)
+    except ConfigError as exc:
+        raise _wrap(exc, MEMBRANE_KEYS, where, entries, default_key="material") from exc
+
+    if shear_modulus is None:
+        # Table 1's mu (sqrt(mu/eps) = 1.73e7 V/m at eps_r = 4.7) is a property of the
+        # elastomer: it is kept when only the permittivity changes
+        shear_modulus = defaults.shear_modulus
+    geometry = {
+        key: get(key, getattr(defaults, key)) for key in ("ring_radius", "prestretch", "thickness")
+    }
+    try:
+        return MembraneDesign(
+            **geometry,
+            material=material,
+            shear_modulus=shear_modulus,
+            relative_permittivity=relative_permittivity,
+        )
+    except ConfigError as exc:
+        raise _wrap(exc, MEMBRANE_KEYS, where, entries) from exc
+
+
+def _mooney_rivlin(entries, get, where, shear_modulus):
+    """(mu, constants) of a Mooney-Rivlin membrane given by c2_fraction or by c1 and c2."""
+    given = [k for k in ("c1", "c2") if k in entries]
+    if not given:
+        given_fraction = "c2_fraction" in entries
+        return shear_modulus, ({"c2_fraction": get("c2_fraction")} if given_fraction else {})
+    if "c2_fraction" in entries:
+        raise ConfigError(
+            f"{where('c2_fraction')} c2_fraction: give either c2_fraction or c1 and c2, not both"
+        )
+    if len(given) == 1:
+        missing = "c2" if given == ["c1"] else "c1"
+        raise ConfigError(
+            f"{where(given[0])} {given[0]}: give both c1 and c2 ({missing} is missing)"
+        )
+    c1, c2 = get("c1"), get("c2")
+    if c1 < 0 or c2 < 0 or c1 + c2 <= 0:
+        raise ConfigError(
+            f"{where('c1')} c1: c1 and c2 must be >= 0 with c1 + c2 > 0; got c1 = {c1!r} Pa, "
+            f"c2 = {c2!r} Pa"
+        )
+    mu = 2.0 * (c1 + c2)
+    if shear_modulus is not None:
+        if abs(mu - shear_modulus) > 1e-9 * abs(shear_modulus):
+            key = "field_unit" if "field_unit" in entries else "shear_modulus"
+            raise ConfigError(
+                f"{where('c1')} c1: 2 (c1 + c2) = {mu!r} Pa differs from the shear modulus "
+                f"{shear_modulus!r} Pa given by {where(key)} {key}; give only one of them"
+            )
+        mu = shear_modulus
+    return mu, {"c2_fraction": min(1.0, 2.0 * c2 / mu)}
+
+
+def _number_list(value, origin: str, key: str) -> tuple[float, ...]:
+    if not isinstance(value, list) or not value:
+        raise ConfigError(
+            f"{origin} {key}: must be an array of numbers such as [1.0], got {value!r}"
+        )
+    return tuple(
+        parse_quantity(v, "dimensionless", f"{origin} {key}[{i}]") for i, v in enumerate(value)
+    )
+
+
+def _fluid(table: dict) -> tuple[float | None, float | None]:
+    if "apex_height" in table and "volume" in table:
+        raise ConfigError("[fluid] volume: give exactly one of apex_height or volume, not both")
+    if "volume" in table:
+        return None, parse_quantity(table["volume"], "volume", "[fluid] volume")
+    if "apex_height" in table:
+        return parse_quantity(table["apex_height"], "length", "[fluid] apex_height"), None
+    return _table1().apex_height, None
+
+
+def _strip_key(message: str, key: str) -> str:
+    """'thickness must be ...' -> 'must be ...' (the key is already in the prefix)."""
+    message = " ".join(message.split())
+    for sep in (" ", ": "):
+        if message.startswith(key + sep) and message[len(key) + len(sep) :].startswith("must"):
+            return message[len(key) + len(sep) :]
+    return message
+
+
+def _wrap(exc: ConfigError, keys, where, entries, *, default_key: str | None = None):
+    """A copy of a dataclass/material error prefixed by the table and key it is about."""
+    message = str(exc)
+    if message.startswith("["):  # already names its table
+        return type(exc)(message)
+    found = [
+        (m.start(), key) for key in keys if (m := re.search(rf"\b{re.escape(key)}\b", message))
+    ]
+    key = min(found)[1] if found else default_key
+    if key is None:
+        return type(exc)(f"{where('')} {' '.join(message.split())}".strip())
+    text = _strip_key(message, key)
+    raw = entries.get(key)
+    if isinstance(raw, tuple):
+        raw = raw[0]
+    if isinstance(raw, str):
+        text += f" (given as {raw!r})"
+    return type(exc)(f"{where(key)} {key}: {text}")
+
+
+# --- writing -----------------------------------------------------------------------------
+
+
+def _exact_text(value: float, kind: str, unit: str | None = None) -> str:
+    """Text with a unit that parses back to exactly ``value`` (SI units if needed)."""
+    text = format_quantity(value, kind, unit)
+    if parse_quantity(text, kind, "value") != value:
+        text = format_quantity(value, kind, SI_UNITS[kind])
+    return text
+
+
+def _membrane_dict(membrane: MembraneDesign, table: str) -> dict:
+    material = membrane.material
+    if type(material) not in MATERIALS.values():
+        raise ConfigError(
+            f"{table} material: a {type(material).__name__} cannot be written to a design file "
+            "(only the built-in laws: " + ", ".join(MATERIALS) + ")"
+        )
+    out: dict[str, object] = {
+        "ring_radius": _exact_text(membrane.ring_radius, "length"),
+        "prestretch": float(membrane.prestretch),
+        "thickness": _exact_text(membrane.thickness, "length", _DUMP_UNITS["thickness"]),
+        "material": material.name,
+    }
+    for key, value in material.describe().items():
+        if key != "material":
+            out[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
+    out["shear_modulus"] = _exact_text(membrane.shear_modulus, "pressure")
+    out["relative_permittivity"] = float(membrane.relative_permittivity)
+    return out
+
+
+def design_to_dict(design: ActuatorDesign) -> dict:
+    """The design as design-file tables: strings with units, pure numbers as floats.
+
+    ``{"name", "membrane"}`` when both membranes are equal, else ``{"name", "top",
+    "bottom"}``, then ``"fluid"``. Every value reads back to exactly the same
+    float; only the built-in material laws can be written.
+    """
+    out: dict[str, object] = {"name": design.name}
+    if design.identical:
+        out["membrane"] = _membrane_dict(design.top, "[membrane]")
+    else:
+        out["top"] = _membrane_dict(design.top, "[top]")
+        out["bottom"] = _membrane_dict(design.bottom, "[bottom]")
+    if design.volume is not None:
+        out["fluid"] = {"volume": _exact_text(design.volume, "volume")}
+    else:
+        out["fluid"] = {"apex_height": _exact_text(design.apex_height, "length")}
+    return out
+
+
+def _toml_value(value) -> str:
+    if isinstance(value, str):
+        # a JSON string is a TOML basic string, except that TOML also wants DEL escaped
+        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, numbers.Real):
+        number = float(value)
+        if not math.isfinite(number):
+            raise ConfigError(f"cannot write the non-finite number {value!r} to a design file")
+        return repr(number)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    raise ConfigError(f"cannot write {type(value).__name__} {value!r} to a design file")
+
+
+def dump_design(design: ActuatorDesign) -> str:
+    """TOML text of a design, with units, that :func:`loads_design` reads back to an equal one."""
+    tables = design_to_dict(design)
+    lines = [
+        "# hcde actuator design (read with hcde.io.load_design)",
+        f"name = {_toml_value(tables.pop('name'))}",
+    ]
+    for table, entries in tables.items():
+        lines += ["", f"[{table}]"]
+        lines += [f"{key} = {_toml_value(value)}" for key, value in entries.items()]
+    return "\n".join(lines) + "\n"
+
+
+# --- overriding one key ------------------------------------------------------------------
+
+
+def _allowed_override_keys() -> str:
+    membrane = [k for k in KEY_KINDS if k not in FLUID_KEYS]
+    prefixed = [f"{side}.{k}" for side in ("top", "bottom") for k in membrane]
+    return ", ".join([*KEY_KINDS, *prefixed])
+
+
+def _set_membrane_key(
+    membrane: MembraneDesign, key: str, value: float, side: str
+) -> MembraneDesign:
+    material = membrane.material
+    if key in ("ring_radius", "prestretch", "thickness", "shear_modulus", "relative_permittivity"):
+        # relative_permittivity keeps mu (not sqrt(mu/eps)): mu is the elastomer's property
+        return replace(membrane, **{key: value})
+    if key == "field_unit":
+        return membrane.with_field_unit(value)
+    if key == "jm":
+        if not isinstance(material, Gent):
+            raise ConfigError(
+                f"jm: applies to material gent only; the {side} membrane is {material.name}"
+            )
+        return replace(membrane, material=replace(material, jm=value))
+    if key in ("c2_fraction", "c1", "c2"):
+        if not isinstance(material, MooneyRivlin):
+            raise ConfigError(
+                f"{key}: applies to material mooney-rivlin only; the {side} membrane is "
+                f"{material.name}"
+            )
+        if key == "c2_fraction":
+            return replace(membrane, material=replace(material, c2_fraction=value))
+        mu, fraction = membrane.shear_modulus, material.c2_fraction
+        c1, c2 = 0.5 * (1.0 - fraction) * mu, 0.5 * fraction * mu
+        c1, c2 = (value, c2) if key == "c1" else (c1, value)
+        if c1 < 0 or c2 < 0 or c1 + c2 <= 0:
+            raise ConfigError(f"{key}: c1 and c2 must be >= 0 with c1 + c2 > 0; got {value!r} Pa")
+        mu = 2.0 * (c1 + c2)
+        return replace(
+            membrane, shear_modulus=mu, material=replace(material, c2_fraction=2.0 * c2 / mu)
+        )
+    raise AssertionError(key)  # pragma: no cover - guarded by override()
+
+
+def override(design: ActuatorDesign, key: str, value_si: float) -> ActuatorDesign:
+    """A copy of ``design`` with one design-file key set to ``value_si`` (SI; see KEY_KINDS).
+
+    Membrane keys (``"shear_modulus"``, ``"prestretch"``, ``"jm"``, ...) apply to
+    both membranes, or to one with the prefix ``"top."`` or ``"bottom."``
+    (``"bottom.prestretch"``). ``"apex_height"`` [m] and ``"volume"`` [m^3] set
+    the fluid and clear the other one. ``"field_unit"`` [V/m] sets mu at fixed
+    permittivity; ``"relative_permittivity"`` keeps mu. ``"c1"`` / ``"c2"`` [Pa]
+    change one Mooney-Rivlin constant and keep the other.
+    """
+    if not isinstance(key, str):
+        raise ConfigError(f"override key must be a string, got {key!r}")
+    scope, _, name = key.strip().rpartition(".")
+    if scope not in ("", "top", "bottom", "membrane") or name not in KEY_KINDS:
+        raise ConfigError(f"{key}: unknown design key; allowed: {_allowed_override_keys()}")
+    if isinstance(value_si, bool) or not isinstance(value_si, numbers.Real):
+        raise ConfigError(f"{key}: expected a number in SI units, got {value_si!r}")
+    value = float(value_si)
+    if not math.isfinite(value):
+        raise ConfigError(f"{key}: must be a finite number, got {value_si!r}")
+    try:
+        if name in FLUID_KEYS:
+            if scope:
+                raise ConfigError(f"{key}: {name} is a fluid key and takes no membrane prefix")
+            if name == "apex_height":
+                return replace(design, apex_height=value, volume=None)
+            return replace(design, apex_height=None, volume=value)
+        top, bottom = design.top, design.bottom
+        if scope in ("", "membrane", "top"):
+            top = _set_membrane_key(top, name, value, "top")
+        if scope in ("", "membrane", "bottom"):
+            bottom = _set_membrane_key(bottom, name, value, "bottom")
+        return replace(design, top=top, bottom=bottom)
+    except ConfigError as exc:
+        message = " ".join(str(exc).split())
+        if message.startswith(f"{key}:"):
+            raise
+        if message.startswith(f"{name}: "):
+            message = message[len(name) + 2 :]
+        elif message.startswith(f"{name} must"):
+            message = message[len(name) + 1 :]
+        raise type(exc)(f"{key}: {message}") from exc

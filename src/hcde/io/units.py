@@ -1,0 +1,266 @@
+"""Physical quantities at the boundary of hcde: parse text with units to SI, format SI to text.
+
+Inside hcde every value is a plain SI float; units exist only where people
+type or read numbers (design files, the command line, data files). A value
+of a dimensional kind must carry its unit: a bare ``60.6`` for a thickness is
+refused rather than guessed, because metres and micrometres differ by 1e6.
+
+Conversions go through :class:`decimal.Decimal`, so that a decimal text such
+as ``"563.53 mm^3"`` gives the float nearest to 5.6353e-7 (a float
+multiplication by 1e-9 would be off by an ulp), and formatting then parsing a
+value in a power-of-ten unit (mm, um, kPa, ...) gives back the same float.
+"""
+
+from __future__ import annotations
+
+import decimal
+import functools
+import math
+import numbers
+import re
+from decimal import Decimal
+
+import pint
+
+from hcde.errors import UnitError
+
+#: SI unit of each kind of quantity, as pint text.
+SI_UNITS: dict[str, str] = {
+    "length": "m",
+    "area": "m^2",
+    "volume": "m^3",
+    "pressure": "Pa",
+    "voltage": "V",
+    "force": "N",
+    "field": "V/m",
+    "dimensionless": "1",
+}
+
+#: unit used by :func:`format_quantity` when none is asked for
+DISPLAY_UNITS: dict[str, str] = {
+    "length": "mm",
+    "area": "mm^2",
+    "volume": "mm^3",
+    "pressure": "kPa",
+    "voltage": "kV",
+    "force": "mN",
+    "field": "V/m",
+    "dimensionless": "1",
+}
+
+# how a kind is named in messages ("expected a length", "got ... (an area)")
+_KIND_WORDS: dict[str, str] = {
+    "length": "a length",
+    "area": "an area",
+    "volume": "a volume",
+    "pressure": "a pressure",
+    "voltage": "a voltage",
+    "force": "a force",
+    "field": "an electric field",
+    "dimensionless": "a pure number",
+}
+
+# a leading number (decimal, exponent, or nan/inf) followed by an optional unit expression
+_NUMBER_UNIT = re.compile(
+    r"^\s*(?P<number>[+-]?(?:(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?|nan|inf(?:inity)?))"
+    r"\s*(?P<unit>.*?)\s*$",
+    re.IGNORECASE,
+)
+
+# enough digits for any float to survive text and back
+_CONTEXT = decimal.Context(prec=40)
+
+
+@functools.lru_cache(maxsize=1)
+def unit_registry() -> pint.UnitRegistry:
+    """The one pint registry of hcde (built on first use: building it takes ~0.3 s)."""
+    return pint.UnitRegistry()
+
+
+def _check_kind(kind: str) -> None:
+    if kind not in SI_UNITS:
+        raise UnitError(f"unknown kind of quantity {kind!r}; use one of {', '.join(SI_UNITS)}")
+
+
+@functools.cache
+def _dimensionality(kind: str):
+    ureg = unit_registry()
+    if kind == "dimensionless":
+        return ureg.dimensionless.dimensionality
+    return ureg.parse_units(SI_UNITS[kind]).dimensionality
+
+
+def _kind_of(dimensionality) -> str:
+    """Words naming a dimensionality ("a pressure"), for messages."""
+    for kind in SI_UNITS:
+        if _dimensionality(kind) == dimensionality:
+            return _KIND_WORDS[kind]
+    return f"dimension {dimensionality}"
+
+
+@functools.lru_cache(maxsize=256)
+def _unit_factor(unit_text: str) -> tuple[Decimal, object]:
+    """(SI factor, dimensionality) of a unit expression; raises pint's errors."""
+    ureg = unit_registry()
+    units = ureg.parse_units(unit_text)
+    factor = ureg.Quantity(1.0, units).to_base_units().magnitude
+    # unit definitions are short decimals (1e-9, 0.0254, 6894.757...); 15 digits undo the
+    # float rounding pint's products of prefixes introduce, e.g. (1e-3)^3 -> 1e-9 exactly
+    return Decimal(f"{float(factor):.15g}"), units.dimensionality
+
+
+def parse_quantity(value, kind: str, name: str, *, example_unit: str | None = None) -> float:
+    """Parse a quantity of ``kind`` and return its magnitude in SI units (see :data:`SI_UNITS`).
+
+    ``value`` is a string with a unit (``"60.6 um"``, ``"563.53 mm^3"``,
+    ``"12.5 kPa"``, ``"1.73e7 V/m"``), a pint Quantity, or - for kind
+    ``"dimensionless"`` only - a plain int or float (a string without unit is
+    also accepted there). ``name`` prefixes every error message, e.g.
+    ``"[top] thickness"``; ``example_unit`` is the unit suggested when the unit
+    is missing (default: the display unit of the kind).
+
+    Raises :class:`~hcde.errors.UnitError` (a ``ValueError``) with a one-line
+    message for a missing unit, a unit of the wrong dimension, an unparseable
+    text, or a NaN or infinite value.
+    """
+    _check_kind(kind)
+    expected = _KIND_WORDS[kind]
+    example = example_unit or DISPLAY_UNITS[kind]
+
+    def missing_unit(text: str) -> UnitError:
+        return UnitError(
+            f'{name}: "{text}" has no unit; give {expected} such as "{text} {example}"'
+        )
+
+    def wrong_dimension(text: str, dimensionality) -> UnitError:
+        return UnitError(f"{name}: expected {expected}, got {text!r} ({_kind_of(dimensionality)})")
+
+    if isinstance(value, bool) or value is None:
+        raise UnitError(f"{name}: expected {expected}, got {value!r}")
+
+    if isinstance(value, pint.Quantity):
+        magnitude = value.magnitude
+        if not isinstance(magnitude, numbers.Real) or isinstance(magnitude, bool):
+            raise UnitError(f"{name}: expected a scalar quantity, got {value!r}")
+        text = f"{value:~}" if str(value.units) else repr(magnitude)
+        try:
+            factor, dimensionality = _unit_factor(str(value.units) or "dimensionless")
+        except Exception as exc:  # a unit of another registry that ours does not know
+            raise UnitError(f"{name}: cannot read the unit of {text!r}: {exc}") from exc
+        number = float(magnitude)
+        number_text = repr(number)
+    elif isinstance(value, numbers.Real):
+        number = float(value)
+        # keep the user's spelling ("60", not "60.0") for the messages
+        number_text = repr(value) if type(value) in (int, float) else repr(number)
+        _require_finite(number, name, number_text)
+        if kind != "dimensionless":
+            raise missing_unit(number_text)
+        factor, dimensionality = Decimal(1), _dimensionality("dimensionless")
+        text = number_text
+    elif isinstance(value, str):
+        text = value.strip()
+        match = _NUMBER_UNIT.match(text)
+        if match is None:
+            raise UnitError(
+                f"{name}: cannot read {value!r} as {expected}; write a number and a unit "
+                f'such as "1.5 {example}"'
+            )
+        number_text, unit_text = match["number"], match["unit"]
+        number = float(number_text)
+        _require_finite(number, name, text)
+        if not unit_text:
+            if kind != "dimensionless":
+                raise missing_unit(number_text)
+            factor, dimensionality = Decimal(1), _dimensionality("dimensionless")
+        else:
+            try:
+                factor, dimensionality = _unit_factor(unit_text)
+            except Exception:
+                # not a plain "number unit": let pint evaluate the whole expression
+                # ("10 mm + 2 mm"); exactness is then pint's float arithmetic
+                number, factor, dimensionality = _parse_expression(text, name, expected)
+                number_text = repr(number)
+    else:
+        raise UnitError(
+            f'{name}: expected {expected} such as "1.5 {example}", got '
+            f"{type(value).__name__} {value!r}"
+        )
+
+    if dimensionality != _dimensionality(kind):
+        raise wrong_dimension(text, dimensionality)
+    _require_finite(number, name, text)
+    if factor == 1:
+        return number
+    result = float(_CONTEXT.multiply(Decimal(number_text), factor))
+    if not math.isfinite(result):
+        raise UnitError(f"{name}: {text!r} overflows a float in SI units")
+    return result
+
+
+def _require_finite(number: float, name: str, text: str) -> None:
+    if not math.isfinite(number):
+        raise UnitError(f"{name}: must be a finite number, got {text!r}")
+
+
+def _parse_expression(text: str, name: str, expected: str):
+    ureg = unit_registry()
+    try:
+        quantity = ureg.parse_expression(text)
+    except Exception as exc:
+        raise UnitError(
+            f"{name}: cannot read {text!r} as {expected}: {type(exc).__name__}: {exc}"
+        ) from exc
+    if not isinstance(quantity, pint.Quantity):
+        quantity = ureg.Quantity(quantity)
+    magnitude = quantity.magnitude
+    if not isinstance(magnitude, numbers.Real) or isinstance(magnitude, bool):
+        raise UnitError(f"{name}: cannot read {text!r} as {expected}")
+    base = quantity.to_base_units()
+    return float(base.magnitude), Decimal(1), quantity.dimensionality
+
+
+def _decimal_text(value: Decimal) -> str:
+    """Shortest plain text of a decimal: fixed point for moderate exponents, else 1.73e7."""
+    value = value.normalize(_CONTEXT)
+    if value.is_zero():
+        return "0"
+    sign, digits, exponent = value.as_tuple()
+    adjusted = value.adjusted()
+    if -5 <= adjusted < 7:
+        return format(value, "f")
+    mantissa = "".join(str(d) for d in digits)
+    mantissa = mantissa[0] + ("." + mantissa[1:] if len(mantissa) > 1 else "")
+    return f"{'-' if sign else ''}{mantissa}e{adjusted}"
+
+
+def format_quantity(value_si: float, kind: str, unit: str | None = None) -> str:
+    """Text of an SI value of ``kind`` in ``unit`` (default a display unit: mm, kPa, kV, ...).
+
+    ``format_quantity(1.78e-3, "length")`` is ``"1.78 mm"``. All the digits of
+    the float's shortest repr are kept (17 significant digits at most), so
+    :func:`parse_quantity` reads the text back to the same float whenever the
+    unit is a power of ten of SI, and to within 1e-15 otherwise. A
+    dimensionless value is written without a unit.
+    """
+    _check_kind(kind)
+    unit = unit or DISPLAY_UNITS[kind]
+    number = float(value_si)
+    if not math.isfinite(number):
+        raise UnitError(f"cannot format the non-finite value {value_si!r} as a quantity")
+    if unit == "1":
+        factor, dimensionality = Decimal(1), _dimensionality("dimensionless")
+    else:
+        try:
+            factor, dimensionality = _unit_factor(unit)
+        except Exception as exc:
+            raise UnitError(f"cannot format in unit {unit!r}: {exc}") from exc
+    if dimensionality != _dimensionality(kind):
+        raise UnitError(
+            f"cannot format {_KIND_WORDS[kind]} in {unit!r} ({_kind_of(dimensionality)})"
+        )
+    exact = _CONTEXT.divide(Decimal(repr(number)), factor)
+    # 17 significant digits identify any float; more would only show the Decimal's noise
+    shown = _CONTEXT.plus(exact) if len(exact.as_tuple().digits) <= 17 else Decimal(f"{exact:.17g}")
+    text = _decimal_text(shown)
+    return text if unit == "1" else f"{text} {unit}"
