@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.interpolate import CubicSpline, PchipInterpolator
 from scipy.optimize import brentq
 
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium, SolverError
@@ -45,7 +46,18 @@ class VoltageBranch:
         if self._arrays is None:
             d = np.array([p.d for p in self.points])
             x = np.array([p.x for p in self.points])
-            self._arrays = (d, x)
+            # cubic interpolation of the unknowns along the branch: guesses good to
+            # ~1e-6, so that Newton needs one or two steps from them
+            spline = CubicSpline(d, x, axis=0) if len(d) >= 4 else None
+            d_fold = self.fold.value if self.fold is not None else d[-1]
+            stable = d <= d_fold + 1e-15
+            e2s, dd = x[stable, 3], d[stable]
+            if self.fold is not None and d_fold > dd[-1]:
+                e2s, dd = np.append(e2s, self.fold.state.e2), np.append(dd, d_fold)
+            e2s = np.maximum.accumulate(e2s)
+            keep = np.concatenate([[True], np.diff(e2s) > 0])
+            inverse = PchipInterpolator(e2s[keep], dd[keep]) if keep.sum() >= 2 else None
+            self._arrays = (d, x, spline, inverse, e2s[keep], dd[keep])
         return self._arrays
 
     @property
@@ -54,22 +66,17 @@ class VoltageBranch:
 
     def guess_at(self, d: float) -> np.ndarray:
         """Unknowns (st, p, sb, e2) interpolated at displacement d."""
-        ds, xs = self._as_arrays()
+        ds, xs, spline, _, _, _ = self._as_arrays()
+        if spline is not None and ds[0] <= d <= ds[-1]:
+            return spline(d)
         return np.array([np.interp(d, ds, xs[:, j]) for j in range(4)])
 
     def displacement_for_e2(self, e2: float) -> float:
         """Displacement on the stable part (rest to the fold) where the field is e2."""
-        ds, xs = self._as_arrays()
-        d_fold = self.fold.value if self.fold is not None else ds[-1]
-        stable = ds <= d_fold + 1e-15
-        e2s, dd = xs[stable, 3], ds[stable]
-        if self.fold is not None:
-            e2s = np.append(e2s, self.fold.state.e2)
-            dd = np.append(dd, d_fold)
-            order = np.argsort(dd)
-            e2s, dd = e2s[order], dd[order]
-        e2s = np.maximum.accumulate(e2s)
-        return float(np.interp(e2, e2s, dd))
+        _, _, _, inverse, e2s, dd = self._as_arrays()
+        if inverse is None or not e2s[0] <= e2 <= e2s[-1]:
+            return float(np.interp(e2, e2s, dd))
+        return float(inverse(e2))
 
     def guess_for_e2(self, e2: float) -> np.ndarray:
         return self.guess_at(self.displacement_for_e2(e2))
@@ -78,7 +85,10 @@ class VoltageBranch:
 def _point(act, d, guess):
     """Solve the free actuator at apical displacement d (normalised)."""
     prob = act._height_problem(act.rest().normalized("top_apex_height") - d)
-    return prob, act._solve(prob, guess, f"voltage path at displacement {d:.6g}")
+    # a path point starts from a close predictor: give up early rather than grind near a
+    # turning point, and let the step control shorten the step
+    return prob, act._solve(prob, guess, f"voltage path at displacement {d:.6g}",
+                            maxiter=10, slow_after=5, max_halvings=4)
 
 
 def _de2_dd(act, d, guess):
@@ -91,7 +101,7 @@ def _de2_dd(act, d, guess):
     return float(tangent[3]), pt, prob
 
 
-def trace_voltage_branch(act, *, max_step: float = 0.05, min_step: float = 2e-5,
+def trace_voltage_branch(act, *, max_step: float = 0.05, min_step: float = 1e-4,
                          max_points: int = 600) -> VoltageBranch:
     """Trace the free actuator from rest, through the maximum voltage, to the end of the branch.
 

@@ -16,6 +16,7 @@ class NewtonResult:
     iterations: int
     message: str
     jacobian: np.ndarray | None = None
+    status: int = 0  #: last nonzero evaluation status met (a kernel failure), 0 if none
 
 
 def newton(
@@ -26,19 +27,25 @@ def newton(
     maxiter: int = 30,
     lower: np.ndarray | None = None,
     max_step: np.ndarray | None = None,
+    slow_after: int = 8,
+    max_halvings: int = 8,
 ) -> NewtonResult:
     """Solve F(x) = 0 by damped Newton.
 
     ``fun(x)`` returns (F, J, status): residual vector, Jacobian and a kernel
     status (nonzero when the evaluation failed, e.g. a stretch limit). A failed
-    evaluation or a growing residual halves the step (at most 12 times).
+    evaluation or a growing residual halves the step (at most ``max_halvings`` times).
     ``lower`` keeps components above a bound (stretches stay positive);
-    ``max_step`` caps the size of each component's update.
+    ``max_step`` caps the size of each component's update. Newton that has
+    not reached |F| < 1e-6 after ``slow_after`` iterations is abandoned: from a
+    guess that good it would converge quadratically, so slow progress means a
+    singular point nearby (a fold of the parametrisation), not a far guess.
     """
     x = np.array(x0, dtype=float)
     F, J, status = fun(x)
     if status != 0 or F is None:
-        return NewtonResult(x, False, np.inf, 0, f"evaluation failed at the initial guess (status {status})")
+        return NewtonResult(x, False, np.inf, 0, "evaluation failed at the initial guess",
+                            None, status)
     norm = float(np.max(np.abs(F)))
     last_status = 0
     for it in range(1, maxiter + 1):
@@ -56,7 +63,7 @@ def newton(
                 dx = dx / scale
         t = 1.0
         accepted = False
-        for _ in range(13):
+        for _ in range(max_halvings):
             xn = x + t * dx
             if lower is not None and np.any(xn <= lower):
                 t *= 0.5
@@ -70,8 +77,11 @@ def newton(
             else:
                 last_status = st
             t *= 0.5
-        if not accepted:
-            return NewtonResult(x, False, norm, it, f"line search failed (last status {last_status})", J)
+        if not accepted or (it >= slow_after and nn > 1e-6):
+            if accepted:
+                return NewtonResult(xn, False, nn, it, f"slow convergence (|F| = {nn:.3g} after "
+                                    f"{it} iterations): near-singular Jacobian", Jn)
+            return NewtonResult(x, False, norm, it, "line search failed", J, last_status)
         step = float(np.max(np.abs(xn - x)))
         x, F, J, norm = xn, Fn, Jn, nn
         if norm < tol or (step < 1e-14 * (1.0 + float(np.max(np.abs(x)))) and norm < 1e3 * tol):

@@ -87,11 +87,18 @@ class Actuator:
         return v if normalized else v / self.design.top.length_unit
 
     # --- building states ----------------------------------------------------------
-    def _solve(self, problem: PairProblem, x0, what: str) -> _Point:
-        res = problem.solve(np.asarray(x0, float))
+    def _solve(self, problem: PairProblem, x0, what: str, **options) -> _Point:
+        res = problem.solve(np.asarray(x0, float), **options)
         if not res.converged:
+            if res.status:
+                err = status_error(res.status, f"{what}")
+                raise type(err)(f"{err} (Newton: {res.message})")
             raise NotConverged(f"{what}: {res.message}")
-        ev = problem.evaluate(res.x)
+        last = problem.last
+        # Newton's last evaluation was at its answer; evaluate anew only if it was not
+        ev = last[1] if last is not None and np.array_equal(last[0], res.x) else None
+        if ev is None:
+            ev = problem.evaluate(res.x)
         if ev.status != 0:
             raise status_error(ev.status, f"{what} ({ev.failed_membrane} membrane)")
         residual = float(np.max(np.abs(ev.F)))
@@ -110,7 +117,8 @@ class Actuator:
         rest_h = self._rest.normalized("top_apex_height") if self._rest is not None else 0.0
         if control == "rest":
             rest_h = -float(pt.top_out[K.Z_END])
-        stab = self.stability_sum(st, p, B, sb, e2, control=control) if stability else math.nan
+        stab = (self._stability_of(problem, pt.x, st, p, B, sb, e2, control) if stability
+                else math.nan)
         return State(
             design=self.design, control=control, top_stretch=st, pressure_n=p,
             reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,
@@ -121,28 +129,74 @@ class Actuator:
         )
 
     # --- stability ------------------------------------------------------------------
-    def _top_stiffness(self, st, p, B, control):
-        """dp/dV of the top membrane along its characteristic at the fixed load (top units)."""
-        top = self.pair.top
-        if B <= 0.0:
-            return top.stiffness(K.APEX, st, p)
-        sh = top.shot(K.PUNCH, st, p, 0.0, B, (0, 1, 3), central=True)
-        if not sh.ok:
-            raise status_error(sh.status, "stability of the top membrane")
-        r_row = sh.jac[K.R_END]
-        if control == "force":
-            g_row = np.array([2 * math.pi * st * B * B * p, math.pi * st * st * B * B,
-                              2 * math.pi * st * st * B * p])
-        else:  # punch held in place (displacement control; contact-radius states too)
-            g_row = sh.jac[K.Z_END]
-        t = np.cross(r_row, g_row)
-        return t[1] / float(sh.jac[K.V_END] @ t)
+    @staticmethod
+    def _characteristic_slope(jac: dict, constraints) -> float:
+        """dp/dV along the one-parameter family that keeps ``constraints`` fixed.
+
+        ``jac`` maps kernel parameter indices (0 s, 1 p, 3 B) to columns of
+        d(r, z, theta, l1, V); ``constraints`` are gradient rows over the same
+        parameters (the clamp first). The tangent t spans their null space and
+        dp/dV = t_p / (grad V . t).
+        """
+        keys = sorted(jac)
+        rows = np.array([[c[k] for k in keys] for c in constraints])
+        if len(keys) == 2:
+            t = np.array([-rows[0, 1], rows[0, 0]])
+        else:
+            t = np.cross(rows[0], rows[1])
+        v = np.array([jac[k][K.V_END] for k in keys])
+        return float(t[keys.index(1)] / (v @ t))
+
+    def _membrane_slopes(self, top_jac, bot_jac, st, p, B, control) -> tuple[float, float]:
+        clamp_t = {k: c[K.R_END] for k, c in top_jac.items()}
+        if B > 0.0:
+            if control == "force":
+                second = {0: 2 * math.pi * st * B * B * p, 1: math.pi * st * st * B * B,
+                          3: 2 * math.pi * st * st * B * p}
+            else:  # punch held in place (displacement control; contact-radius states too)
+                second = {k: c[K.Z_END] for k, c in top_jac.items()}
+            k_top = self._characteristic_slope(top_jac, [clamp_t, second])
+        else:
+            k_top = self._characteristic_slope(top_jac, [clamp_t])
+        clamp_b = {k: c[K.R_END] for k, c in bot_jac.items()}
+        k_bot = self._characteristic_slope(bot_jac, [clamp_b])
+        return k_top, k_bot
+
+    def _combine(self, k_top, k_bot) -> float:
+        return float(k_top + k_bot / (self.pair.kp * self.pair.kv))
 
     def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
-        """dp_top/dV_top + dp_bot/dV_bot in top units; > 0 means stable."""
-        k_top = self._top_stiffness(st, p, B, control)
-        k_bot = self.pair.bottom.stiffness(K.APEX, sb, self.pair.kp * p, e2)
-        return float(k_top + k_bot / (self.pair.kp * self.pair.kv))
+        """dp_top/dV_top + dp_bot/dV_bot in top units (central differences); > 0 is stable."""
+        kind = K.PUNCH if B > 0 else K.APEX
+        want_t = (0, 1, 3) if B > 0 else (0, 1)
+        top = self.pair.top.shot(kind, st, p, 0.0, B, want_t, central=True)
+        if not top.ok:
+            raise status_error(top.status, "stability of the top membrane")
+        bot = self.pair.bottom.shot(K.APEX, sb, self.pair.kp * p, e2, 0.0, (0, 1), central=True)
+        if not bot.ok:
+            raise status_error(bot.status, "stability of the bottom membrane")
+        top_jac = {k: top.jac[:, c] for c, k in enumerate(want_t)}
+        bot_jac = {k: bot.jac[:, c] for c, k in enumerate((0, 1))}
+        return self._combine(*self._membrane_slopes(top_jac, bot_jac, st, p, B, control))
+
+    def _stability_of(self, problem: PairProblem, x, st, p, B, sb, e2, control) -> float:
+        """The stability sum, from the solve's own Jacobians when they suffice.
+
+        Forward differences give each slope to ~1e-7; close to a fold (sum small
+        against its terms) the sign needs the central-difference recomputation.
+        """
+        last = problem.last
+        need_t = {0, 1, 3} if B > 0 else {0, 1}
+        if (last is not None and np.array_equal(last[0], x) and last[1].bottom_jac is not None
+                and need_t <= set(last[1].top_jac) and {0, 1} <= set(last[1].bottom_jac)):
+            ev = last[1]
+            top_jac = {k: ev.top_jac[k] for k in need_t}
+            bot_jac = {k: ev.bottom_jac[k] for k in (0, 1)}
+            k_top, k_bot = self._membrane_slopes(top_jac, bot_jac, st, p, B, control)
+            total = self._combine(k_top, k_bot)
+            if abs(total) > 1e-4 * (abs(k_top) + abs(self._combine(0.0, k_bot))):
+                return total
+        return self.stability_sum(st, p, B, sb, e2, control=control)
 
     # --- the rest state -----------------------------------------------------------------
     def rest(self) -> State:

@@ -64,6 +64,9 @@ class Evaluation:
     bottom_out: np.ndarray | None
     status: int
     failed_membrane: str = ""
+    #: raw membrane Jacobians: kernel parameter index -> column of d(r, z, theta, l1, V)
+    top_jac: dict | None = None
+    bottom_jac: dict | None = None
 
 
 @dataclass
@@ -98,6 +101,7 @@ class PairProblem:
         self._top_want = np.array([k for _, k in self._top_cols], dtype=np.int64)
         self._bot_want = np.array([k for _, k in self._bot_cols], dtype=np.int64)
         self._central = False
+        self.last = None  # (x, Evaluation) of the latest evaluation
 
     def value(self, x: np.ndarray, name: str) -> float:
         i = self._index.get(name)
@@ -157,7 +161,13 @@ class PairProblem:
                 for u, d in (("st", B), ("B", st)):
                     if u in self._index:
                         J[row, self._index[u]] += d
-        return Evaluation(F, J, top.out, None if bot is None else bot.out, 0)
+        top_jac = {k: top.jac[:, c] for c, (_, k) in enumerate(self._top_cols)}
+        bot_jac = None
+        if bot is not None:
+            bot_jac = {k: bot.jac[:, c] for c, (_, k) in enumerate(self._bot_cols)}
+        ev = Evaluation(F, J, top.out, None if bot is None else bot.out, 0, "", top_jac, bot_jac)
+        self.last = (x.copy(), ev)
+        return ev
 
     def _fun(self, x):
         ev = self.evaluate(x)
@@ -169,11 +179,12 @@ class PairProblem:
         lo = {"st": 1e-3, "sb": 1e-3, "B": 1e-9, "p": -np.inf, "e2": -np.inf}
         return np.array([lo[u] for u in self.unknowns])
 
-    def solve(self, x0, *, tol: float = 1e-11, maxiter: int = 30) -> NewtonResult:
+    def solve(self, x0, *, tol: float = 1e-11, maxiter: int = 30, **options) -> NewtonResult:
+        """Newton from x0; ``options`` go to :func:`hcde.numerics.newton`."""
         max_step = np.array([{"st": 0.5, "sb": 0.5, "B": 0.1, "p": np.inf, "e2": 0.05}[u]
                              for u in self.unknowns])
         return newton(self._fun, x0, tol=tol, maxiter=maxiter, lower=self.lower_bounds(),
-                      max_step=max_step)
+                      max_step=max_step, **options)
 
     def jacobian(self, x: np.ndarray, *, central: bool = True) -> Evaluation:
         """Evaluation at x with (by default) central-difference Jacobians (error ~1e-10)."""
