@@ -132,7 +132,8 @@ def trace_voltage_branch(act, *, max_step: float = 0.05, min_step: float = 1e-4,
         except HCDEError as exc:
             step *= 0.5
             if step < min_step * h0:
-                end_status, end_message = type(exc).__name__, str(exc)
+                end_status = type(exc).__name__
+                end_message = _diagnose_end(act, pts[-1], exc)
                 break
             continue
         if pt.x[3] < 0:
@@ -143,6 +144,20 @@ def trace_voltage_branch(act, *, max_step: float = 0.05, min_step: float = 1e-4,
         if fold is None and len(pts) >= 3 and pts[-1].x[3] < pts[-2].x[3] >= pts[-3].x[3]:
             fold = _locate_voltage_fold(act, pts[-3], pts[-2], pts[-1])
     return VoltageBranch(pts, fold, end_status, end_message, h0)
+
+
+def _diagnose_end(act, last: BranchPoint, exc: Exception) -> str:
+    """Say why the voltage branch cannot be continued past its last point."""
+    prob, pt = _point(act, last.d, last.x)
+    ev = prob.jacobian(pt.x, central=True)
+    cond = float(np.linalg.cond(ev.J))
+    b = pt.bottom_out
+    facts = (f"bottom membrane: min ds1/dl1 = {b[K.MIN_S11]:.3g} mu, min s1 = {b[K.MIN_S1]:.3g} "
+             f"mu, apex stretch {pt.x[2]:.4g}")
+    if cond > 1e5:
+        return (f"the apical displacement reaches its largest value ({last.d:.6g} A) here: the "
+                f"path turns back (Jacobian condition {cond:.2g}; {facts})")
+    return f"no equilibrium past displacement {last.d:.6g} A ({facts}): {exc}"
 
 
 def _locate_voltage_fold(act, a: BranchPoint, m: BranchPoint, b: BranchPoint) -> Fold:
@@ -293,6 +308,23 @@ def trace_punch_branch(act, e2: float = 0.0, *, stop=None, b_max: float = 0.98) 
                        np.array(cs), end)
 
 
+def _unreachable(act, branch: PunchBranch, key: str, value: float) -> str:
+    """Why a punch target is not on the traced branch, in the user's terms."""
+    h0 = act.rest().normalized("top_apex_height")
+    if key == "height":
+        d = h0 - branch.height
+        i = int(np.argmax(d))
+        turn = " (a limit point: the punch path turns back)" if i < len(d) - 1 else ""
+        return (f"punch displacement {h0 - value:.6g} A cannot be reached: along the punch path "
+                f"the displacement reaches at most {d[i]:.6g} A at contact radius B = "
+                f"{branch.B[i]:.4g} A{turn}; {branch.end_message}")
+    q = getattr(branch, key)
+    unit = {"force": "mu A H", "contact": "A"}[key]
+    name = {"force": "force", "contact": "contact radius"}[key]
+    return (f"punch {name} {value:.6g} ({unit}) cannot be reached: the punch path reaches at most "
+            f"{q.max():.6g} ({unit}); {branch.end_message}")
+
+
 def punch_guess(act, e2, *, B=None, height=None, force=None, contact=None) -> np.ndarray:
     """A guess (st, p, B, sb) for a punch state, from a punch branch traced far enough."""
     if B is not None:
@@ -314,13 +346,7 @@ def punch_guess(act, e2, *, B=None, height=None, force=None, contact=None) -> np
     branch = trace_punch_branch(act, e2, stop=stop)
     g = branch.guess(key, value)
     if g is None:
-        q = getattr(branch, key)
-        reach = (q.min() if key == "height" else q.max())
-        unit = {"height": "A", "force": "mu A H", "contact": "A"}[key]
-        raise NoEquilibrium(
-            f"punch {key} {value:.6g} ({unit}) cannot be reached: the punch path reaches "
-            f"{reach:.6g} ({unit}); {branch.end_message}"
-        )
+        raise NoEquilibrium(_unreachable(act, branch, key, value))
     if g[2] <= 0:
         g[2] = 1e-3
     return g
@@ -354,8 +380,7 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
         target_h = h0 - dn
         branch = trace_punch_branch(act, e2, stop=lambda h, f, c: h <= target_h)
         if branch.guess("height", target_h) is None:
-            raise NoEquilibrium(f"punch displacement {dn:.6g} A cannot be reached: "
-                                f"{branch.end_message}")
+            raise NoEquilibrium(_unreachable(act, branch, "height", target_h))
         values = np.linspace(h_free, target_h, points)
         key, param = "height", "punch_displacement"
     else:
@@ -364,8 +389,7 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
             raise ConfigError(f"to_force must be a positive force, got {to_force!r}")
         branch = trace_punch_branch(act, e2, stop=lambda h, f, c: f >= fn)
         if branch.guess("force", fn) is None:
-            raise NoEquilibrium(f"punch force {fn:.6g} (mu A H) cannot be reached: the "
-                                f"path reaches {branch.force.max():.6g}; {branch.end_message}")
+            raise NoEquilibrium(_unreachable(act, branch, "force", fn))
         values = np.linspace(0.0, fn, points)
         key, param = "force", "force"
     states: list[State] = [free]

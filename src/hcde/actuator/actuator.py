@@ -62,6 +62,14 @@ class Actuator:
     def __init__(self, design: ActuatorDesign | None = None, *, steps: int = DEFAULT_STEPS):
         self.design = design if design is not None else table1_design()
         d = self.design
+        for where, m in (("top", d.top), ("bottom", d.bottom)):
+            margin = float(m.material.stretch_margin(m.prestretch, m.prestretch))
+            if not margin > 0.0:
+                consts = ", ".join(f"{k} = {v}" for k, v in m.material.describe().items()
+                                   if k != "material")
+                raise ConfigError(
+                    f"[{where}] prestretch: {m.prestretch:g} is at or beyond the stretch limit of "
+                    f"{m.material.name} ({consts}) (stretch margin {margin:.3g})")
         top = Membrane(d.top.material, d.top.prestretch, steps)
         bottom = top if d.identical else Membrane(d.bottom.material, d.bottom.prestretch, steps)
         self.pair = Pair(top, bottom,

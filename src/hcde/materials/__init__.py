@@ -10,6 +10,7 @@ integer code); a user material brings a numba-compiled derivative function
 (see :class:`CustomMaterial`).
 """
 
+from hcde.materials.electro import nominal_stresses, stress_derivatives, true_field, true_stresses
 from hcde.materials.laws import (
     MATERIALS,
     CustomMaterial,
@@ -20,7 +21,6 @@ from hcde.materials.laws import (
     Ogden,
     make_material,
 )
-from hcde.materials.electro import nominal_stresses, stress_derivatives, true_field, true_stresses
 
 __all__ = [
     "MATERIALS",

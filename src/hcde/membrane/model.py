@@ -191,39 +191,88 @@ class Membrane:
         phi = math.asin(min(1.0, lam / abs(rho)))
         if abs(h) > lam:
             phi = math.pi - phi
-        l0 = max(abs(rho) * phi, lam) * 1.0
+        l0 = max(abs(rho) * phi, lam)
+        # a stiffening law (Gent) may lock before the cap's stretch: stay inside its limit
+        for _ in range(60):
+            if float(self.material.stretch_margin(l0, l0)) > 0.02:
+                break
+            l0 = lam + 0.7 * (l0 - lam)
         w1 = float(self.material.derivatives(l0, l0)[0])
         s0 = w1 - e2 * l0**3
         return l0, 2.0 * s0 / (l0 * rho)
 
-    def free_state(self, *, volume: float | None = None, apex_height: float | None = None,
-                   e2: float = 0.0, guess: tuple[float, float] | None = None,
-                   tol: float = 1e-11) -> FreeState:
-        """The free membrane at squared field e2 with the given volume or apex height."""
-        if (volume is None) == (apex_height is None):
-            raise ConfigError("free_state needs exactly one of volume or apex_height")
-        if guess is None:
-            guess = self.cap_guess(volume=volume, apex_height=apex_height, e2=e2)
+    def _free_newton(self, kind_row: int, target: float, e2: float, guess, tol: float):
         lam = self.prestretch
-        target = volume if volume is not None else apex_height
-        row = K.V_END if volume is not None else K.Z_END
-        sign = 1.0 if volume is not None else -1.0
+        sign = 1.0 if kind_row == K.V_END else -1.0
 
         def fun(x):
             sh = self.shot(K.APEX, x[0], x[1], e2, 0.0, (0, 1))
             if not sh.ok:
                 return None, None, sh.status
-            F = np.array([sh.out[K.R_END] - lam, sign * sh.out[row] - target])
-            J = np.array([sh.jac[K.R_END], sign * sh.jac[row]])
+            F = np.array([sh.out[K.R_END] - lam, sign * sh.out[kind_row] - target])
+            J = np.array([sh.jac[K.R_END], sign * sh.jac[kind_row]])
             return F, J, 0
 
-        res = newton(fun, np.array(guess, float), tol=tol, lower=np.array([1e-3, -np.inf]))
+        return newton(fun, np.array(guess, float), tol=tol, lower=np.array([1e-3, -np.inf]),
+                      slow_after=6)
+
+    def free_state(self, *, volume: float | None = None, apex_height: float | None = None,
+                   e2: float = 0.0, guess: tuple[float, float] | None = None,
+                   tol: float = 1e-11) -> FreeState:
+        """The free membrane at squared field e2 with the given volume or apex height.
+
+        Newton from a spherical-cap guess; if that fails, the membrane is
+        inflated in steps from a small bulge (where the cap guess is exact to
+        first order), so that any state connected to the flat membrane is found.
+        """
+        if (volume is None) == (apex_height is None):
+            raise ConfigError("free_state needs exactly one of volume or apex_height")
+        by_volume = volume is not None
+        target = float(volume if by_volume else apex_height)
+        row = K.V_END if by_volume else K.Z_END
+        what = f"free membrane (e2 = {e2:g}, {'volume' if by_volume else 'apex height'} {target:g})"
+        if guess is None:
+            guess = self.cap_guess(volume=volume, apex_height=apex_height, e2=e2)
+        res = self._free_newton(row, target, e2, guess, tol)
         if not res.converged:
-            raise NotConverged(f"free membrane (e2={e2:g}, target={target:g}): {res.message}")
+            res = self._free_march(row, target, e2, tol, what)
         sh = self.shot(K.APEX, res.x[0], res.x[1], e2)
+        if not sh.ok:
+            raise status_error(sh.status, what)
         return FreeState(apex_stretch=float(res.x[0]), pressure=float(res.x[1]), e2=e2,
                          volume=sh.volume, apex_height=sh.apex_height, residual=res.residual,
                          out=sh.out)
+
+    def _free_march(self, row, target, e2, tol, what):
+        """Inflate from a small bulge to ``target`` with adaptive steps."""
+        key = "volume" if row == K.V_END else "apex_height"
+        start = 0.02 * target
+        res = self._free_newton(row, start, e2, self.cap_guess(**{key: start}, e2=e2), tol)
+        if not res.converged:
+            raise NotConverged(f"{what}: no equilibrium even for a small bulge ({res.message})")
+        done, x_prev, q_prev = start, None, None
+        step = 0.1 * target
+        x = res.x
+        while done != target:
+            q = min(done + step, target) if target > 0 else max(done + step, target)
+            guess = x if x_prev is None else x + (x - x_prev) * (q - done) / (done - q_prev)
+            trial = self._free_newton(row, q, e2, guess, tol)
+            if trial.converged:
+                x_prev, q_prev, x, done = x, done, trial.x, q
+                step *= 1.5
+                continue
+            step *= 0.5
+            if abs(step) < 1e-4 * abs(target):
+                reached = f"the inflation stops at {key.replace('_', ' ')} {done:.6g}"
+                margin = float(self.material.stretch_margin(x[0], x[0]))
+                if margin < 0.1:
+                    raise StretchLimit(f"{what}: {reached}, where the material nears its stretch "
+                                       f"limit (margin {margin:.3g} at the apex)")
+                if trial.status:
+                    err = status_error(trial.status, what)
+                    raise type(err)(f"{err}: {reached}")
+                raise NotConverged(f"{what}: {reached} ({trial.message})")
+        return trial
 
     def stiffness(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0) -> float:
         """dp/dV along the free membrane's characteristic at fixed e2 (kind APEX).

@@ -1,0 +1,85 @@
+"""``hcde solve``: one equilibrium state under a voltage and/or a punch load."""
+
+from __future__ import annotations
+
+from hcde.cli import common
+from hcde.errors import ConfigError
+
+_PUNCH = (
+    ("contact_radius", "length", "deformed radius b of the punch contact (e.g. '3 mm')"),
+    ("reference_contact_radius", "length", "the contact radius B in the reference state"),
+    ("punch_displacement", "length", "punch face below the rest apex height (e.g. '0.5 mm')"),
+    ("force", "force", "force on the punch (e.g. '20 mN')"),
+)
+
+
+def register(sub) -> None:
+    p = sub.add_parser("solve", help="one equilibrium state (voltage and/or punch)",
+                       description="Solve one equilibrium of the actuator and print it.")
+    common.add_design_argument(p)
+    p.add_argument("--voltage", default=None, help="voltage on the bottom membrane (e.g. '3 kV')")
+    group = p.add_mutually_exclusive_group()
+    for key, _, text in _PUNCH:
+        group.add_argument("--" + key.replace("_", "-"), dest=key, default=None, help=text)
+    p.add_argument("--breakdown-field", default=None,
+                   help="breakdown field for the failure margins (e.g. '2e8 V/m')")
+    common.add_common_options(p)
+    p.set_defaults(func=run)
+
+
+def loads_from_args(args) -> dict:
+    """Keyword arguments of :meth:`Actuator.solve` from the parsed options."""
+    n = args.normalized
+    loads = {}
+    if args.voltage is not None:
+        loads["voltage"] = common.quantity(args.voltage, "voltage", "--voltage", normalized=n)
+    for key, kind, _ in _PUNCH:
+        text = getattr(args, key)
+        if text is not None:
+            loads[key] = common.quantity(text, kind, "--" + key.replace("_", "-"), normalized=n)
+    return loads
+
+
+def _report(act, state, args) -> dict:
+    out = {"design": act.design.name, **state.to_dict()}
+    try:
+        from hcde.stability import solve_report
+    except ImportError:  # the stability layer is optional
+        solve_report = None
+    fold = act.max_voltage()
+    if fold is not None:
+        out["max_voltage"] = fold.state.voltage
+        out["max_voltage_normalized"] = fold.state.normalized("voltage")
+    if solve_report is not None:
+        breakdown = None
+        if args.breakdown_field is not None:
+            breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
+        out.update(solve_report(act, state, breakdown_field=breakdown))
+    return out
+
+
+def run(args) -> int:
+    loads = loads_from_args(args)
+    if not loads:
+        raise ConfigError("solve: give --voltage and/or one punch load (--punch-displacement, "
+                          "--force, --contact-radius, --reference-contact-radius)")
+    act = common.make_actuator(args)
+    state = act.solve(normalized=args.normalized, **loads)
+    report = _report(act, state, args)
+    if args.json:
+        common.print_json(report)
+        return 0
+    suffix = "_normalized" if args.normalized else ""
+    units = {"voltage": "V", "pressure": "Pa", "apical_displacement": "m", "force": "N",
+             "contact_radius": "m", "max_true_field": "V/m", "top_apex_height": "m",
+             "bottom_apex_height": "m"}
+    print(f"design: {act.design.name}")
+    for key, unit in units.items():
+        value = report[key + suffix]
+        print(f"  {key:22s} {value:.6g} {'' if args.normalized else unit}")
+    print(f"  {'stable':22s} {report['stable']}  (stability sum {report['stability']:.4g})")
+    if "max_voltage" in report:
+        mv = report["max_voltage" + suffix]
+        print(f"  {'max_voltage':22s} {mv:.6g} {'' if args.normalized else 'V'}")
+    print(f"  {'residual':22s} {report['residual']:.2e}")
+    return 0

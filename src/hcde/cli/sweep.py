@@ -1,0 +1,118 @@
+"""``hcde sweep``: a path of states in voltage (through the maximum) or under the punch."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hcde.cli import common
+from hcde.errors import ConfigError
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "sweep", help="a voltage or punch sweep to CSV",
+        description="Sweep the voltage from 0 (through the maximum voltage by continuation) "
+                    "or press the punch, and write every state to CSV.",
+        usage="hcde sweep [DESIGN.toml] {voltage,punch} --to X [--points N] --out FILE.csv",
+    )
+    p.add_argument("what", nargs="+", metavar="[DESIGN.toml] {voltage,punch}",
+                   help="optional design file, then the kind of sweep")
+    p.add_argument("--to", default=None,
+                   help="end of the sweep: a voltage ('3 kV'); for punch a displacement "
+                        "('0.5 mm') or a force ('20 mN'). Voltage sweeps without --to, or "
+                        "above the maximum voltage, continue through the fold to the end of "
+                        "the branch")
+    p.add_argument("--points", type=int, default=50, help="number of states (default 50)")
+    p.add_argument("--out", default=None, help="CSV file to write (default: print a summary)")
+    p.add_argument("--voltage", default=None, help="punch sweeps: voltage kept on (default 0)")
+    p.add_argument("--quantity", choices=("displacement", "force"), default=None,
+                   help="punch sweeps with --normalized: what --to is (default displacement)")
+    common.add_common_options(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hcde.continuation import punch_path, voltage_path
+
+    *design, kind = args.what
+    if len(design) > 1:
+        raise ConfigError(f"sweep: expected [DESIGN.toml] {{voltage,punch}}, got {args.what}")
+    if kind not in ("voltage", "punch"):
+        raise ConfigError(f"sweep: the kind must be 'voltage' or 'punch', got {kind!r}")
+    args.design = design[0] if design else None
+    if args.points < 2 or args.points > 100_000:
+        raise ConfigError(f"--points must be in [2, 100000], got {args.points}")
+    act = common.make_actuator(args)
+    n = args.normalized
+    bar = common.progress_bar(args.points, f"{kind} sweep")
+
+    def progress(i, total):
+        bar.n = i
+        bar.refresh()
+
+    try:
+        if kind == "voltage":
+            if args.voltage is not None:
+                raise ConfigError("--voltage is for punch sweeps; a voltage sweep ends at --to")
+            to = common.quantity(args.to, "voltage", "--to", normalized=n)
+            path = voltage_path(act, points=args.points, to=to, normalized=n, progress=progress)
+        else:
+            if args.to is None:
+                raise ConfigError("punch sweep: give --to (a displacement or a force)")
+            if n:
+                what = args.quantity or "displacement"
+            else:
+                what = "displacement" if common.kind_of(
+                    args.to, ("length", "force"), "--to") == "length" else "force"
+            kind_unit = "length" if what == "displacement" else "force"
+            to = common.quantity(args.to, kind_unit, "--to", normalized=n)
+            v = common.quantity(args.voltage, "voltage", "--voltage", normalized=n) or 0.0
+            key = "to_displacement" if what == "displacement" else "to_force"
+            path = punch_path(act, voltage=v, points=args.points, normalized=n,
+                              progress=progress, **{key: to})
+    finally:
+        bar.close()
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        tmp = out.with_name(out.name + ".part")
+        path.to_csv(tmp)
+        tmp.replace(out)  # never leave a half-written CSV behind
+    summary = _summary(act, path, kind, args.out)
+    if args.json:
+        common.print_json(summary)
+    else:
+        print(f"{kind} sweep: {len(path)} states, status {path.status}")
+        for f in path.folds:
+            print(f"  fold ({f.kind}): voltage {f.state.voltage:.6g} V "
+                  f"({f.state.normalized('voltage'):.6g}), displacement "
+                  f"{f.state.apical_displacement:.6g} m")
+        if path.message:
+            print(f"  {path.message}")
+        if args.out:
+            print(f"  wrote {args.out}")
+    return 0
+
+
+def _summary(act, path, kind, out) -> dict:
+    summary = {
+        "kind": kind,
+        "points": len(path),
+        "parameter": path.parameter,
+        "status": path.status,
+        "message": path.message,
+        "out": out,
+        "folds": [{"kind": f.kind, **f.state.to_dict()} for f in path.folds],
+        "stable": [s.stable for s in path.states],
+    }
+    fold = act.max_voltage()
+    if fold is not None:
+        summary["max_voltage"] = fold.state.voltage
+        summary["max_voltage_normalized"] = fold.state.normalized("voltage")
+    try:
+        from hcde.stability import path_report
+    except ImportError:
+        path_report = None
+    if path_report is not None:
+        summary.update(path_report(act, path))
+    return summary
