@@ -125,26 +125,31 @@ class Actuator:
         rest_h = self._rest.normalized("top_apex_height") if self._rest is not None else 0.0
         if control == "rest":
             rest_h = -float(pt.top_out[K.Z_END])
-        stab = (self._stability_of(problem, pt.x, st, p, B, sb, e2, control) if stability
-                else math.nan)
+        if stability:
+            stab, stable, why = self._stability_of(problem, pt.x, st, p, B, sb, e2, control)
+            if why:
+                message = f"{message}; {why}" if message else why
+        else:
+            stab, stable = math.nan, None
         return State(
             design=self.design, control=control, top_stretch=st, pressure_n=p,
             reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,
             bottom_out=pt.bottom_out, rest_top_height_n=rest_h, residual=pt.residual,
             converged=True, stability=stab,
-            stable=None if not math.isfinite(stab) else bool(stab > 0.0),
+            stable=stable,
             status=status, message=message,
         )
 
     # --- stability ------------------------------------------------------------------
     @staticmethod
-    def _characteristic_slope(jac: dict, constraints) -> float:
-        """dp/dV along the one-parameter family that keeps ``constraints`` fixed.
+    def _characteristic_slope(jac: dict, constraints, orient: int) -> tuple[float, float]:
+        """(dp/dV, dV/dtau) along the one-parameter family that keeps ``constraints`` fixed.
 
         ``jac`` maps kernel parameter indices (0 s, 1 p, 3 B) to columns of
         d(r, z, theta, l1, V); ``constraints`` are gradient rows over the same
-        parameters (the clamp first). The tangent t spans their null space and
-        dp/dV = t_p / (grad V . t).
+        parameters (the clamp first). The tangent t spans their null space,
+        oriented so that parameter ``orient`` grows along it (the stretch of a
+        free membrane, the contact radius under a held punch); dp/dV = t_p / (grad V . t).
         """
         keys = sorted(jac)
         rows = np.array([[c[k] for k in keys] for c in constraints])
@@ -152,29 +157,50 @@ class Actuator:
             t = np.array([-rows[0, 1], rows[0, 0]])
         else:
             t = np.cross(rows[0], rows[1])
-        v = np.array([jac[k][K.V_END] for k in keys])
-        return float(t[keys.index(1)] / (v @ t))
+        if t[keys.index(orient)] < 0:
+            t = -t
+        dv = float(np.array([jac[k][K.V_END] for k in keys]) @ t)
+        return float(t[keys.index(1)] / dv), dv
 
-    def _membrane_slopes(self, top_jac, bot_jac, st, p, B, control) -> tuple[float, float]:
+    def _membrane_slopes(self, top_jac, bot_jac, st, p, B, control):
+        """(dp/dV top, dp/dV bottom, dV/dtau top or None, dV/dtau bottom)."""
         clamp_t = {k: c[K.R_END] for k, c in top_jac.items()}
         if B > 0.0:
             if control == "force":
                 second = {0: 2 * math.pi * st * B * B * p, 1: math.pi * st * st * B * B,
                           3: 2 * math.pi * st * st * B * p}
+                k_top, _ = self._characteristic_slope(top_jac, [clamp_t, second], 0)
+                dv_top = None  # no natural orientation of the fixed-force family
             else:  # punch held in place (displacement control; contact-radius states too)
                 second = {k: c[K.Z_END] for k, c in top_jac.items()}
-            k_top = self._characteristic_slope(top_jac, [clamp_t, second])
+                k_top, dv_top = self._characteristic_slope(top_jac, [clamp_t, second], 3)
         else:
-            k_top = self._characteristic_slope(top_jac, [clamp_t])
+            k_top, dv_top = self._characteristic_slope(top_jac, [clamp_t], 0)
         clamp_b = {k: c[K.R_END] for k, c in bot_jac.items()}
-        k_bot = self._characteristic_slope(bot_jac, [clamp_b])
-        return k_top, k_bot
+        k_bot, dv_bot = self._characteristic_slope(bot_jac, [clamp_b], 0)
+        return k_top, k_bot, dv_top, dv_bot
 
     def _combine(self, k_top, k_bot) -> float:
         return float(k_top + k_bot / (self.pair.kp * self.pair.kv))
 
-    def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
-        """dp_top/dV_top + dp_bot/dV_bot in top units (central differences); > 0 is stable."""
+    def _verdict(self, k_top, k_bot, dv_top, dv_bot) -> tuple[float, bool, str]:
+        """(stability sum, stable, why not).
+
+        The sum is the second derivative of the energy with the fluid volume
+        moved between the membranes; it decides only while each membrane is
+        itself stable at fixed volume, i.e. while its volume still grows along
+        its characteristic (dV/dtau > 0). Past a volume maximum of one
+        membrane's characteristic (the voltage branch turns back in
+        displacement there) the state is unstable whatever the sum.
+        """
+        total = self._combine(k_top, k_bot)
+        for name, dv in (("top", dv_top), ("bottom", dv_bot)):
+            if dv is not None and dv <= 0.0:
+                return total, False, (f"the {name} membrane is past the volume maximum of its "
+                                      "characteristic: unstable at fixed volume")
+        return total, bool(total > 0.0), ""
+
+    def _central_slopes(self, st, p, B, sb, e2, control):
         kind = K.PUNCH if B > 0 else K.APEX
         want_t = (0, 1, 3) if B > 0 else (0, 1)
         top = self.pair.top.shot(kind, st, p, 0.0, B, want_t, central=True)
@@ -185,10 +211,18 @@ class Actuator:
             raise status_error(bot.status, "stability of the bottom membrane")
         top_jac = {k: top.jac[:, c] for c, k in enumerate(want_t)}
         bot_jac = {k: bot.jac[:, c] for c, k in enumerate((0, 1))}
-        return self._combine(*self._membrane_slopes(top_jac, bot_jac, st, p, B, control))
+        return self._membrane_slopes(top_jac, bot_jac, st, p, B, control)
 
-    def _stability_of(self, problem: PairProblem, x, st, p, B, sb, e2, control) -> float:
-        """The stability sum, from the solve's own Jacobians when they suffice.
+    def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
+        """dp_top/dV_top + dp_bot/dV_bot in top units (central differences); > 0 is stable."""
+        return self._combine(*self._central_slopes(st, p, B, sb, e2, control)[:2])
+
+    def stability(self, st, p, B, sb, e2, *, control="voltage") -> tuple[float, bool, str]:
+        """(stability sum, stable, reason if unstable for another cause), central differences."""
+        return self._verdict(*self._central_slopes(st, p, B, sb, e2, control))
+
+    def _stability_of(self, problem: PairProblem, x, st, p, B, sb, e2, control):
+        """:meth:`stability`, from the solve's own Jacobians when they suffice.
 
         Forward differences give each slope to ~1e-7; close to a fold (sum small
         against its terms) the sign needs the central-difference recomputation.
@@ -200,11 +234,15 @@ class Actuator:
             ev = last[1]
             top_jac = {k: ev.top_jac[k] for k in need_t}
             bot_jac = {k: ev.bottom_jac[k] for k in (0, 1)}
-            k_top, k_bot = self._membrane_slopes(top_jac, bot_jac, st, p, B, control)
+            k_top, k_bot, dv_top, dv_bot = self._membrane_slopes(top_jac, bot_jac, st, p, B,
+                                                                 control)
+            scale = abs(k_top) + abs(self._combine(0.0, k_bot))
             total = self._combine(k_top, k_bot)
-            if abs(total) > 1e-4 * (abs(k_top) + abs(self._combine(0.0, k_bot))):
-                return total
-        return self.stability_sum(st, p, B, sb, e2, control=control)
+            clear = abs(total) > 1e-4 * scale and all(
+                dv is None or abs(dv) > 1e-4 for dv in (dv_top, dv_bot))
+            if clear:
+                return self._verdict(k_top, k_bot, dv_top, dv_bot)
+        return self.stability(st, p, B, sb, e2, control=control)
 
     # --- the rest state -----------------------------------------------------------------
     def rest(self) -> State:

@@ -183,8 +183,9 @@ class CustomMaterial(Material):
     tuple (dW/dl1, dW/dl2, d2W/dl1^2, d2W/dl1 dl2) of W_s / mu, with ``mp`` the
     float array ``params``; return NaN beyond a stretch limit. ``energy`` (a
     NumPy function of (l1, l2)) is optional and serves checks and energetics.
-    The small-strain shear modulus of the law must be 1 (W11 - W12 = 4 at rest
-    is checked when the material is built)::
+    The small-strain shear modulus of the law must be 1: at rest W11 = 4 and
+    W12 = 2 for any isotropic incompressible law (plane stress,
+    s1 = 2 mu (2 e1 + e2)); this is checked when the material is built::
 
         @numba.njit
         def yeoh_derivs(l1, l2, mp): ...
@@ -205,11 +206,11 @@ class CustomMaterial(Material):
         w1, w2, w11, w12 = self.derivs(1.0, 1.0, self.parameters())
         if abs(w1) > 1e-9 or abs(w2) > 1e-9:
             raise ConfigError(f"custom material {self.label!r}: stresses must vanish at l1 = l2 = 1")
-        # at rest, d s1/d l1 - d s1/d l2 = 4 mu for any isotropic incompressible law
-        if abs((w11 - w12) - 4.0) > 1e-6:
+        # small strain, plane stress, incompressible: s1 = 2 mu (2 e1 + e2)
+        if abs(w11 - 4.0) > 1e-6 or abs(w12 - 2.0) > 1e-6:
             raise ConfigError(
                 f"custom material {self.label!r} must be normalised by its shear modulus "
-                f"(W11 - W12 = 4 at rest, got {w11 - w12:g})"
+                f"(W11 = 4 and W12 = 2 at rest, got {w11:g} and {w12:g})"
             )
 
     @property

@@ -1,0 +1,269 @@
+"""The fluid-coupled actuator: rest state, loads, paths, identities and convergence."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hcde import Actuator, ConfigError, FoldPassed, Gent, NoEquilibrium, table1_design
+from hcde.continuation import punch_path, voltage_path
+from hcde.design import ActuatorDesign, MembraneDesign
+from hcde.membrane import kernel as K
+from hcde.membrane.model import Membrane
+
+
+@pytest.fixture(scope="module")
+def act():
+    return Actuator(table1_design())
+
+
+@pytest.fixture(scope="module")
+def fold(act):
+    return act.max_voltage()
+
+
+def test_rest_state_is_the_symmetric_one(act):
+    rest = act.rest()
+    assert rest.top_apex_height == pytest.approx(1.78e-3, rel=1e-12)
+    assert rest.bottom_apex_height == pytest.approx(rest.top_apex_height, rel=1e-12)
+    assert rest.bottom_stretch == pytest.approx(rest.top_stretch, rel=1e-12)
+    assert rest.voltage == 0 and rest.force == 0
+    assert rest.stable and rest.residual < 1e-12
+    # the pressure is that of one free membrane at h0 = 0.712 A
+    single = Membrane(steps=act.steps).free_state(apex_height=0.712)
+    assert rest.pressure_n == pytest.approx(single.pressure, rel=1e-12)
+    assert act.total_volume == pytest.approx(2 * single.volume, rel=1e-12)
+
+
+def test_rest_by_volume_is_rest_by_height(act):
+    volume = act.total_volume * act.design.top.volume_unit
+    by_volume = Actuator(replace(act.design, apex_height=None, volume=volume)).rest()
+    assert by_volume.top_apex_height == pytest.approx(1.78e-3, rel=1e-10)
+    assert by_volume.pressure == pytest.approx(act.rest().pressure, rel=1e-10)
+
+
+def test_table1_volume_is_close_to_the_measured_one(act):
+    # Table 1 lists 563.53 mm^3 for the measured actuator; the model's shape gives ~0.3 % more
+    v = act.total_volume * act.design.top.volume_unit
+    assert v == pytest.approx(563.53e-9, rel=5e-3)
+
+
+def test_force_equals_pi_b2_p_from_an_independent_balance(act):
+    """Vertical balance of the top membrane: F = pi a^2 p - 2 pi s1(1) sin theta(1) (ring)."""
+    state = act.solve(punch_displacement=0.6e-3)
+    top, _ = act.profiles(state)
+    ring = 2 * math.pi * top.s1[-1] * math.sin(top.theta[-1])
+    lam = act.design.top.prestretch
+    balance = math.pi * lam**2 * state.pressure_n - ring
+    assert state.normalized("force") == pytest.approx(balance, rel=1e-8)
+    b = state.contact_radius
+    assert state.force == pytest.approx(math.pi * b**2 * state.pressure, rel=1e-13)
+
+
+def _total_volume(state, act):
+    return state.normalized("top_volume") + state.normalized("bottom_volume")
+
+
+def test_fluid_volume_is_conserved_along_every_path(act):
+    total = act.total_volume
+    vpath = voltage_path(act, points=25)
+    ppath = punch_path(act, to_displacement=0.8e-3, points=10)
+    both = punch_path(act, voltage=2000.0, to_force=0.02, points=6)
+    for path in (vpath, ppath, both):
+        for state in path:
+            assert _total_volume(state, act) == pytest.approx(total, rel=1e-9)
+            assert state.residual < 1e-9
+
+
+def test_voltage_path_passes_the_maximum_and_marks_stability(act, fold):
+    path = voltage_path(act, points=40)
+    voltages = path.array("voltage")
+    displacement = path.array("apical_displacement")
+    assert np.all(np.diff(displacement) > 0)
+    i = int(np.argmax(voltages))
+    assert path.states[i].status == "fold"
+    assert voltages[i] == pytest.approx(fold.state.voltage, rel=1e-12)
+    assert all(s.stable for s in path.states[:i])
+    assert not any(s.stable for s in path.states[i + 1:])
+    assert len(path.states) > i + 1  # the path went past the fold
+
+
+def test_fold_is_where_the_stability_sum_vanishes(act, fold):
+    assert abs(fold.state.stability) < 1e-7 * act.rest().stability
+    # and it is the maximum of the voltage along the branch, to 1e-6 in position
+    branch = act.voltage_branch()
+    e2 = np.array([p.x[3] for p in branch.points])
+    assert fold.state.e2 >= e2.max()
+    d = fold.value
+    below = act.solve_voltage(fold.state.e2 * (1 - 1e-6))
+    assert below.normalized("apical_displacement") < d
+
+
+def test_voltage_above_the_maximum_is_an_error_naming_it(act, fold):
+    with pytest.raises(FoldPassed, match="maximum voltage 3046") as info:
+        act.solve(voltage=1.01 * fold.state.voltage)
+    assert info.value.limit == pytest.approx(fold.state.voltage)
+    # just below the maximum is fine and stable
+    state = act.solve(voltage=0.999 * fold.state.voltage)
+    assert state.stable
+
+
+def test_the_four_punch_controls_agree(act):
+    by_d = act.solve(punch_displacement=0.5e-3)
+    by_f = act.solve(force=by_d.force)
+    by_b = act.solve(contact_radius=by_d.contact_radius)
+    by_B = act.solve(reference_contact_radius=by_d.si("reference_contact_radius"))
+    for s in (by_f, by_b, by_B):
+        assert s.apical_displacement == pytest.approx(0.5e-3, rel=1e-8)
+        assert s.force == pytest.approx(by_d.force, rel=1e-8)
+
+
+def test_punch_that_does_not_reach_the_membrane_gives_no_force(act):
+    free = act.solve(voltage=2500.0)
+    state = act.solve(voltage=2500.0, punch_displacement=0.5 * free.apical_displacement)
+    assert state.force == 0.0
+    assert state.apical_displacement == pytest.approx(free.apical_displacement)
+
+
+def test_voltage_and_punch_together(act):
+    free = act.solve(voltage=2500.0)
+    d = free.apical_displacement + 0.2e-3
+    state = act.solve(voltage=2500.0, punch_displacement=d)
+    assert state.force > 0 and state.voltage == pytest.approx(2500.0)
+    assert state.apical_displacement == pytest.approx(d, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_convergence_of_pressure_stroke_and_force_with_the_steps():
+    steps = np.array([30, 60, 120, 240, 480])
+    values = []
+    for n in steps:
+        a = Actuator(table1_design(), steps=int(n))
+        values.append([a.rest().pressure, a.solve(voltage=2500.0).apical_displacement,
+                       a.solve(punch_displacement=0.5e-3).force])
+    values = np.array(values)
+    rel = np.abs(np.diff(values, axis=0)) / np.abs(values[-1])
+    for j in range(3):
+        rate = np.polyfit(np.log(steps[1:]), np.log(rel[:, j]), 1)[0]
+        assert rate < -2.8, f"quantity {j}: observed order {-rate:.2f}"
+    assert np.all(rel[-1] < 1e-8)
+
+
+def test_gent_tends_to_neo_hookean_as_jm_grows():
+    base = table1_design()
+    nh = Actuator(base).solve(voltage=2500.0).apical_displacement
+    diffs = []
+    jms = [1e3, 1e4, 1e5]
+    for jm in jms:
+        d = base.with_membranes(material=Gent(jm=jm))
+        diffs.append(abs(Actuator(d).solve(voltage=2500.0).apical_displacement - nh))
+    rate = np.polyfit(np.log(jms), np.log(diffs), 1)[0]
+    assert rate == pytest.approx(-1.0, abs=0.1)
+    assert diffs[-1] / nh < 1e-3
+
+
+def test_dissimilar_permittivity_only_rescales_the_voltage(act):
+    """Bottom eps doubled: same states at voltages smaller by sqrt(2); the pair is not identical."""
+    base = table1_design()
+    d = replace(base, bottom=replace(base.bottom, relative_permittivity=2 * 4.7))
+    other = Actuator(d)
+    assert not d.identical
+    assert other.rest().pressure == pytest.approx(act.rest().pressure, rel=1e-11)
+    a = act.solve(voltage=2500.0)
+    b = other.solve(voltage=2500.0 / math.sqrt(2))
+    assert b.apical_displacement == pytest.approx(a.apical_displacement, rel=1e-9)
+    assert other.max_voltage().state.voltage == pytest.approx(
+        act.max_voltage().state.voltage / math.sqrt(2), rel=1e-7)
+
+
+def test_scaling_the_whole_actuator():
+    """Ring radius and thickness doubled: lengths x2, force x4, voltage x2, pressure unchanged."""
+    base = table1_design()
+    big = base.with_membranes(ring_radius=20e-3, thickness=2 * 60.6e-6)
+    big = replace(big, apex_height=2 * 1.78e-3)
+    a, b = Actuator(base), Actuator(big)
+    sa, sb = a.solve(voltage=2000.0), b.solve(voltage=4000.0)
+    assert sb.apical_displacement == pytest.approx(2 * sa.apical_displacement, rel=1e-9)
+    assert sb.pressure == pytest.approx(sa.pressure, rel=1e-9)
+    fa, fb = a.solve(punch_displacement=0.4e-3), b.solve(punch_displacement=0.8e-3)
+    assert fb.force == pytest.approx(4 * fa.force, rel=1e-8)
+
+
+def test_dissimilar_membranes_share_pressure_and_volume():
+    base = table1_design()
+    bottom = replace(base.bottom, prestretch=3.0, thickness=80e-6, shear_modulus=20e3)
+    act = Actuator(replace(base, bottom=bottom))
+    rest = act.rest()
+    # the bottom membrane, alone at the common physical pressure, has the bulge the pair found
+    m = Membrane(steps=act.steps, prestretch=3.0)
+    p_bottom = rest.pressure / bottom.pressure_unit
+    alone = m.free_state(volume=rest.si("bottom_volume") / bottom.volume_unit)
+    assert alone.pressure == pytest.approx(p_bottom, rel=1e-9)
+    state = act.solve(voltage=0.5 * act.max_voltage().state.voltage)
+    assert _total_volume(state, act) == pytest.approx(act.total_volume, rel=1e-10)
+
+
+def test_dissimilar_design_made_equal_is_the_symmetric_one():
+    base = table1_design()
+    same = ActuatorDesign(top=base.top, bottom=MembraneDesign(**{
+        k: getattr(base.bottom, k) for k in ("ring_radius", "prestretch", "thickness", "material",
+                                            "shear_modulus", "relative_permittivity")}),
+        apex_height=1.78e-3)
+    a, b = Actuator(base), Actuator(same)
+    assert b.solve(voltage=2500.0).apical_displacement == a.solve(voltage=2500.0).apical_displacement
+
+
+def test_small_deflection_rest_state():
+    """h0 -> 0: p = 4 T h0 / a^2 with the prestretch tension T (as for one membrane)."""
+    base = table1_design()
+    lam = 4.0
+    s0 = lam - lam**-5
+    errors = []
+    heights = [0.02, 0.01, 0.005]
+    for h in heights:
+        rest = Actuator(replace(base, apex_height=h * 2.5e-3)).rest()
+        errors.append(abs(rest.pressure_n / (4 * (s0 / lam) * h / lam**2) - 1))
+    assert np.polyfit(np.log(heights), np.log(errors), 1)[0] == pytest.approx(2.0, abs=0.15)
+
+
+def test_bad_loads_are_config_errors(act):
+    with pytest.raises(ConfigError, match="voltage"):
+        act.solve(voltage=-1.0)
+    with pytest.raises(ConfigError, match="voltage"):
+        act.solve(voltage=float("nan"))
+    with pytest.raises(ConfigError, match="punch_displacement"):
+        act.solve(punch_displacement=5e-3)
+    with pytest.raises(ConfigError, match="at most one punch load"):
+        act.solve(force=0.01, punch_displacement=1e-4)
+    with pytest.raises(ConfigError, match="contact_radius"):
+        act.solve(contact_radius=20e-3)
+
+
+def test_unreachable_force_is_no_equilibrium(act):
+    with pytest.raises(NoEquilibrium, match="force"):
+        act.solve(force=100.0)
+
+
+def test_gent_prestretch_beyond_the_lock_is_a_config_error():
+    d = table1_design().with_membranes(material=Gent(jm=20.0))
+    with pytest.raises(ConfigError, match="prestretch"):
+        Actuator(d)
+
+
+def test_state_dict_has_si_and_normalised_twins(act):
+    d = act.solve(voltage=2000.0).to_dict()
+    for key in ("voltage", "pressure", "apical_displacement", "top_apex_height",
+                "bottom_apex_height", "force", "contact_radius", "max_true_field"):
+        assert key in d and key + "_normalized" in d
+    assert d["voltage_normalized"] == pytest.approx(2000.0 / act.design.bottom.voltage_unit)
+    assert d["pressure_normalized"] == pytest.approx(d["pressure"] / act.design.top.pressure_unit)
+    assert d["stable"] is True and d["converged"] is True and d["residual"] < 1e-9
+    # the true field is largest at the apex of the active membrane (the paper's Fig. 6b)
+    _, bottom = act.profiles(act.solve(voltage=2000.0))
+    assert d["max_true_field_normalized"] == pytest.approx(bottom.true_field.max(), rel=1e-9)
+    assert np.argmax(bottom.true_field) == 0
+
+
+def test_kernel_status_names(act):
+    assert K.STATUS_MESSAGES[K.LOSS_OF_TENSION].startswith("longitudinal stress")

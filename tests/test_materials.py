@@ -1,0 +1,183 @@
+"""Stretch energies: every derivative against finite differences, and the limits between laws."""
+
+import numpy as np
+import pytest
+from numba import njit
+
+from hcde.errors import ConfigError
+from hcde.materials import (
+    CustomMaterial,
+    Gent,
+    MooneyRivlin,
+    NeoHookean,
+    Ogden,
+    make_material,
+    nominal_stresses,
+    stress_derivatives,
+    true_stresses,
+)
+
+MATERIALS = [
+    NeoHookean(),
+    Gent(jm=60.0),
+    MooneyRivlin(c2_fraction=0.25),
+    Ogden(shares=(0.9, 0.2, -0.1), exponents=(1.3, 5.0, -2.0)),
+]
+IDS = ["neo-hookean", "gent", "mooney-rivlin", "ogden"]
+
+rng = np.random.default_rng(7)
+L1 = rng.uniform(0.7, 4.0, 25)
+L2 = rng.uniform(0.7, 4.0, 25)
+
+
+def _fd(f, x, h):
+    return (f(x + h) - f(x - h)) / (2 * h)
+
+
+@pytest.mark.parametrize("mat", MATERIALS, ids=IDS)
+def test_first_derivatives_match_energy(mat):
+    w1, w2, _, _ = mat.derivatives(L1, L2)
+    h = 1e-6
+    np.testing.assert_allclose(w1, _fd(lambda a: mat.energy(a, L2), L1, h), rtol=1e-7, atol=1e-8)
+    np.testing.assert_allclose(w2, _fd(lambda b: mat.energy(L1, b), L2, h), rtol=1e-7, atol=1e-8)
+
+
+@pytest.mark.parametrize("mat", MATERIALS, ids=IDS)
+def test_second_derivatives_match_first(mat):
+    _, _, w11, w12 = mat.derivatives(L1, L2)
+    h = 1e-6
+    np.testing.assert_allclose(w11, _fd(lambda a: mat.derivatives(a, L2)[0], L1, h), rtol=1e-7)
+    np.testing.assert_allclose(w12, _fd(lambda b: mat.derivatives(L1, b)[0], L2, h), rtol=1e-7,
+                               atol=1e-8)
+
+
+@pytest.mark.parametrize("mat", MATERIALS, ids=IDS)
+def test_normalised_by_the_small_strain_shear_modulus(mat):
+    w1, w2, w11, w12 = mat.derivatives(1.0, 1.0)
+    assert abs(w1) < 1e-14 and abs(w2) < 1e-14
+    # small strain, plane stress, incompressible: s1 = 2 mu (2 e1 + e2)
+    assert float(w11) == pytest.approx(4.0, rel=1e-12)
+    assert float(w12) == pytest.approx(2.0, rel=1e-12)
+    # the energy is stationary and zero in the reference state
+    assert float(mat.energy(1.0, 1.0)) == pytest.approx(0.0, abs=1e-14)
+
+
+@pytest.mark.parametrize("mat", MATERIALS, ids=IDS)
+@pytest.mark.parametrize("e2", [0.0, 0.02, 0.1])
+def test_ideal_dielectric_stresses_are_derivatives_of_the_transformed_energy(mat, e2):
+    def w_star(a, b):
+        return mat.energy(a, b) - 0.5 * e2 * a**2 * b**2
+
+    s1, s2 = nominal_stresses(mat, L1, L2, e2)
+    h = 1e-6
+    np.testing.assert_allclose(s1, _fd(lambda a: w_star(a, L2), L1, h), rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(s2, _fd(lambda b: w_star(L1, b), L2, h), rtol=1e-6, atol=1e-7)
+    d11, d12 = stress_derivatives(mat, L1, L2, e2)
+    np.testing.assert_allclose(d11, _fd(lambda a: nominal_stresses(mat, a, L2, e2)[0], L1, h),
+                               rtol=1e-6, atol=1e-7)
+    np.testing.assert_allclose(d12, _fd(lambda b: nominal_stresses(mat, L1, b, e2)[0], L2, h),
+                               rtol=1e-6, atol=1e-7)
+
+
+def test_true_stress_contains_the_maxwell_stress():
+    mat = NeoHookean()
+    e2 = 0.05
+    sig1, sig2 = true_stresses(mat, L1, L2, e2)
+    passive1, passive2 = true_stresses(mat, L1, L2, 0.0)
+    maxwell = e2 * (L1 * L2) ** 2  # eps E^2 / mu with E = e l1 l2
+    np.testing.assert_allclose(passive1 - sig1, maxwell, rtol=1e-12)
+    np.testing.assert_allclose(passive2 - sig2, maxwell, rtol=1e-12)
+
+
+def test_paper_equations_24_25_29():
+    mat = NeoHookean()
+    l1, l2, e2 = 2.3, 3.1, 0.04
+    s1, s2 = nominal_stresses(mat, l1, l2, e2)
+    assert s1 == pytest.approx(l1 - l1**-3 * l2**-2 - e2 * l1 * l2**2, rel=1e-14)
+    assert s2 == pytest.approx(l2 - l1**-2 * l2**-3 - e2 * l1**2 * l2, rel=1e-14)
+    d11, d12 = stress_derivatives(mat, l1, l2, e2)
+    assert d11 == pytest.approx(1 + 3 * l1**-4 * l2**-2 - e2 * l2**2, rel=1e-14)
+    assert d12 == pytest.approx(2 * (l1**-3 * l2**-3 - e2 * l1 * l2), rel=1e-14)
+
+
+def test_gent_tends_to_neo_hookean_as_jm_grows():
+    nh = np.array(NeoHookean().derivatives(L1, L2))
+    errors = []
+    jms = [1e3, 1e4, 1e5, 1e6]  # asymptotic regime: I - 3 (up to ~30 here) << jm
+    for jm in jms:
+        gent = np.array(Gent(jm=jm).derivatives(L1, L2))
+        errors.append(np.max(np.abs(gent - nh) / np.maximum(np.abs(nh), 1.0)))
+    rate = np.polyfit(np.log(jms), np.log(errors), 1)[0]
+    assert rate == pytest.approx(-1.0, abs=0.05)  # the difference is O(1/jm)
+    assert errors[-1] < 1e-4
+
+
+def test_gent_locks_with_nan_and_a_margin():
+    gent = Gent(jm=10.0)
+    lam = 2.3  # I - 3 = 2 * 5.29 + 1/28 - 3 > 7.6; lock at 10
+    assert gent.stretch_margin(lam, lam) > 0
+    assert np.all(np.isnan(gent.derivatives(3.0, 3.0)))  # I - 3 = 15 > 10
+    assert gent.stretch_margin(3.0, 3.0) < 0
+
+
+def test_laws_that_reduce_to_neo_hookean():
+    nh = np.array(NeoHookean().derivatives(L1, L2))
+    np.testing.assert_allclose(np.array(MooneyRivlin(c2_fraction=0.0).derivatives(L1, L2)), nh,
+                               rtol=1e-13)
+    np.testing.assert_allclose(np.array(Ogden(shares=(1.0,), exponents=(2.0,)).derivatives(L1, L2)),
+                               nh, rtol=1e-13)
+
+
+def test_make_material_by_name_and_errors():
+    assert make_material("Neo-Hookean") == NeoHookean()
+    assert make_material("gent", jm=80) == Gent(jm=80)
+    with pytest.raises(ConfigError, match="material must be one of"):
+        make_material("rubberish")
+    with pytest.raises(ConfigError, match="jm"):
+        Gent(jm=-1.0)
+    with pytest.raises(ConfigError, match="jm"):
+        Gent(jm=float("nan"))
+    with pytest.raises(ConfigError, match="c2_fraction"):
+        MooneyRivlin(c2_fraction=1.5)
+    with pytest.raises(ConfigError, match="sum to 1"):
+        Ogden(shares=(0.5,), exponents=(2.0,))
+
+
+@njit
+def _yeoh_derivs(l1, l2, mp):
+    # Yeoh: W = c1 (I-3) + c2 (I-3)^2 with c1 = 1/2 (normalised by mu)
+    d = 1.0 / (l1 * l1 * l2 * l2)
+    i3 = l1 * l1 + l2 * l2 + d - 3.0
+    n1 = l1 - d / l1
+    n2 = l2 - d / l2
+    g = 1.0 + 4.0 * mp[0] * i3  # 2 dW/dI
+    w1 = g * n1
+    w2 = g * n2
+    w11 = 8.0 * mp[0] * n1 * n1 + g * (1.0 + 3.0 * d / (l1 * l1))
+    w12 = 8.0 * mp[0] * n1 * n2 + g * (2.0 * d / (l1 * l2))
+    return w1, w2, w11, w12
+
+
+def _yeoh_energy(l1, l2, c2=0.02):
+    i3 = l1**2 + l2**2 + (l1 * l2) ** -2 - 3.0
+    return 0.5 * i3 + c2 * i3**2
+
+
+def test_custom_material_derivatives_and_validation():
+    mat = CustomMaterial(label="yeoh", derivs=_yeoh_derivs, params=(0.02,),
+                         energy_function=_yeoh_energy)
+    w1, w2, w11, w12 = mat.derivatives(L1, L2)
+    h = 1e-6
+    np.testing.assert_allclose(w1, _fd(lambda a: mat.energy(a, L2), L1, h), rtol=1e-7)
+    np.testing.assert_allclose(w11, _fd(lambda a: mat.derivatives(a, L2)[0], L1, h), rtol=1e-7)
+    np.testing.assert_allclose(w12, _fd(lambda b: mat.derivatives(L1, b)[0], L2, h), rtol=1e-7)
+
+    @njit
+    def twice_too_stiff(l1, l2, mp):
+        a, b, c, d = _yeoh_derivs(l1, l2, mp)
+        return 2 * a, 2 * b, 2 * c, 2 * d
+
+    with pytest.raises(ConfigError, match="normalised by its shear modulus"):
+        CustomMaterial(label="bad", derivs=twice_too_stiff, params=(0.0,))
+    with pytest.raises(ConfigError, match="numba.njit"):
+        CustomMaterial(label="bad", derivs=lambda a, b, c: (0, 0, 0, 0))
