@@ -79,14 +79,32 @@ def test_fluid_volume_is_conserved_along_every_path(act):
 def test_voltage_path_passes_the_maximum_and_marks_stability(act, fold):
     path = voltage_path(act, points=40)
     voltages = path.array("voltage")
-    displacement = path.array("apical_displacement")
-    assert np.all(np.diff(displacement) > 0)
     i = int(np.argmax(voltages))
     assert path.states[i].status == "fold"
     assert voltages[i] == pytest.approx(fold.state.voltage, rel=1e-12)
     assert all(s.stable for s in path.states[:i])
-    assert not any(s.stable for s in path.states[i + 1:])
-    assert len(path.states) > i + 1  # the path went past the fold
+    # past the maximum the voltage falls and the states are unstable, until the next fold
+    j = i + 1
+    while j + 1 < len(voltages) and voltages[j + 1] < voltages[j]:
+        assert path.states[j].stable is False
+        j += 1
+    assert j > i + 1  # the path went well past the fold
+    # the branch ends where the active membrane nears its material instability (s1, ds1/dl1 -> 0)
+    assert "instability" in path.message or "tension" in path.message
+    assert path.states[-1].margins["min_ds1_dl1"] < 0.05
+
+
+def test_stability_changes_only_at_folds_of_the_voltage(act):
+    """Along a voltage-controlled branch the verdict flips exactly where the voltage turns."""
+    branch = act.voltage_branch()
+    points = branch.points[:-3]  # the last ones sit at the active membrane's material instability
+    e2 = np.array([p.x[3] for p in points])
+    stable = [act.stability(*p.x[:2], 0.0, *p.x[2:4])[1] for p in points]
+    turns = np.nonzero(np.diff(np.sign(np.diff(e2))))[0] + 1  # indices of local extrema
+    flips = np.nonzero(np.diff(np.array(stable, dtype=int)))[0] + 1
+    # every flip happens between points that bracket a turn of the voltage
+    for f in flips:
+        assert np.min(np.abs(turns - f)) <= 1
 
 
 def test_fold_is_where_the_stability_sum_vanishes(act, fold):

@@ -1,11 +1,21 @@
-"""Paths of equilibria that pass folds: continuation in a monotone parameter.
+"""Paths of equilibria that pass folds: pseudo-arclength continuation.
 
 Under voltage control the voltage of the actuator rises from rest to a
-maximum and falls after it (snap-through); the apical displacement of the top
-membrane grows monotonically through that fold. The voltage branch is
-therefore traced in the displacement, with the voltage as an unknown, and the
-fold is located by solving d(e2)/d(displacement) = 0 (Brent's method on the
-tangent of the path, from central-difference Jacobians).
+maximum and falls after it (snap-through). Neither the voltage nor the apical
+displacement is monotone along the whole branch (past the maximum the
+displacement turns back too), so the voltage branch is traced by
+pseudo-arclength continuation in y = (unknowns of the pair, displacement): each
+step solves the equilibrium equations plus t . (y - y_i) = ds, with t the unit
+tangent at the last point (weighted so that every component counts alike).
+
+Along the branch the stability of each state is known (Actuator.stability):
+under voltage control it changes only where the compliances of the two
+membranes cancel, c_t + c_b = 0, which is a fold of the voltage along the
+branch. The limit of the stable branch from rest is therefore the first
+maximum of the voltage (the tangent's e2 component changes sign), located by
+Brent's method on the arclength of the last step with central-difference
+Jacobians. If the voltage rises up to the end of the branch, the end is the
+limit.
 
 Punch paths are traced in the reference contact radius B, which grows
 monotonically as the punch presses in.
@@ -14,7 +24,7 @@ monotonically as the punch presses in.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
@@ -22,162 +32,252 @@ from scipy.optimize import brentq
 
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium, SolverError
 from hcde.membrane import kernel as K
+from hcde.numerics import newton
 from hcde.results import Fold, Path, State
 
 
 @dataclass
 class BranchPoint:
+    s: float  #: arclength from rest (weighted units)
     d: float  #: apical displacement / A_top
     x: np.ndarray  #: (st, p, sb, e2)
+    t: np.ndarray  #: unit tangent in weighted (st, p, sb, e2, d)
+    stable: bool | None = None
 
 
 @dataclass
 class VoltageBranch:
-    """Coarse continuation of the free actuator from rest, in the apical displacement."""
+    """The free actuator's branch from rest, traced by pseudo-arclength continuation."""
 
     points: list[BranchPoint]
-    fold: Fold | None
+    fold: Fold | None  #: the limit of the stable branch from rest (see the module docstring)
     end_status: str
     end_message: str
     h0: float  #: rest apex height of the top membrane / A_top
+    weights: np.ndarray = field(default=None, repr=False)
     _arrays: tuple = field(default=None, repr=False)
 
     def _as_arrays(self):
         if self._arrays is None:
-            d = np.array([p.d for p in self.points])
-            x = np.array([p.x for p in self.points])
-            # cubic interpolation of the unknowns along the branch: guesses good to
-            # ~1e-6, so that Newton needs one or two steps from them
-            spline = CubicSpline(d, x, axis=0) if len(d) >= 4 else None
-            d_fold = self.fold.value if self.fold is not None else d[-1]
-            stable = d <= d_fold + 1e-15
-            e2s, dd = x[stable, 3], d[stable]
-            if self.fold is not None and d_fold > dd[-1]:
-                e2s, dd = np.append(e2s, self.fold.state.e2), np.append(dd, d_fold)
-            e2s = np.maximum.accumulate(e2s)
-            keep = np.concatenate([[True], np.diff(e2s) > 0])
-            inverse = PchipInterpolator(e2s[keep], dd[keep]) if keep.sum() >= 2 else None
-            self._arrays = (d, x, spline, inverse, e2s[keep], dd[keep])
+            s = np.array([p.s for p in self.points])
+            y = np.array([np.append(p.x, p.d) for p in self.points])
+            spline = CubicSpline(s, y, axis=0) if len(s) >= 4 else None
+            # the stable part, rest to the limit, is monotone in e2: guesses by voltage
+            e2_lim = self.fold.state.e2 if self.fold is not None else np.inf
+            e2s, ys = [], []
+            for p in self.points:
+                if p.x[3] > e2_lim or (e2s and p.x[3] <= e2s[-1]):
+                    break
+                e2s.append(p.x[3])
+                ys.append(np.append(p.x, p.d))
+            if self.fold is not None and e2_lim > e2s[-1]:
+                f = self.fold.state
+                e2s.append(e2_lim)
+                ys.append([f.top_stretch, f.pressure_n, f.bottom_stretch, f.e2,
+                           f.normalized("apical_displacement")])
+            inverse = (PchipInterpolator(np.array(e2s), np.array(ys), axis=0)
+                       if len(e2s) >= 2 else None)
+            self._arrays = (s, y, spline, inverse, np.array(e2s), np.array(ys))
         return self._arrays
 
     @property
     def end_displacement(self) -> float:
         return self.points[-1].d
 
-    def guess_at(self, d: float) -> np.ndarray:
-        """Unknowns (st, p, sb, e2) interpolated at displacement d."""
-        ds, xs, spline, _, _, _ = self._as_arrays()
-        if spline is not None and ds[0] <= d <= ds[-1]:
-            return spline(d)
-        return np.array([np.interp(d, ds, xs[:, j]) for j in range(4)])
+    @property
+    def length(self) -> float:
+        return self.points[-1].s
 
-    def displacement_for_e2(self, e2: float) -> float:
-        """Displacement on the stable part (rest to the fold) where the field is e2."""
-        _, _, _, inverse, e2s, dd = self._as_arrays()
-        if inverse is None or not e2s[0] <= e2 <= e2s[-1]:
-            return float(np.interp(e2, e2s, dd))
-        return float(inverse(e2))
+    def at_arclength(self, s: float) -> np.ndarray:
+        """(st, p, sb, e2, d) interpolated at arclength s."""
+        ss, ys, spline, _, _, _ = self._as_arrays()
+        if spline is not None:
+            return spline(float(np.clip(s, ss[0], ss[-1])))
+        return np.array([np.interp(s, ss, ys[:, j]) for j in range(5)])
 
     def guess_for_e2(self, e2: float) -> np.ndarray:
-        return self.guess_at(self.displacement_for_e2(e2))
+        """(st, p, sb, e2) on the stable part of the branch where the field is e2."""
+        _, _, _, inverse, e2s, ys = self._as_arrays()
+        if inverse is None or not e2s[0] <= e2 <= e2s[-1]:
+            return np.array([np.interp(e2, e2s, ys[:, j]) for j in range(4)])
+        return inverse(e2)[:4]
+
+    def displacement_for_e2(self, e2: float) -> float:
+        _, _, _, inverse, e2s, ys = self._as_arrays()
+        if inverse is None:
+            return float(np.interp(e2, e2s, ys[:, 4]))
+        return float(inverse(np.clip(e2, e2s[0], e2s[-1]))[4])
 
 
-def _point(act, d, guess):
-    """Solve the free actuator at apical displacement d (normalised)."""
+def height_point(act, d, guess):
+    """Solve the free actuator at apical displacement d (normalised), the voltage unknown."""
     prob = act._height_problem(act.rest().normalized("top_apex_height") - d)
-    # a path point starts from a close predictor: give up early rather than grind near a
-    # turning point, and let the step control shorten the step
-    return prob, act._solve(prob, guess, f"voltage path at displacement {d:.6g}",
+    return prob, act._solve(prob, guess, f"voltage branch at displacement {d:.6g}",
                             maxiter=10, slow_after=5, max_halvings=4)
 
 
-def _de2_dd(act, d, guess):
-    """(d e2 / d displacement, solved point) along the voltage path, central differences."""
-    prob, pt = _point(act, d, guess)
-    ev = prob.jacobian(pt.x, central=True)
-    rhs = np.zeros(4)
-    rhs[prob.equations.index("height_t")] = -1.0  # dF/dd of the height equation
-    tangent = np.linalg.solve(ev.J, rhs)
-    return float(tangent[3]), pt, prob
+class _Arclength:
+    """The voltage branch as a curve in y = (st, p, sb, e2, d): solves and tangents."""
+
+    def __init__(self, act):
+        self.act = act
+        rest = act.rest()
+        self.h0 = rest.normalized("top_apex_height")
+        self.problem = act._height_problem(self.h0)
+        self.h_row = self.problem.equations.index("height_t")
+        # typical sizes: a unit step changes each component by about its own scale
+        self.w = 1.0 / np.array([rest.top_stretch, max(abs(rest.pressure_n), 1e-3),
+                                 rest.bottom_stretch, 0.05, self.h0])
+
+    def _system(self, y, central=False):
+        self.problem.targets["height_t"] = self.h0 - y[4]
+        ev = self.problem.jacobian(y[:4], central=central)
+        if ev.status != 0:
+            return None, None, ev.status
+        J = np.zeros((4, 5))
+        J[:, :4] = ev.J
+        J[self.h_row, 4] = 1.0  # F_height = h_top - (h0 - d)
+        return ev.F, J, 0
+
+    def tangent(self, y, previous=None, *, central=False):
+        F, J, st = self._system(y, central)
+        if st != 0:
+            return None
+        Jw = J / self.w  # d F / d(weighted y)
+        _, _, vt = np.linalg.svd(Jw)
+        t = vt[-1]
+        if previous is not None:
+            if t @ previous < 0:
+                t = -t
+        elif t[4] < 0:
+            t = -t  # leave rest with the displacement growing
+        return t
+
+    def solve(self, y_ref, t_ref, ds, guess=None):
+        """The point at weighted arclength ds from y_ref along t_ref (None if it fails)."""
+        if guess is None:
+            guess = y_ref + ds * t_ref / self.w
+
+        def fun(y):
+            F, J, st = self._system(y)
+            if st != 0:
+                return None, None, st
+            Fa = np.append(F, (t_ref * self.w) @ (y - y_ref) - ds)
+            Ja = np.vstack([J, t_ref * self.w])
+            return Fa, Ja, 0
+
+        lower = np.array([1e-3, -np.inf, 1e-3, -np.inf, -np.inf])
+        res = newton(fun, guess, tol=1e-11, maxiter=12, lower=lower, slow_after=6,
+                     max_halvings=4)
+        if not res.converged:
+            return None, res
+        return res.x, res
+
+    def state(self, y, *, status="ok", message=""):
+        """A State at y (solved again as a height problem: cheap, and it verifies y)."""
+        self.problem.targets["height_t"] = self.h0 - y[4]
+        prob = self.act._height_problem(self.h0 - y[4])
+        pt = self.act._solve(prob, y[:4], f"voltage branch at displacement {y[4]:.6g}",
+                             maxiter=4)
+        return self.act._state(prob, pt, "voltage", status=status, message=message)
 
 
-def trace_voltage_branch(act, *, max_step: float = 0.05, min_step: float = 1e-4,
-                         max_points: int = 600) -> VoltageBranch:
-    """Trace the free actuator from rest, through the maximum voltage, to the end of the branch.
+def trace_voltage_branch(act, *, max_step: float = 0.08, min_step: float = 1e-6,
+                         max_points: int = 400) -> VoltageBranch:
+    """Trace the free actuator from rest through the limit of its stable branch to the end.
 
-    Steps (fractions of the rest apex height) adapt to the Newton effort; the
-    branch ends where no equilibrium is found even with the smallest step
-    (typically the bottom membrane losing tension as the pressure vanishes),
-    or where the top membrane becomes flat.
+    The branch ends where no equilibrium is found even with the smallest step
+    (the bottom membrane losing tension or reaching its material instability),
+    where the top membrane becomes flat, or where e2 would turn negative. See
+    the module docstring for the limit of the stable branch (``fold``).
     """
+    arc = _Arclength(act)
     rest = act.rest()
-    h0 = rest.normalized("top_apex_height")
-    x = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch, 0.0])
-    pts = [BranchPoint(0.0, x)]
-    step = 0.02 * h0
-    end_status, end_message = "ok", "the top membrane became flat"
+    y = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch, 0.0, 0.0])
+    t = arc.tangent(y)
+    pts = [BranchPoint(0.0, 0.0, y[:4].copy(), t, rest.stable)]
+    end_status, end_message = "ok", "the branch was traced to its end"
     fold = None
+    if rest.stable is False:
+        end_status = "unstable_rest"
+        end_message = ("the rest state is unstable (beyond the critical fluid volume the "
+                       "symmetric state is unstable: the actuator is bistable)")
+        return VoltageBranch(pts, None, end_status, end_message, arc.h0, arc.w)
+    ds = 0.02
+    s = 0.0
     while len(pts) < max_points:
-        d_new = pts[-1].d + step
-        if d_new >= h0 * (1 - 1e-9):
-            end_status, end_message = "ok", "the top membrane became flat"
-            break
-        if len(pts) >= 2:
-            a, b = pts[-2], pts[-1]
-            guess = b.x + (b.x - a.x) * (d_new - b.d) / (b.d - a.d)
-        else:
-            guess = pts[-1].x
-        try:
-            prob, pt = _point(act, d_new, guess)
-        except HCDEError as exc:
-            step *= 0.5
-            if step < min_step * h0:
-                end_status = type(exc).__name__
-                end_message = _diagnose_end(act, pts[-1], exc)
+        y_new, res = arc.solve(y, t, ds)
+        if y_new is None:
+            ds *= 0.5
+            if ds < min_step:
+                end_status = "end"
+                end_message = _diagnose_end(act, pts[-1], res)
                 break
             continue
-        if pt.x[3] < 0:
-            end_status, end_message = "negative_field", "the path would need a negative e^2"
+        if y_new[3] < 0:
+            end_status = "negative_field"
+            end_message = "the branch would need a negative e^2 (no voltage can hold it)"
             break
-        pts.append(BranchPoint(d_new, pt.x))
-        step = min(step * 1.6, max_step * h0)
-        if fold is None and len(pts) >= 3 and pts[-1].x[3] < pts[-2].x[3] >= pts[-3].x[3]:
-            fold = _locate_voltage_fold(act, pts[-3], pts[-2], pts[-1])
-    return VoltageBranch(pts, fold, end_status, end_message, h0)
+        if y_new[4] >= arc.h0 * (1 - 1e-6):
+            end_status, end_message = "ok", "the top membrane became flat"
+            break
+        t_new = arc.tangent(y_new, t)
+        if t_new is None:
+            ds *= 0.5
+            continue
+        if fold is None and t[3] > 0 >= t_new[3]:
+            fold = _locate_fold(arc, y, t, ds)
+        s += ds
+        pts.append(BranchPoint(s, y_new[4], y_new[:4].copy(), t_new, fold is None))
+        y, t = y_new, t_new
+        iterations = res.iterations
+        ds = min(ds * (1.6 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6), max_step)
+    if fold is None and len(pts) > 1:
+        last = np.append(pts[-1].x, pts[-1].d)
+        state = arc.state(last, status="end",
+                          message=f"the voltage rises up to the end of the branch: {end_message}")
+        fold = Fold("branch_end", state, "arclength", pts[-1].s)
+    return VoltageBranch(pts, fold, end_status, end_message, arc.h0, arc.w)
 
 
-def _diagnose_end(act, last: BranchPoint, exc: Exception) -> str:
-    """Say why the voltage branch cannot be continued past its last point."""
-    prob, pt = _point(act, last.d, last.x)
-    ev = prob.jacobian(pt.x, central=True)
-    cond = float(np.linalg.cond(ev.J))
-    b = pt.bottom_out
-    facts = (f"bottom membrane: min ds1/dl1 = {b[K.MIN_S11]:.3g} mu, min s1 = {b[K.MIN_S1]:.3g} "
-             f"mu, apex stretch {pt.x[2]:.4g}")
-    if cond > 1e5:
-        return (f"the apical displacement reaches its largest value ({last.d:.6g} A) here: the "
-                f"path turns back (Jacobian condition {cond:.2g}; {facts})")
-    return f"no equilibrium past displacement {last.d:.6g} A ({facts}): {exc}"
+def _locate_fold(arc, y, t, ds) -> Fold:
+    """The maximum of the voltage within the step of length ds from y, to ~1e-12 in arclength."""
+    def slope(sigma):
+        yy, _ = arc.solve(y, t, sigma)
+        if yy is None:
+            raise SolverError("lost the branch while locating the maximum voltage")
+        return float(arc.tangent(yy, t, central=True)[3])
 
-
-def _locate_voltage_fold(act, a: BranchPoint, m: BranchPoint, b: BranchPoint) -> Fold:
-    """The maximum of e2 between a and b (m the highest point): root of de2/dd."""
-    def slope(d):
-        guess = np.array([np.interp(d, [a.d, m.d, b.d], [a.x[j], m.x[j], b.x[j]]) for j in range(4)])
-        return _de2_dd(act, d, guess)[0]
-
-    fa, fb = slope(a.d), slope(b.d)
-    if not (fa > 0 > fb):
-        lo, hi = (a.d, m.d) if slope(m.d) < 0 else (m.d, b.d)
+    # the step was flagged with forward-difference tangents; bracket again with central ones
+    lo, hi = 0.0, ds
+    g_lo, g_hi = slope(lo), slope(hi)
+    for _ in range(6):
+        if g_lo > 0 >= g_hi:
+            break
+        if g_lo <= 0:
+            lo, g_lo = lo - 0.5 * ds, slope(lo - 0.5 * ds)
+        else:
+            hi, g_hi = hi + 0.5 * ds, slope(hi + 0.5 * ds)
     else:
-        lo, hi = a.d, b.d
-    d_fold = brentq(slope, lo, hi, xtol=1e-12, rtol=1e-12)
-    guess = np.array([np.interp(d_fold, [a.d, m.d, b.d], [a.x[j], m.x[j], b.x[j]])
-                      for j in range(4)])
-    _, pt, prob = _de2_dd(act, d_fold, guess)
-    state = act._state(prob, pt, "voltage", status="fold",
-                       message="maximum voltage: snap-through under voltage control")
-    return Fold("max_voltage", state, "apical_displacement", d_fold)
+        raise SolverError("could not bracket the maximum voltage along the branch")
+    sigma = brentq(slope, lo, hi, xtol=1e-13, rtol=1e-12)
+    yy, _ = arc.solve(y, t, sigma)
+    state = arc.state(yy, status="fold", message="maximum voltage: snap-through under voltage "
+                                                  "control")
+    return Fold("max_voltage", replace(state, stable=False), "apical_displacement", float(yy[4]))
+
+
+def _diagnose_end(act, last: BranchPoint, res) -> str:
+    """Say why the voltage branch cannot be continued past its last point."""
+    arc = _Arclength(act)
+    y = np.append(last.x, last.d)
+    st = arc.state(y)
+    b = st.bottom_out
+    why = f"bottom membrane: min s1 = {b[K.MIN_S1]:.3g} mu, min ds1/dl1 = {b[K.MIN_S11]:.3g} mu"
+    reason = K.STATUS_MESSAGES.get(getattr(res, "status", 0), "") if res is not None else ""
+    tail = f" ({reason})" if reason and reason != "ok" else ""
+    return (f"no equilibrium past displacement {last.d:.6g} A, voltage "
+            f"{math.sqrt(max(last.x[3], 0)):.6g} (normalised){tail}; {why}")
 
 
 def voltage_path(act, *, points: int = 100, to: float | None = None,
@@ -186,20 +286,22 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
 
     With ``to`` at or below the maximum voltage: ``points`` states equally
     spaced in voltage from 0 to ``to`` on the stable branch. Otherwise (``to``
-    above the maximum, or None) the path is continued in the apical
-    displacement through the maximum voltage (inserted as a "fold" state) to the
-    end of the branch; the states past the fold are unstable under voltage
-    control, and ``status`` says why the path went there.
+    above the maximum, or None) the whole branch: ``points`` states equally
+    spaced in arclength from rest through the limit of the stable branch
+    (inserted as a "fold" state) to the end of the branch; the states past the
+    limit are unstable under voltage control, and ``status`` says why the path
+    went there.
     """
     if not isinstance(points, int) or points < 2:
         raise ConfigError(f"points must be an integer >= 2, got {points!r}")
     branch = act.voltage_branch()
     fold = branch.fold
-    e2_max = fold.state.e2 if fold is not None else math.inf
+    if fold is None:
+        raise NoEquilibrium(f"no voltage branch from rest: {branch.end_message}")
     status, message = "ok", ""
     if to is not None:
         e2_to = act.e2_of(to, normalized=normalized)
-        if e2_to <= e2_max:
+        if e2_to <= fold.state.e2:
             e_values = np.linspace(0.0, math.sqrt(e2_to), points)
             states = []
             for i, e in enumerate(e_values):
@@ -211,28 +313,36 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
         status = "beyond_max_voltage"
         message = (f"requested voltage exceeds the maximum voltage {vmax.voltage:.6g} V "
                    f"({vmax.normalized('voltage'):.6g} normalised); the path continues past "
-                   "the fold on the branch that is unstable under voltage control")
-    d_end = branch.end_displacement
-    ds = np.linspace(0.0, d_end, points)
+                   "the limit on the branch that is unstable under voltage control")
+    arc = _Arclength(act)
+    s_values = np.linspace(0.0, branch.length, points)
+    ss = np.array([p.s for p in branch.points])
     states: list[State] = []
-    for i, d in enumerate(ds):
+    for i, s in enumerate(s_values):
         if i == 0:
             states.append(act.rest())
         else:
-            prob, pt = _point(act, d, branch.guess_at(d))
-            states.append(act._state(prob, pt, "voltage"))
+            k = int(np.clip(np.searchsorted(ss, s) - 1, 0, len(ss) - 1))
+            p = branch.points[k]
+            y_ref = np.append(p.x, p.d)
+            y, res = arc.solve(y_ref, p.t, s - p.s, guess=branch.at_arclength(s))
+            if y is None:
+                raise SolverError(f"voltage path: lost the branch at arclength {s:.4g}: "
+                                  f"{res.message}")
+            states.append(arc.state(y))
         if progress is not None:
             progress(i + 1, points)
-    folds = []
-    if fold is not None:
-        k = int(np.searchsorted(ds, fold.value))
+    folds = [fold]
+    if fold.kind != "branch_end":  # the end of the branch is already the last state
+        d_f = fold.state.e2
+        # insert the limit between the states that bracket it in arclength
+        k = next((j for j, st in enumerate(states) if st.stable is False), len(states))
         states.insert(k, fold.state)
-        folds.append(fold)
-    if branch.end_status != "ok" and not message:
-        status = "ok"
-    end_note = f"path ends at displacement {d_end:.6g} A: {branch.end_message}"
+        del d_f
+    end_note = (f"the branch ends at displacement {branch.end_displacement:.6g} A: "
+                f"{branch.end_message}")
     message = f"{message}; {end_note}" if message else end_note
-    return Path(states, "apical_displacement", folds, status, message)
+    return Path(states, "arclength", folds, status, message)
 
 
 # --- punch -------------------------------------------------------------------------------

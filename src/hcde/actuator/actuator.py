@@ -19,7 +19,14 @@ import numpy as np
 
 from hcde.actuator.pair import Pair, PairProblem
 from hcde.design import ActuatorDesign, table1_design
-from hcde.errors import ConfigError, FoldPassed, NoEquilibrium, NotConverged, SolverError
+from hcde.errors import (
+    ConfigError,
+    FoldPassed,
+    HCDEError,
+    NoEquilibrium,
+    NotConverged,
+    SolverError,
+)
 from hcde.membrane import kernel as K
 from hcde.membrane.model import DEFAULT_STEPS, Membrane, status_error
 from hcde.results import State
@@ -142,14 +149,15 @@ class Actuator:
 
     # --- stability ------------------------------------------------------------------
     @staticmethod
-    def _characteristic_slope(jac: dict, constraints, orient: int) -> tuple[float, float]:
-        """(dp/dV, dV/dtau) along the one-parameter family that keeps ``constraints`` fixed.
+    def _characteristic_slope(jac: dict, constraints, orient: int | None) -> tuple[float, float]:
+        """(dp/dtau, dV/dtau) along the one-parameter family that keeps ``constraints`` fixed.
 
         ``jac`` maps kernel parameter indices (0 s, 1 p, 3 B) to columns of
         d(r, z, theta, l1, V); ``constraints`` are gradient rows over the same
         parameters (the clamp first). The tangent t spans their null space,
-        oriented so that parameter ``orient`` grows along it (the stretch of a
-        free membrane, the contact radius under a held punch); dp/dV = t_p / (grad V . t).
+        oriented so that parameter ``orient`` grows along it (the apex stretch of
+        a free membrane, the contact radius under a held punch), or the volume
+        when ``orient`` is None.
         """
         keys = sorted(jac)
         rows = np.array([[c[k] for k in keys] for c in constraints])
@@ -157,48 +165,56 @@ class Actuator:
             t = np.array([-rows[0, 1], rows[0, 0]])
         else:
             t = np.cross(rows[0], rows[1])
-        if t[keys.index(orient)] < 0:
-            t = -t
+        t = t / np.linalg.norm(t)
         dv = float(np.array([jac[k][K.V_END] for k in keys]) @ t)
-        return float(t[keys.index(1)] / dv), dv
+        if (t[keys.index(orient)] if orient is not None else dv) < 0:
+            t, dv = -t, -dv
+        return float(t[keys.index(1)]), dv
 
     def _membrane_slopes(self, top_jac, bot_jac, st, p, B, control):
-        """(dp/dV top, dp/dV bottom, dV/dtau top or None, dV/dtau bottom)."""
+        """(dp/dtau, dV/dtau) of the top and of the bottom membrane, bottom in its own units."""
         clamp_t = {k: c[K.R_END] for k, c in top_jac.items()}
         if B > 0.0:
             if control == "force":
                 second = {0: 2 * math.pi * st * B * B * p, 1: math.pi * st * st * B * B,
                           3: 2 * math.pi * st * st * B * p}
-                k_top, _ = self._characteristic_slope(top_jac, [clamp_t, second], 0)
-                dv_top = None  # no natural orientation of the fixed-force family
+                top = self._characteristic_slope(top_jac, [clamp_t, second], None)
             else:  # punch held in place (displacement control; contact-radius states too)
                 second = {k: c[K.Z_END] for k, c in top_jac.items()}
-                k_top, dv_top = self._characteristic_slope(top_jac, [clamp_t, second], 3)
+                top = self._characteristic_slope(top_jac, [clamp_t, second], 3)
         else:
-            k_top, dv_top = self._characteristic_slope(top_jac, [clamp_t], 0)
+            top = self._characteristic_slope(top_jac, [clamp_t], 0)
         clamp_b = {k: c[K.R_END] for k, c in bot_jac.items()}
-        k_bot, dv_bot = self._characteristic_slope(bot_jac, [clamp_b], 0)
-        return k_top, k_bot, dv_top, dv_bot
+        bottom = self._characteristic_slope(bot_jac, [clamp_b], 0)
+        return top, bottom
 
-    def _combine(self, k_top, k_bot) -> float:
-        return float(k_top + k_bot / (self.pair.kp * self.pair.kv))
+    def _verdict(self, top, bottom) -> tuple[float, bool, str]:
+        """(stability sum, stable, reason when the sum alone would mislead).
 
-    def _verdict(self, k_top, k_bot, dv_top, dv_bot) -> tuple[float, bool, str]:
-        """(stability sum, stable, why not).
-
-        The sum is the second derivative of the energy with the fluid volume
-        moved between the membranes; it decides only while each membrane is
-        itself stable at fixed volume, i.e. while its volume still grows along
-        its characteristic (dV/dtau > 0). Past a volume maximum of one
-        membrane's characteristic (the voltage branch turns back in
-        displacement there) the state is unstable whatever the sum.
+        Each membrane's characteristic at its fixed load is a curve (p(tau),
+        V(tau)). Under pressure control a membrane has n_i = [dp/dtau < 0]
+        unstable modes (one past its pressure maximum); with the fluid volume
+        fixed the pair has n = n_t + n_b + [c_t + c_b > 0] - 1 unstable modes,
+        c_i = dV_i/dp the compliance of each membrane along its characteristic
+        (top units). Where both compliances are positive this is the criterion
+        of the notes, dp_t/dV_t + dp_b/dV_b > 0; it also holds past a pressure
+        maximum (c < 0) and past a volume maximum of a characteristic, where the
+        plain sum changes sign through infinity.
         """
-        total = self._combine(k_top, k_bot)
-        for name, dv in (("top", dv_top), ("bottom", dv_bot)):
-            if dv is not None and dv <= 0.0:
-                return total, False, (f"the {name} membrane is past the volume maximum of its "
-                                      "characteristic: unstable at fixed volume")
-        return total, bool(total > 0.0), ""
+        (pt, vt), (pb, vb) = top, bottom
+        kp, kv = self.pair.kp, self.pair.kv
+        # compliances in top units: V_b counts kv V_b, p_b = kp p
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c_t = vt / pt
+            c_b = kp * kv * vb / pb
+            total = float(pt / vt + pb / (vb * kp * kv))
+        modes = int(pt < 0) + int(pb < 0) + int(c_t + c_b > 0) - 1
+        why = ""
+        if modes > 0 and total > 0:
+            name = "bottom" if vb <= 0 else "top" if vt <= 0 else "pair"
+            why = (f"unstable: the {name} membrane is past the volume maximum of its "
+                   "characteristic" if name != "pair" else "unstable: two modes past a fold")
+        return total, modes == 0, why
 
     def _central_slopes(self, st, p, B, sb, e2, control):
         kind = K.PUNCH if B > 0 else K.APEX
@@ -214,11 +230,15 @@ class Actuator:
         return self._membrane_slopes(top_jac, bot_jac, st, p, B, control)
 
     def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
-        """dp_top/dV_top + dp_bot/dV_bot in top units (central differences); > 0 is stable."""
-        return self._combine(*self._central_slopes(st, p, B, sb, e2, control)[:2])
+        """dp_top/dV_top + dp_bot/dV_bot in top units (central differences).
+
+        > 0 is stable while both membranes are before the volume maximum of their
+        characteristics; :meth:`stability` gives the verdict in every case.
+        """
+        return self.stability(st, p, B, sb, e2, control=control)[0]
 
     def stability(self, st, p, B, sb, e2, *, control="voltage") -> tuple[float, bool, str]:
-        """(stability sum, stable, reason if unstable for another cause), central differences."""
+        """(stability sum, stable, note), from central differences (see :meth:`_verdict`)."""
         return self._verdict(*self._central_slopes(st, p, B, sb, e2, control))
 
     def _stability_of(self, problem: PairProblem, x, st, p, B, sb, e2, control):
@@ -234,14 +254,15 @@ class Actuator:
             ev = last[1]
             top_jac = {k: ev.top_jac[k] for k in need_t}
             bot_jac = {k: ev.bottom_jac[k] for k in (0, 1)}
-            k_top, k_bot, dv_top, dv_bot = self._membrane_slopes(top_jac, bot_jac, st, p, B,
-                                                                 control)
-            scale = abs(k_top) + abs(self._combine(0.0, k_bot))
-            total = self._combine(k_top, k_bot)
-            clear = abs(total) > 1e-4 * scale and all(
-                dv is None or abs(dv) > 1e-4 for dv in (dv_top, dv_bot))
+            top, bottom = self._membrane_slopes(top_jac, bot_jac, st, p, B, control)
+            (pt_, vt_), (pb_, vb_) = top, bottom
+            kp, kv = self.pair.kp, self.pair.kv
+            c_t, c_b = vt_ / pt_ if pt_ else np.inf, kp * kv * vb_ / pb_ if pb_ else np.inf
+            # forward differences carry ~1e-7 errors: near any sign change recompute centrally
+            clear = (min(abs(pt_), abs(pb_)) > 1e-5 and min(abs(vt_), abs(vb_)) > 1e-5
+                     and abs(c_t + c_b) > 1e-4 * (abs(c_t) + abs(c_b)))
             if clear:
-                return self._verdict(k_top, k_bot, dv_top, dv_bot)
+                return self._verdict(top, bottom)
         return self.stability(st, p, B, sb, e2, control=control)
 
     # --- the rest state -----------------------------------------------------------------
@@ -329,27 +350,85 @@ class Actuator:
         """The fold of the voltage path from rest (snap-through): a :class:`~hcde.results.Fold`."""
         return self.voltage_branch().fold
 
+    def solve_voltage_raw(self, e2: float, guess) -> State:
+        """The voltage-controlled state at e2 from ``guess`` (st, p, sb), without the limit check."""
+        prob = self._voltage_problem(e2)
+        pt = self._solve(prob, np.asarray(guess)[:3], f"voltage state (e2 = {e2:.6g})")
+        return self._state(prob, pt, "voltage")
+
     def solve_voltage(self, e2: float, *, guess=None) -> State:
         """Equilibrium at squared normalised field e2 on the branch from rest (no punch)."""
         if e2 == 0.0:
             return self.rest()
         branch = self.voltage_branch()
         fold = branch.fold
-        if fold is not None and e2 > fold.state.e2 * (1 + 1e-12):
+        if fold is None:
+            raise NoEquilibrium(f"no voltage-controlled branch from rest: {branch.end_message}")
+        if e2 > fold.state.e2 * (1 + 1e-12):
             vmax = fold.state
+            what = {"max_voltage": "snap-through", "branch_end": branch.end_message}[fold.kind]
             raise FoldPassed(
                 f"voltage {math.sqrt(e2) * self.design.bottom.voltage_unit:.6g} V "
                 f"({math.sqrt(e2):.6g} normalised) is above the maximum voltage "
                 f"{vmax.voltage:.6g} V ({vmax.normalized('voltage'):.6g} normalised) at apical "
-                f"displacement {vmax.apical_displacement * 1e3:.4g} mm: no equilibrium on the branch "
-                "from rest (snap-through)",
+                f"displacement {vmax.apical_displacement * 1e3:.4g} mm: no stable equilibrium on "
+                f"the branch from rest ({what})",
                 limit=vmax.voltage, limit_name="max_voltage",
             )
         if guess is None:
             guess = branch.guess_for_e2(e2)
         prob = self._voltage_problem(e2)
-        pt = self._solve(prob, guess[:3], f"voltage state (e2 = {e2:.6g})")
-        return self._state(prob, pt, "voltage")
+        d_fold = fold.state.normalized("apical_displacement")
+        try:
+            pt = self._solve(prob, guess[:3], f"voltage state (e2 = {e2:.6g})")
+            state = self._state(prob, pt, "voltage")
+            if state.normalized("apical_displacement") <= d_fold * (1 + 1e-12) and state.stable:
+                return state
+        except HCDEError:
+            if fold.kind != "max_voltage":
+                raise
+        # near the fold the two branches meet: find the stable state in the displacement,
+        # in which the voltage rises monotonically up to the fold
+        return self._stable_state_by_displacement(e2, branch)
+
+    def _stable_state_by_displacement(self, e2: float, branch) -> State:
+        from scipy.optimize import brentq
+
+        from hcde.continuation import height_point
+
+        fold = branch.fold
+        d_fold = fold.state.normalized("apical_displacement")
+        stable = [p for p in branch.points if p.stable]
+        below = [p for p in stable if p.x[3] < e2]
+        lo = below[-1].d if below else 0.0
+        ds = np.array([p.d for p in stable] + [d_fold])
+        xs = np.array([p.x for p in stable] + [[fold.state.top_stretch, fold.state.pressure_n,
+                                                fold.state.bottom_stretch, fold.state.e2]])
+        memo = {}
+
+        def residual(d):
+            if d == d_fold:
+                return fold.state.e2 - e2
+            guesses = [np.array([np.interp(d, ds, xs[:, j]) for j in range(4)])]
+            if memo:
+                guesses.insert(0, memo[min(memo, key=lambda q: abs(q - d))][1].x)
+            for i, guess in enumerate(guesses):
+                try:
+                    prob, pt = height_point(self, d, guess)
+                    break
+                except HCDEError:
+                    if i == len(guesses) - 1:
+                        raise
+            memo[d] = (prob, pt)
+            return pt.x[3] - e2
+
+        d_star = brentq(residual, lo, d_fold, xtol=1e-14, rtol=1e-13)
+        if d_star not in memo:
+            residual(d_star)
+        prob, pt = memo[d_star]
+        vprob = self._voltage_problem(e2)
+        pt = self._solve(vprob, pt.x[:3], f"voltage state (e2 = {e2:.6g})")
+        return self._state(vprob, pt, "voltage")
 
     # --- punch ------------------------------------------------------------------------------
     def _free_at(self, e2) -> State:
