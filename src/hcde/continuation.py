@@ -174,8 +174,18 @@ class _Arclength:
         return res.x, res
 
     def state(self, y, *, status="ok", message=""):
-        """A State at y (solved again as a height problem: cheap, and it verifies y)."""
-        self.problem.targets["height_t"] = self.h0 - y[4]
+        """A State at y, from the last evaluation of the equations when it was at y."""
+        from hcde.actuator.actuator import ACCEPT_RESIDUAL, _Point
+
+        last = self.problem.last
+        if last is not None and np.array_equal(last[0], y[:4]) and \
+                self.problem.targets["height_t"] == self.h0 - y[4]:
+            ev = last[1]
+            residual = float(np.max(np.abs(ev.F)))
+            if residual <= ACCEPT_RESIDUAL and ev.bottom_out is not None:
+                pt = _Point(y[:4].copy(), ev.top_out, ev.bottom_out, residual)
+                return self.act._state(self.problem, pt, "voltage", status=status,
+                                       message=message)
         prob = self.act._height_problem(self.h0 - y[4])
         pt = self.act._solve(prob, y[:4], f"voltage branch at displacement {y[4]:.6g}",
                              maxiter=4)
@@ -350,7 +360,7 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
 
 @dataclass
 class PunchBranch:
-    """Coarse continuation in the reference contact radius B at a fixed voltage."""
+    """Continuation in the reference contact radius B at a fixed voltage, from first contact."""
 
     e2: float
     B: np.ndarray
@@ -359,26 +369,48 @@ class PunchBranch:
     force: np.ndarray  #: / (mu A H)
     contact: np.ndarray  #: deformed b / A_top
     end_message: str
+    _splines: dict = field(default=None, repr=False)
+
+    def _spline(self, name):
+        if self._splines is None:
+            self._splines = {}
+        if name not in self._splines:
+            values = self.x if name == "x" else getattr(self, name)
+            self._splines[name] = CubicSpline(self.B, values, axis=0) if len(self.B) >= 4 else None
+        return self._splines[name]
+
+    def at(self, B: float) -> np.ndarray:
+        """(st, p, B, sb) interpolated at contact radius B."""
+        spline = self._spline("x")
+        if spline is not None and self.B[0] <= B <= self.B[-1]:
+            x = spline(B)
+        else:
+            x = np.array([np.interp(B, self.B, self.x[:, j]) for j in range(3)])
+        return np.array([x[0], x[1], B, x[2]])
 
     def guess(self, key: str, value: float) -> np.ndarray | None:
-        """(st, p, B, sb) interpolated where ``key`` ("height", "force", "contact") = value."""
+        """(st, p, B, sb) where ``key`` ("height", "force", "contact") first reaches ``value``."""
         q = getattr(self, key)
         series = -q if key == "height" else q  # height falls as B grows
         v = -value if key == "height" else value
-        idx = np.nonzero(np.diff(np.sign(series - v)))[0]
         if series[0] == v:
-            idx = np.array([0])
+            return self.at(self.B[0])
+        idx = np.nonzero(np.diff(np.sign(series - v)))[0]
         if idx.size == 0:
             return None
         i = int(idx[0])
+        lo, hi = self.B[i], self.B[i + 1]
+        spline = self._spline(key)
+        if spline is not None:
+            f = (lambda b: -spline(b) - v) if key == "height" else (lambda b: spline(b) - v)
+            if f(lo) * f(hi) < 0:
+                return self.at(brentq(f, lo, hi, xtol=1e-14))
         t = (v - series[i]) / (series[i + 1] - series[i])
-        B = self.B[i] + t * (self.B[i + 1] - self.B[i])
-        x = self.x[i] + t * (self.x[i + 1] - self.x[i])
-        return np.array([x[0], x[1], B, x[2]])
+        return self.at(lo + t * (hi - lo))
 
 
 def trace_punch_branch(act, e2: float = 0.0, *, stop=None, b_max: float = 0.98) -> PunchBranch:
-    """Trace the punched actuator in B from first contact until ``stop(branch_arrays)`` or failure."""
+    """Trace the punched actuator in B from first contact until ``stop(h, F, b)`` or failure."""
     free = act._free_at(e2)
     xs = [np.array([free.top_stretch, free.pressure_n, free.bottom_stretch])]
     Bs = [0.0]
@@ -396,9 +428,9 @@ def trace_punch_branch(act, e2: float = 0.0, *, stop=None, b_max: float = 0.98) 
         else:
             guess = xs[-1]
         try:
-            pt = act._solve(prob, guess, f"punch path at B = {B:.4g}")
+            pt = act._solve(prob, guess, f"punch path at B = {B:.4g}", maxiter=12, slow_after=6)
         except HCDEError as exc:
-            # refine once between the last good B and this one before giving up
+            # refine between the last good B and this one before giving up
             if B - Bs[-1] > 2e-3:
                 B_values = np.insert(B_values, i, 0.5 * (B + Bs[-1]))
                 continue
@@ -436,24 +468,12 @@ def _unreachable(act, branch: PunchBranch, key: str, value: float) -> str:
 
 
 def punch_guess(act, e2, *, B=None, height=None, force=None, contact=None) -> np.ndarray:
-    """A guess (st, p, B, sb) for a punch state, from a punch branch traced far enough."""
+    """A guess (st, p, B, sb) for a punch state, from the actuator's punch branch at e2."""
+    branch = act.punch_branch(e2)
     if B is not None:
-        key, value = None, B
-        branch = trace_punch_branch(act, e2, stop=lambda h, f, c, _B=B: False, b_max=B + 0.026)
-        i = int(np.clip(np.searchsorted(branch.B, B), 1, len(branch.B) - 1))
-        t = (B - branch.B[i - 1]) / (branch.B[i] - branch.B[i - 1])
-        x = branch.x[i - 1] + t * (branch.x[i] - branch.x[i - 1])
-        return np.array([x[0], x[1], B, x[2]])
-    if height is not None:
-        key, value = "height", height
-        stop = lambda h, f, c: h <= height  # noqa: E731
-    elif force is not None:
-        key, value = "force", force
-        stop = lambda h, f, c: f >= force  # noqa: E731
-    else:
-        key, value = "contact", contact
-        stop = lambda h, f, c: c >= contact  # noqa: E731
-    branch = trace_punch_branch(act, e2, stop=stop)
+        return branch.at(B)
+    key, value = (("height", height) if height is not None else
+                  ("force", force) if force is not None else ("contact", contact))
     g = branch.guess(key, value)
     if g is None:
         raise NoEquilibrium(_unreachable(act, branch, key, value))
@@ -488,7 +508,7 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
                 f"({(h0 - h_free) * top.length_unit:.6g} m) and the rest apex height "
                 f"({h0 * top.length_unit:.6g} m), got {to_displacement!r}")
         target_h = h0 - dn
-        branch = trace_punch_branch(act, e2, stop=lambda h, f, c: h <= target_h)
+        branch = act.punch_branch(e2)
         if branch.guess("height", target_h) is None:
             raise NoEquilibrium(_unreachable(act, branch, "height", target_h))
         values = np.linspace(h_free, target_h, points)
@@ -497,7 +517,7 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
         fn = to_force if normalized else to_force / top.force_unit
         if not (math.isfinite(fn) and fn > 0):
             raise ConfigError(f"to_force must be a positive force, got {to_force!r}")
-        branch = trace_punch_branch(act, e2, stop=lambda h, f, c: f >= fn)
+        branch = act.punch_branch(e2)
         if branch.guess("force", fn) is None:
             raise NoEquilibrium(_unreachable(act, branch, "force", fn))
         values = np.linspace(0.0, fn, points)

@@ -85,6 +85,7 @@ class Actuator:
         self.steps = steps
         self._rest: State | None = None
         self._voltage_branch = None  # coarse path from rest to the fold, cached
+        self._punch_branches: dict[float, object] = {}  # by e2
 
     # --- units --------------------------------------------------------------------
     @property
@@ -345,6 +346,20 @@ class Actuator:
 
             self._voltage_branch = trace_voltage_branch(self)
         return self._voltage_branch
+
+    def punch_branch(self, e2: float = 0.0):
+        """The punch path in the contact radius at squared field e2 (cached per e2).
+
+        Returns a :class:`~hcde.continuation.PunchBranch`, traced from first
+        contact until the contact nears the ring or no equilibrium is found.
+        """
+        if e2 not in self._punch_branches:
+            from hcde.continuation import trace_punch_branch
+
+            if len(self._punch_branches) > 32:
+                self._punch_branches.clear()
+            self._punch_branches[e2] = trace_punch_branch(self, e2)
+        return self._punch_branches[e2]
 
     def max_voltage(self):
         """The fold of the voltage path from rest (snap-through): a :class:`~hcde.results.Fold`."""

@@ -1,0 +1,46 @@
+"""``hcde reproduce``: every figure of the paper's Sec. 6 on the Table 1 actuator."""
+
+from __future__ import annotations
+
+import sys
+
+from hcde.cli import common
+from hcde.errors import ConfigError
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "reproduce", help="the paper's Sec. 6 figures (PNG + CSV) and a summary",
+        description="Reproduce Figs. 5a-c, 6a-f and 7a-b of Wang, Cai, Carpi & Suo (2012) on "
+                    "the Table 1 actuator: one PNG and one CSV (SI and normalised columns) "
+                    "per panel, with summary.txt and summary.json.")
+    p.add_argument("--out", default="hcde-figures", metavar="DIR",
+                   help="output directory (created if needed; default: hcde-figures)")
+    p.add_argument("--points", type=int, default=None,
+                   help="states per path (default 100)")
+    common.add_common_options(p, normalized=False)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hcde.figures import DEFAULT_POINTS, reproduce, total_steps
+    from hcde.membrane.model import DEFAULT_STEPS
+
+    points = DEFAULT_POINTS if args.points is None else args.points
+    if points < 2:
+        raise ConfigError(f"--points must be at least 2, got {points}")
+    steps = args.steps or DEFAULT_STEPS
+    bar = common.progress_bar(total_steps(points), "hcde reproduce")
+    try:
+        summary = reproduce(args.out, progress=bar, points=points, steps=steps)
+    finally:
+        bar.close()
+    if args.json:
+        common.print_json(summary)
+    else:
+        mv, dv = summary["max_voltage"], summary["displacement_at_max_voltage"]
+        print(f"wrote {len(summary['files'])} files to {summary['out_dir']}", file=sys.stdout)
+        print(f"maximum voltage {mv['kV']:.4f} kV ({mv['normalized']:.5f} normalised) at "
+              f"{dv['mm']:.4f} mm ({dv['normalized']:.5f} A); "
+              f"total {summary['timings_s']['total']:.1f} s")
+    return 0
