@@ -34,7 +34,7 @@ def _clear(exc: HCDEError):
 
 designs = st.tuples(
     st.floats(1.5, 6.0),  # prestretch
-    st.floats(0.05, 1.5),  # rest apex height / ring radius (beyond 1: past the hemisphere)
+    st.floats(0.0, 1.0),  # rest apex height, log-uniform from 0.05 A to 1.5 a (past the hemisphere)
     st.sampled_from(["neo-hookean", "gent"]),
     st.floats(40.0, 300.0),  # Gent jm
 )
@@ -43,11 +43,13 @@ designs = st.tuples(
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(designs, st.floats(0.0, 1.0), st.floats(0.0, 0.9))
 def test_design_space(design, voltage_fraction, punch_fraction):
-    lam, h_over_a, law, jm = design
+    lam, u, law, jm = design
     base = table1_design()
     material = NeoHookean() if law == "neo-hookean" else Gent(jm=jm)
     ring = base.top.ring_radius
-    d = replace(base.with_membranes(prestretch=lam, material=material), apex_height=h_over_a * ring)
+    h0_over_A = 0.05 * (1.5 * lam / 0.05) ** u
+    d = replace(base.with_membranes(prestretch=lam, material=material),
+                apex_height=h0_over_A * ring / lam)
     try:
         act = Actuator(d)
         rest = act.rest()
