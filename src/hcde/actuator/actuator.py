@@ -371,10 +371,56 @@ class Actuator:
         pt = self._solve(prob, np.asarray(guess)[:3], f"voltage state (e2 = {e2:.6g})")
         return self._state(prob, pt, "voltage")
 
+    def _ramp_voltage(self, e2: float, steps: int = 2) -> State | None:
+        """Ramp the voltage up from rest in a few steps, each state checked stable.
+
+        The quick way to one state when the branch has not been traced: it
+        returns None (and the caller traces the branch) as soon as a step fails,
+        comes out unstable, or the stroke stops growing - near or past the
+        maximum voltage, where only the traced branch can tell which state is
+        meant.
+        """
+        rest = self.rest()
+        if rest.stable is not True:
+            return None
+        prob = self._voltage_problem(0.0)
+        xs = [np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])]
+        levels = [0.0]
+        state = rest
+        for k in range(1, steps + 1):
+            level = e2 * k / steps
+            if len(xs) >= 2:
+                guess = xs[-1] + (xs[-1] - xs[-2]) * (level - levels[-1]) / (levels[-1] - levels[-2])
+            else:
+                guess = xs[-1]
+            prob.fixed["e2"] = level
+            try:
+                pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})", maxiter=8,
+                                 slow_after=5, max_halvings=3)
+            except HCDEError:
+                return None
+            new = self._state(prob, pt, "voltage")
+            if new.stable is not True or (new.normalized("apical_displacement")
+                                          <= state.normalized("apical_displacement")):
+                return None
+            xs.append(pt.x)
+            levels.append(level)
+            state = new
+        return state
+
     def solve_voltage(self, e2: float, *, guess=None) -> State:
-        """Equilibrium at squared normalised field e2 on the branch from rest (no punch)."""
+        """Equilibrium at squared normalised field e2 on the branch from rest (no punch).
+
+        Before the branch from rest has been traced, a short ramp from rest
+        gives the state when it is clearly on the stable branch; otherwise (and
+        for every state near the maximum) the traced branch decides.
+        """
         if e2 == 0.0:
             return self.rest()
+        if self._voltage_branch is None and guess is None:
+            state = self._ramp_voltage(e2)
+            if state is not None:
+                return state
         branch = self.voltage_branch()
         fold = branch.fold
         if fold is None:
