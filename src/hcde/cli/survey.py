@@ -1,0 +1,111 @@
+"""``hcde survey SURVEY.toml --out DIR``: run or resume a design survey.
+
+Writes ``DIR/survey.nc`` (xarray/netCDF: one variable per metric, in SI, over
+one dimension per parameter, and ``status``), ``DIR/survey.csv`` (flat table)
+and ``DIR/checkpoint.jsonl`` (the finished points; the same command on the
+same DIR resumes an interrupted survey). Engines: local processes (default,
+``--workers N``; 1 runs in this process), a Dask scheduler (``--scheduler
+ADDRESS``) or a Dask cluster of N workers started on loopback
+(``--local-cluster N``); Dask is the extra ``pip install ".[cluster]"``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from hcde.errors import ConfigError
+
+EPILOG = """\
+a survey file (see hcde.surveys.spec and hcde.surveys.metrics for every key):
+
+  design = "design.toml"        # base design, relative to the survey file (default: Table 1)
+  [parameters]                  # design-file keys; top./bottom. for one membrane
+  prestretch = { from = 3.0, to = 5.0, points = 5 }
+  apex_height = { from = "1 mm", to = "2 mm", points = 4 }
+  bottom.prestretch = { values = [3.5, 4.0] }
+  [sampling]                    # optional: method = "grid" | "latin-hypercube" | "random"
+  method = "grid"               # (samplers: samples = N, seed = S)
+  [metrics]                     # free_stroke, max_voltage, blocking_force, work, rest_pressure,
+  free_stroke = { voltage = "3 kV" }        # peak_true_field, field_margin, min_tension,
+  max_voltage = {}                          # max_stretch, min_stiffness
+  blocking_force = { voltage = "3 kV" }     # or { stroke = "0.5 mm" }
+"""
+
+
+def add_engine_options(parser) -> None:
+    """--workers, --scheduler, --local-cluster, --chunk-size, --out (shared with optimize)."""
+    parser.add_argument("survey", metavar="SURVEY.toml", help="survey file (TOML with units)")
+    parser.add_argument("--out", required=True, metavar="DIR",
+                        help="directory of the results and the checkpoint (resumed if present)")
+    engine = parser.add_mutually_exclusive_group()
+    engine.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help="run on this Dask scheduler (e.g. tcp://10.0.0.5:8786)")
+    engine.add_argument("--local-cluster", metavar="N", type=int, default=None,
+                        help="start a Dask cluster of N single-threaded workers on loopback")
+    parser.add_argument("--workers", metavar="N", type=int, default=None,
+                        help="local worker processes (default: the usable cores; 1: in this "
+                             "process); ignored with a Dask engine")
+    parser.add_argument("--chunk-size", metavar="N", type=int, default=None,
+                        help="points per task and per checkpoint write (default: automatic)")
+    parser.add_argument("--json", action="store_true", help="print the summary as JSON")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def load_survey_arg(args):
+    from hcde.surveys.spec import load_survey
+
+    if not Path(args.survey).exists():
+        raise ConfigError(f"survey file {args.survey!r} not found")
+    return load_survey(args.survey)
+
+
+def engine_kwargs(args) -> dict:
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {args.workers}")
+    if args.local_cluster is not None and args.local_cluster < 1:
+        raise ConfigError(f"--local-cluster must be >= 1, got {args.local_cluster}")
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise ConfigError(f"--chunk-size must be >= 1, got {args.chunk_size}")
+    return {"workers": args.workers, "scheduler": args.scheduler,
+            "local_cluster": args.local_cluster,
+            "progress": False if args.no_progress else None}
+
+
+def register(subparsers) -> None:
+    import argparse
+
+    parser = subparsers.add_parser(
+        "survey", help="map metrics of designs over a grid or a sample of parameters",
+        description=__doc__.split("\n\n", 1)[1] if __doc__ else None,
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    add_engine_options(parser)
+    parser.add_argument("--plot", action="store_true",
+                        help="also draw a map (or line plot) of every metric to DIR/*.png")
+    parser.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from hcde.cli.common import print_json
+    from hcde.surveys.run import run_survey
+
+    survey = load_survey_arg(args)
+    kwargs = engine_kwargs(args)
+    result = run_survey(survey, args.out, chunk_size=args.chunk_size, **kwargs)
+    summary = result.summary()
+    if args.plot and result.dataset is not None:
+        from hcde.surveys.plots import save_figures
+
+        figures = save_figures(result.dataset, args.out)
+        summary["files"].update({f"plot_{k}": str(v) for k, v in figures.items()})
+    if args.json:
+        print_json(summary)
+        return 0
+    rate = summary["designs_per_s"]
+    print(f"survey {survey.name}: {summary['points']} points, {summary['ok']} ok, "
+          f"{summary['failed']} failed ({summary['computed']} computed, {summary['resumed']} "
+          f"resumed) on {summary['engine']} x {summary['workers']} in {summary['elapsed_s']:.1f} s"
+          + (f" ({rate:.1f} designs/s)" if rate == rate else ""))
+    for key, path in summary["files"].items():
+        print(f"  {key}: {path}")
+    return 0

@@ -1,0 +1,558 @@
+"""Metrics of one design: functions of an actuator that return SI floats.
+
+Each metric of a survey file is ``name = { kind = ..., options }`` (``kind``
+defaults to the name). The kinds, their options and their outputs (SI):
+
+============== ============================ ==============================================
+kind            options                      outputs
+============== ============================ ==============================================
+free_stroke     voltage                      NAME: apical displacement at the voltage [m]
+max_voltage     (none)                       NAME: maximum (snap-through) voltage [V],
+                                             NAME_stroke: free stroke there [m]
+blocking_force  voltage | stroke             NAME: force on the punch held at the free-stroke
+                                             position (or at ``stroke``), voltage off [N]
+work            voltage                      NAME: free stroke x blocking force / 2 [J]
+                                             (the area under a linear force-stroke line)
+rest_pressure   (none)                       NAME: fluid pressure at rest [Pa]
+peak_true_field voltage (default: the fold)  NAME: highest true field in the active
+                                             membrane [V/m]
+field_margin    voltage, breakdown_field     NAME: breakdown field / peak true field [-]
+min_tension     voltage (default 0)          NAME: least principal nominal stress / mu [-]
+max_stretch     voltage (default 0)          NAME: largest principal stretch [-]
+min_stiffness   voltage (default 0)          NAME: least ds1/dl1 / mu [-] (electromechanical
+                                             instability at 0)
+objective       objective, voltage, ...      the optimiser's objective and constraint
+                                             violation (see :mod:`hcde.surveys.optimize`)
+============== ============================ ==============================================
+
+A point of a survey is evaluated by :func:`evaluate_point`: it never raises.
+A metric that fails leaves NaN in its outputs and the point's status says
+which metric failed and why; the others keep their values.
+
+The free state at a voltage is found by natural continuation in the squared
+field from the rest state (a few Newton solves, checked for stability and
+monotone stroke), falling back to the core's traced voltage branch
+(:meth:`hcde.actuator.Actuator.solve_voltage`) whenever that check fails; so
+a voltage above the maximum raises :class:`~hcde.errors.FoldPassed` as in
+the core.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+
+from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
+from hcde.io.units import parse_quantity
+
+#: option -> unit kind of the metric options
+OPTION_KINDS = {
+    "voltage": "voltage",
+    "stroke": "length",
+    "breakdown_field": "field",
+    "fold_margin": "dimensionless",
+}
+#: objectives the optimiser knows, with their SI unit
+OBJECTIVES = {"free_stroke": "m", "blocking_force": "N", "work": "J"}
+
+
+@dataclass(frozen=True)
+class MetricSpec:
+    """One metric of a survey: output name, kind and options (SI)."""
+
+    name: str
+    kind: str
+    voltage: float | None = None  #: [V]
+    stroke: float | None = None  #: [m]
+    breakdown_field: float | None = None  #: [V/m]
+    objective: str | None = None  #: for kind "objective"
+    fold_margin: float = 0.05  #: for kind "objective": the fold must exceed (1 + margin) V
+    stable: bool = True  #: for kind "objective": require stable states
+
+    def identity(self) -> list:
+        return [self.name, self.kind, _r(self.voltage), _r(self.stroke), _r(self.breakdown_field),
+                self.objective, _r(self.fold_margin), self.stable]
+
+    def outputs(self) -> dict[str, tuple[str, str]]:
+        """Output variable name -> (SI unit, description)."""
+        return KINDS[self.kind].outputs(self)
+
+    def describe(self) -> dict:
+        """Options as netCDF-friendly attributes (SI numbers, strings)."""
+        out = {"metric_kind": self.kind}
+        for key in ("voltage", "stroke", "breakdown_field"):
+            v = getattr(self, key)
+            if v is not None:
+                out[key] = float(v)
+        if self.kind == "objective":
+            out.update(objective=self.objective, fold_margin=float(self.fold_margin),
+                       stable=int(self.stable))
+        return out
+
+
+def _r(v):
+    return None if v is None else repr(float(v))
+
+
+@dataclass(frozen=True)
+class _Kind:
+    options: tuple[str, ...]  #: allowed option keys (besides "kind")
+    required: tuple[str, ...]
+    compute: object  #: (Evaluator, MetricSpec) -> dict of outputs
+    outputs: object  #: MetricSpec -> {name: (unit, description)}
+
+
+# --- one design ------------------------------------------------------------------------------
+
+
+class Evaluator:
+    """One actuator and the states the metrics share (each computed once, failures too)."""
+
+    def __init__(self, design, *, steps: int | None = None):
+        from hcde.actuator import Actuator
+        from hcde.membrane.model import DEFAULT_STEPS
+
+        self.design = design
+        self.act = Actuator(design, steps=steps or DEFAULT_STEPS)
+        self._cache: dict = {}
+
+    def _cached(self, key, fn):
+        if key not in self._cache:
+            try:
+                self._cache[key] = (True, fn())
+            except Exception as exc:  # noqa: BLE001 - replayed to every metric that needs it
+                self._cache[key] = (False, exc)
+        ok, value = self._cache[key]
+        if not ok:
+            raise value
+        return value
+
+    def rest(self):
+        return self._cached("rest", self.act.rest)
+
+    def fold(self):
+        def compute():
+            self.rest()
+            fold = self.act.max_voltage()
+            if fold is None:
+                branch = self.act.voltage_branch()
+                raise NoEquilibrium(
+                    "the voltage branch from rest has no maximum voltage: it ends first "
+                    f"({branch.end_message})"
+                )
+            return fold
+
+        return self._cached("fold", compute)
+
+    def free(self, voltage: float):
+        """Free state (no punch) at ``voltage`` [V] on the stable branch from rest."""
+        if voltage == 0.0:
+            return self.rest()
+        self.rest()
+        return self._cached(("free", float(voltage)), lambda: free_state(self.act, voltage))
+
+    def free_stroke(self, voltage: float) -> float:
+        return self.free(voltage).apical_displacement
+
+    def blocked(self, stroke: float):
+        """Punch held ``stroke`` [m] below the rest apex height, voltage off."""
+        self.rest()
+        return self._cached(("blocked", float(stroke)), lambda: blocked_state(self.act, stroke))
+
+    def blocking_force(self, voltage: float | None = None, stroke: float | None = None):
+        """(force [N], blocked state) at the free-stroke position of ``voltage`` or at ``stroke``."""
+        if stroke is None:
+            stroke = self.free_stroke(voltage)
+        if stroke <= 0.0:
+            return 0.0, self.rest()
+        state = self.blocked(stroke)
+        return state.force, state
+
+
+def free_state(act, voltage: float, *, steps: int = 3, max_halvings: int = 2):
+    """Free state at ``voltage`` [V] by continuation from rest; the core's branch if in doubt.
+
+    The squared field is raised from 0 in ``steps`` equal steps (halved where
+    Newton fails), each started from the secant through the last two states.
+    The result is accepted when every step converged, the stroke grew at each
+    step and the final state is stable under voltage control; otherwise the
+    answer is :meth:`Actuator.solve_voltage` on the traced branch (which
+    raises :class:`~hcde.errors.FoldPassed` above the maximum voltage).
+    """
+    e2_target = act.e2_of(voltage)
+    try:
+        state = _continue_in_field(act, e2_target, steps, max_halvings)
+    except (HCDEError, ArithmeticError, np.linalg.LinAlgError):
+        state = None
+    if state is None:
+        return act.solve_voltage(e2_target)
+    return state
+
+
+def _continue_in_field(act, e2_target, steps, max_halvings):
+    from hcde.actuator.pair import PairProblem
+    from hcde.membrane import kernel as K
+
+    rest = act.rest()
+    total = act.total_volume
+    h0 = rest.normalized("top_apex_height")
+    xs = [(0.0, np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch]))]
+    d_last = 0.0
+    step = e2_target / steps
+    halvings = 0
+    while True:
+        e2 = min(e2_target, xs[-1][0] + step)
+        if e2_target - e2 < 1e-9 * e2_target:
+            e2 = e2_target
+        if len(xs) >= 2:
+            (ea, xa), (eb, xb) = xs[-2], xs[-1]
+            guess = xb + (xb - xa) * (e2 - eb) / (eb - ea)
+        else:
+            guess = xs[-1][1]
+        if e2 == e2_target:
+            # the last step by the core, which builds the state and judges its stability
+            try:
+                state = act.solve_voltage_raw(e2, guess)
+            except HCDEError:
+                state = None
+            if state is not None and state.stable and state.normalized(
+                    "apical_displacement") > d_last:
+                return state
+        else:
+            prob = PairProblem(act.pair, ("st", "p", "sb"), ("clamp_t", "clamp_b", "volume"),
+                               fixed={"e2": e2}, targets={"volume": total})
+            res = prob.solve(guess)
+            if res.converged:
+                ev = prob.evaluate(res.x)
+                if ev.status == 0 and float(np.max(np.abs(ev.F))) <= 1e-9:
+                    d = h0 + float(ev.top_out[K.Z_END])
+                    if d > d_last:
+                        xs.append((e2, res.x))
+                        d_last = d
+                        continue
+        halvings += 1
+        if halvings > max_halvings:
+            return None
+        step *= 0.5
+
+
+def blocked_state(act, stroke: float, *, first: float = 0.05, step: float = 0.1):
+    """Punch held ``stroke`` [m] below the rest apex height, voltage off (the blocking state).
+
+    A coarse continuation in the contact radius B (from ``first``, in steps of
+    ``step``, / A) brackets the punch height; the state is then solved by the
+    core (:meth:`Actuator.solve_punch` from the interpolated guess). Where the
+    bracket is not found, the core's own punch path is used
+    (:meth:`Actuator.solve` with ``punch_displacement``).
+    """
+    try:
+        guess = _punch_bracket(act, stroke, first, step)
+    except (HCDEError, ArithmeticError, np.linalg.LinAlgError):
+        guess = None
+    if guess is not None:
+        h0 = act.rest().normalized("top_apex_height")
+        height = h0 - stroke / act.design.top.length_unit
+        try:
+            return act.solve_punch(0.0, height=height, guess=guess)
+        except HCDEError:
+            pass
+    return act.solve(punch_displacement=stroke)
+
+
+def _punch_bracket(act, stroke, first, step):
+    """(st, p, B, sb) interpolated where the punch face reaches its height, or None."""
+    from hcde.actuator.pair import PairProblem
+    from hcde.membrane import kernel as K
+
+    rest = act.rest()
+    h0 = rest.normalized("top_apex_height")
+    target = h0 - stroke / act.design.top.length_unit
+    if not 0.0 < target < h0:
+        return None
+    pts = [(0.0, h0, np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch]))]
+    B, halvings = first, 0
+    while B < 0.98:
+        if len(pts) >= 2:
+            (Ba, _, xa), (Bb, _, xb) = pts[-2], pts[-1]
+            guess = xb + (xb - xa) * (B - Bb) / (Bb - Ba)
+        else:
+            guess = pts[-1][2]
+        prob = PairProblem(act.pair, ("st", "p", "sb"), ("clamp_t", "clamp_b", "volume"),
+                           fixed={"e2": 0.0, "B": B}, targets={"volume": act.total_volume})
+        res = prob.solve(guess)
+        ev = prob.evaluate(res.x) if res.converged else None
+        if ev is None or ev.status != 0 or float(np.max(np.abs(ev.F))) > 1e-9 \
+                or -float(ev.top_out[K.Z_END]) >= pts[-1][1]:
+            halvings += 1
+            if halvings > 3:
+                return None
+            B = pts[-1][0] + 0.5 * (B - pts[-1][0])
+            continue
+        h = -float(ev.top_out[K.Z_END])
+        pts.append((B, h, res.x))
+        if h <= target:
+            (Ba, ha, xa), (Bb, hb, xb) = pts[-2], pts[-1]
+            t = (ha - target) / (ha - hb)
+            x = xa + t * (xb - xa)
+            return np.array([x[0], x[1], Ba + t * (Bb - Ba), x[2]])
+        B = min(B + step, 0.98)
+    return None
+
+
+# --- the kinds -------------------------------------------------------------------------------
+
+
+def _free_stroke(ev: Evaluator, m: MetricSpec):
+    return {m.name: ev.free_stroke(m.voltage)}
+
+
+def _max_voltage(ev: Evaluator, m: MetricSpec):
+    fold = ev.fold()
+    return {m.name: fold.state.voltage, m.name + "_stroke": fold.state.apical_displacement}
+
+
+def _blocking_force(ev: Evaluator, m: MetricSpec):
+    return {m.name: ev.blocking_force(m.voltage, m.stroke)[0]}
+
+
+def _work(ev: Evaluator, m: MetricSpec):
+    stroke = ev.free_stroke(m.voltage)
+    return {m.name: 0.5 * stroke * ev.blocking_force(stroke=stroke)[0]}
+
+
+def _rest_pressure(ev: Evaluator, m: MetricSpec):
+    return {m.name: ev.rest().pressure}
+
+
+def _state_at(ev: Evaluator, m: MetricSpec, default: str):
+    if m.voltage is None:
+        return ev.fold().state if default == "fold" else ev.rest()
+    return ev.free(m.voltage)
+
+
+def _peak_true_field(ev: Evaluator, m: MetricSpec):
+    return {m.name: _state_at(ev, m, "fold").max_true_field}
+
+
+def _field_margin(ev: Evaluator, m: MetricSpec):
+    return {m.name: m.breakdown_field / _state_at(ev, m, "fold").max_true_field}
+
+
+def _min_tension(ev: Evaluator, m: MetricSpec):
+    margins = _state_at(ev, m, "rest").margins
+    return {m.name: min(margins["min_s1"], margins["min_s2"])}
+
+
+def _max_stretch(ev: Evaluator, m: MetricSpec):
+    return {m.name: _state_at(ev, m, "rest").margins["max_stretch"]}
+
+
+def _min_stiffness(ev: Evaluator, m: MetricSpec):
+    return {m.name: _state_at(ev, m, "rest").margins["min_ds1_dl1"]}
+
+
+def _objective(ev: Evaluator, m: MetricSpec):
+    """Objective at the operating voltage and the largest constraint violation (<= 0: feasible).
+
+    Constraints: the maximum voltage is at least (1 + fold_margin) times the
+    operating voltage (violation 1 - V_max / ((1 + margin) V)); the peak true
+    field stays below ``breakdown_field`` (violation E / E_b - 1); with
+    ``stable``, the free and the blocked states are stable (violation 1 if not).
+    """
+    name, v_op = m.name, m.voltage
+    out = {name: math.nan, name + "_violation": math.nan, name + "_peak_true_field": math.nan}
+    violations = []
+    v_check = (1.0 + m.fold_margin) * v_op
+    try:
+        ev.free(v_check)
+        violations.append(-m.fold_margin / (1.0 + m.fold_margin))  # a lower bound, < 0
+    except FoldPassed as exc:
+        if exc.limit is None:
+            raise
+        violations.append(1.0 - exc.limit / v_check)
+    try:
+        free = ev.free(v_op)
+    except FoldPassed:
+        out[name + "_violation"] = max(violations)
+        return out  # no state at the operating voltage: infeasible, no objective
+    peak = free.max_true_field
+    out[name + "_peak_true_field"] = peak
+    if m.breakdown_field is not None:
+        violations.append(peak / m.breakdown_field - 1.0)
+    stable = bool(free.stable)
+    stroke = free.apical_displacement
+    if m.objective == "free_stroke":
+        value = stroke
+    else:
+        force, blocked = ev.blocking_force(stroke=stroke)
+        stable = stable and (blocked.stable is not False)
+        value = force if m.objective == "blocking_force" else 0.5 * stroke * force
+    if m.stable and not stable:
+        violations.append(1.0)
+    out[name] = value
+    out[name + "_violation"] = max(violations)
+    return out
+
+
+def _one(unit, text):
+    return lambda m: {m.name: (unit, text(m))}
+
+
+def _at(m: MetricSpec, default="rest") -> str:
+    return f"at {m.voltage:g} V" if m.voltage is not None else (
+        "at the maximum voltage" if default == "fold" else "at rest")
+
+
+KINDS: dict[str, _Kind] = {
+    "free_stroke": _Kind(("voltage",), ("voltage",), _free_stroke,
+                         _one("m", lambda m: f"free stroke (apical displacement) {_at(m)}")),
+    "max_voltage": _Kind((), (), _max_voltage, lambda m: {
+        m.name: ("V", "maximum voltage (snap-through) on the branch from rest"),
+        m.name + "_stroke": ("m", "free stroke at the maximum voltage")}),
+    "blocking_force": _Kind(("voltage", "stroke"), (), _blocking_force, _one("N", lambda m: (
+        "blocking force, voltage off, punch at the free-stroke position " + _at(m)
+        if m.voltage is not None else f"blocking force, voltage off, punch at {m.stroke:g} m"))),
+    "work": _Kind(("voltage",), ("voltage",), _work,
+                  _one("J", lambda m: f"free stroke x blocking force / 2 {_at(m)}")),
+    "rest_pressure": _Kind((), (), _rest_pressure, _one("Pa", lambda m: "fluid pressure at rest")),
+    "peak_true_field": _Kind(("voltage",), (), _peak_true_field, _one("V/m", lambda m: (
+        "peak true field in the active membrane " + _at(m, "fold")))),
+    "field_margin": _Kind(("voltage", "breakdown_field"), ("breakdown_field",), _field_margin,
+                          _one("1", lambda m: "breakdown field / peak true field " +
+                               _at(m, "fold"))),
+    "min_tension": _Kind(("voltage",), (), _min_tension, _one("1", lambda m: (
+        "least principal nominal stress / shear modulus " + _at(m)))),
+    "max_stretch": _Kind(("voltage",), (), _max_stretch,
+                         _one("1", lambda m: "largest principal stretch " + _at(m))),
+    "min_stiffness": _Kind(("voltage",), (), _min_stiffness,
+                           _one("1", lambda m: "least ds1/dl1 / shear modulus " + _at(m))),
+    "objective": _Kind(("objective", "voltage", "breakdown_field", "fold_margin", "stable"),
+                       ("objective", "voltage"), _objective, lambda m: {
+        m.name: (OBJECTIVES.get(m.objective, "1"), f"objective {m.objective} at {m.voltage:g} V"),
+        m.name + "_violation": ("1", "largest constraint violation (<= 0: feasible)"),
+        m.name + "_peak_true_field": ("V/m", f"peak true field at {m.voltage:g} V")}),
+}
+
+
+# --- parsing ---------------------------------------------------------------------------------
+
+
+def parse_metrics(table: Mapping) -> tuple[MetricSpec, ...]:
+    """The [metrics] table -> specs, in file order; errors name the metric and option."""
+    specs = [parse_metric(name, options) for name, options in table.items()]
+    names: dict[str, str] = {}
+    for spec in specs:
+        for out in spec.outputs():
+            if out in names:
+                raise ConfigError(f"[metrics] {spec.name}: output {out!r} clashes with metric "
+                                  f"{names[out]!r}; rename one")
+            names[out] = spec.name
+    return tuple(specs)
+
+
+def parse_metric(name: str, options) -> MetricSpec:
+    where = f"[metrics] {name}"
+    if not isinstance(options, Mapping):
+        raise ConfigError(f"{where}: must be a table such as {{ voltage = \"3 kV\" }} (or {{}}), "
+                          f"got {options!r}")
+    if not name.isidentifier():
+        raise ConfigError(f"{where}: a metric name must be a plain identifier (letters, digits, _)")
+    kind = options.get("kind", name)
+    if kind not in KINDS:
+        raise ConfigError(f"{where}: unknown metric kind {kind!r}; allowed: {', '.join(KINDS)} "
+                          "(or name = { kind = ..., ... })")
+    spec = KINDS[kind]
+    values: dict = {}
+    for key, raw in options.items():
+        if key == "kind":
+            continue
+        if key not in spec.options:
+            allowed = ", ".join(spec.options) or "none"
+            raise ConfigError(f"{where} {key}: unknown option of {kind}; allowed: {allowed}")
+        if key == "objective":
+            if raw not in OBJECTIVES:
+                raise ConfigError(f"{where} objective: must be one of {', '.join(OBJECTIVES)}; "
+                                  f"got {raw!r}")
+            values[key] = raw
+        elif key == "stable":
+            if not isinstance(raw, bool):
+                raise ConfigError(f"{where} stable: must be true or false, got {raw!r}")
+            values[key] = raw
+        else:
+            values[key] = parse_quantity(raw, OPTION_KINDS[key], f"{where} {key}")
+    for key in spec.required:
+        if key not in values:
+            raise ConfigError(f"{where}: {kind} needs {key!r}")
+    if kind == "blocking_force" and ("voltage" in values) == ("stroke" in values):
+        raise ConfigError(f"{where}: blocking_force needs exactly one of voltage or stroke")
+    for key in ("voltage", "stroke", "breakdown_field"):
+        if key in values and not values[key] > 0:
+            raise ConfigError(f"{where} {key}: must be > 0, got {options[key]!r}")
+    if values.get("fold_margin", 0.0) < 0:
+        raise ConfigError(f"{where} fold_margin: must be >= 0")
+    return MetricSpec(name=name, kind=kind, **values)
+
+
+def output_names(metrics) -> dict[str, tuple[str, str, MetricSpec]]:
+    """Every output of a metric list: name -> (unit, description, spec), in order."""
+    out = {}
+    for m in metrics:
+        for key, (unit, text) in m.outputs().items():
+            out[key] = (unit, text, m)
+    return out
+
+
+# --- points ----------------------------------------------------------------------------------
+
+
+def reason(exc: BaseException) -> str:
+    """One-line ASCII reason of a failure: ``"FoldPassed: voltage ... above ..."``."""
+    text = " ".join(str(exc).split())
+    text = text.encode("ascii", "replace").decode("ascii")
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def evaluate_design(design, metrics, *, steps: int | None = None) -> tuple[dict, str]:
+    """(outputs in SI, status) of one design; never raises for a failure of the physics.
+
+    ``status`` is ``"ok"`` or ``"METRIC: Error: message"`` for the first metric that
+    failed (``"rest: ..."`` when there is not even a rest state).
+    """
+    values = {key: math.nan for key in output_names(metrics)}
+    failures = []
+    try:
+        ev = Evaluator(design, steps=steps)
+        ev.rest()
+    except Exception as exc:  # noqa: BLE001 - one bad design never stops a survey
+        return values, f"rest: {reason(exc)}"
+    for m in metrics:
+        try:
+            result = KINDS[m.kind].compute(ev, m)
+        except Exception as exc:  # noqa: BLE001
+            failures.append(f"{m.name}: {reason(exc)}")
+            continue
+        for key, value in result.items():
+            values[key] = _as_float(value)
+    if not failures:
+        return values, "ok"
+    more = f" (and {len(failures) - 1} more)" if len(failures) > 1 else ""
+    return values, failures[0] + more
+
+
+def _as_float(value) -> float:
+    if isinstance(value, numbers.Real):
+        return float(value)
+    raise TypeError(f"a metric returned {type(value).__name__}, not a number")
+
+
+def evaluate_point(survey, values: Mapping) -> tuple[dict, str]:
+    """(outputs, status) of the survey's base design with one point's parameter ``values``."""
+    try:
+        design = survey.design_at(values)
+    except Exception as exc:  # noqa: BLE001
+        return {key: math.nan for key in output_names(survey.metrics)}, f"design: {reason(exc)}"
+    return evaluate_design(design, survey.metrics, steps=survey.steps)

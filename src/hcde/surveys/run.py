@@ -1,0 +1,413 @@
+"""Running a survey: chunks of points on local processes or a Dask cluster, with checkpoints.
+
+One code path for every engine: the points still to do are cut into chunks,
+each chunk is submitted as one task (the survey, a frozen picklable object,
+and the points' parameter values: never an Actuator), and the chunks are
+gathered as they complete. Engines:
+
+- in this process (``workers=1``);
+- local processes (``workers=N``, :class:`concurrent.futures.ProcessPoolExecutor`;
+  the default, with N = the usable cores);
+- Dask distributed: an existing scheduler (``scheduler="tcp://host:8786"``) or
+  a local cluster on loopback (``local_cluster=N``: ``N`` single-threaded
+  worker processes). Dask is the optional extra ``pip install ".[cluster]"``,
+  imported only here and only when asked for.
+
+Every point is a deterministic function of its parameter values, and the
+results are ordered by point index, so the numbers do not depend on the
+engine or the number of workers. Each finished chunk is appended to
+``OUT/checkpoint.jsonl`` (flushed and fsynced); running the same survey on
+the same ``OUT`` again computes only the points that are missing, so a
+killed survey loses at most the chunks in flight. A checkpoint of another
+survey (a different design, parameters, metrics or steps) is refused.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hcde.errors import ConfigError, DataError
+from hcde.surveys.metrics import evaluate_point, output_names
+from hcde.surveys.spec import Survey
+
+CHECKPOINT = "checkpoint.jsonl"
+_FORMAT = 1
+
+
+@dataclass
+class SurveyResult:
+    """What a run did: the records so far and, when complete, the Dataset."""
+
+    survey: Survey
+    records: dict  #: point index -> (outputs dict, status)
+    out: Path | None
+    engine: str  #: "inline", "processes", "dask"
+    workers: int
+    computed: int = 0  #: points computed by this run
+    resumed: int = 0  #: points read back from the checkpoint
+    elapsed: float = 0.0  #: wall time of this run [s]
+    dataset: object = None  #: xarray.Dataset when the survey is complete
+    files: dict = field(default_factory=dict)  #: "netcdf", "csv", "checkpoint" -> Path
+
+    @property
+    def complete(self) -> bool:
+        return len(self.records) == self.survey.n_points
+
+    @property
+    def failed(self) -> int:
+        return sum(1 for _, status in self.records.values() if status != "ok")
+
+    def summary(self) -> dict:
+        rate = self.computed / self.elapsed if self.elapsed > 0 else math.nan
+        return {
+            "survey": self.survey.name,
+            "points": self.survey.n_points,
+            "done": len(self.records),
+            "ok": len(self.records) - self.failed,
+            "failed": self.failed,
+            "computed": self.computed,
+            "resumed": self.resumed,
+            "complete": self.complete,
+            "engine": self.engine,
+            "workers": self.workers,
+            "elapsed_s": self.elapsed,
+            "designs_per_s": rate,
+            "files": {k: str(v) for k, v in self.files.items()},
+        }
+
+
+# --- the task --------------------------------------------------------------------------------
+
+
+def run_chunk(survey: Survey, chunk: list) -> list:
+    """Evaluate ``[(index, values), ...]``: ``[(index, outputs, status), ...]`` (never raises)."""
+    return [(i, *evaluate_point(survey, values)) for i, values in chunk]
+
+
+# --- checkpoints -----------------------------------------------------------------------------
+
+
+class Checkpoint:
+    """Finished points of one survey, one JSON line each, after a header line."""
+
+    def __init__(self, path: Path, survey: Survey):
+        self.path = Path(path)
+        self.survey = survey
+        self.fingerprint = survey.fingerprint()
+        self.outputs = list(output_names(survey.metrics))
+
+    def header(self) -> dict:
+        return {"hcde_survey": _FORMAT, "fingerprint": self.fingerprint,
+                "points": self.survey.n_points, "outputs": self.outputs}
+
+    def load(self) -> dict:
+        """Records already in the file (a torn last line is dropped from the file)."""
+        if not self.path.exists():
+            return {}
+        data = self.path.read_bytes()
+        end = data.rfind(b"\n") + 1
+        if end < len(data):  # killed while writing a line: keep the whole lines only
+            with open(self.path, "r+b") as fh:
+                fh.truncate(end)
+            data = data[:end]
+        lines = data.decode("utf-8").splitlines()
+        if not lines:
+            return {}
+        try:
+            head = json.loads(lines[0])
+        except json.JSONDecodeError:
+            head = None
+        if not isinstance(head, dict) or head.get("hcde_survey") != _FORMAT:
+            raise DataError(f"{self.path}: not an hcde survey checkpoint")
+        if head.get("fingerprint") != self.fingerprint:
+            raise ConfigError(
+                f"{self.path.parent}: holds the checkpoint of another survey (fingerprint "
+                f"{head.get('fingerprint')}, this survey {self.fingerprint}); use another --out "
+                "or delete that directory"
+            )
+        records = {}
+        for n, line in enumerate(lines[1:], start=2):
+            try:
+                row = json.loads(line)
+                i, status, values = int(row["i"]), str(row["s"]), row["v"]
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError) as exc:
+                raise DataError(f"{self.path} line {n}: unreadable record ({exc})") from exc
+            if not 0 <= i < self.survey.n_points or len(values) != len(self.outputs):
+                raise DataError(f"{self.path} line {n}: record does not fit this survey")
+            if i not in records:
+                records[i] = ({k: math.nan if v is None else float(v)
+                               for k, v in zip(self.outputs, values, strict=True)}, status)
+        return records
+
+    def start(self) -> None:
+        """Create the file with its header unless it exists."""
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with open(self.path, "w", encoding="utf-8") as fh:
+                fh.write(json.dumps(self.header()) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+
+    def append(self, rows: list) -> None:
+        """Append finished points; they are on disk when this returns."""
+        text = "".join(
+            json.dumps({"i": int(i), "s": status,
+                        "v": [None if not math.isfinite(values[k]) else values[k]
+                              for k in self.outputs]}, allow_nan=False) + "\n"
+            for i, values, status in rows
+        )
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+# --- engines ---------------------------------------------------------------------------------
+
+
+class _Done:
+    """A lazily computed result with the interface of a future (the inline engine)."""
+
+    def __init__(self, fn, args):
+        self._fn, self._args = fn, args
+
+    def result(self):
+        return self._fn(*self._args)
+
+
+class _Inline:
+    name = "inline"
+    workers = 1
+
+    def submit(self, fn, *args):
+        return _Done(fn, args)
+
+    def as_completed(self, futures):
+        yield from futures
+
+    def cancel(self, futures):
+        pass
+
+    def close(self):
+        pass
+
+
+class _Processes:
+    name = "processes"
+
+    def __init__(self, workers: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        methods = multiprocessing.get_all_start_methods()
+        if "forkserver" in methods:
+            # the fork server starts without threads, imports hcde once and warms up the
+            # compiled kernels; every worker is forked from it ready to compute
+            ctx = multiprocessing.get_context("forkserver")
+            ctx.set_forkserver_preload(["hcde.surveys._warmup"])
+        else:  # pragma: no cover - Windows
+            ctx = multiprocessing.get_context("spawn")
+        self.workers = workers
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+
+    def submit(self, fn, *args):
+        return self._pool.submit(fn, *args)
+
+    def as_completed(self, futures):
+        from concurrent.futures import as_completed
+
+        return as_completed(futures)
+
+    def cancel(self, futures):
+        for f in futures:
+            f.cancel()
+
+    def close(self):
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _Dask:
+    name = "dask"
+
+    def __init__(self, *, scheduler: str | None = None, local_cluster: int | None = None,
+                 timeout: float = 15.0):
+        try:
+            import distributed
+        except ModuleNotFoundError as exc:  # pragma: no cover - depends on the install
+            raise ConfigError(
+                "Dask is not installed: pip install \".[cluster]\" (dask[distributed])"
+            ) from exc
+        self._distributed = distributed
+        self._cluster = None
+        if scheduler is not None:
+            try:
+                self._client = distributed.Client(scheduler, timeout=timeout)
+            except (OSError, TimeoutError) as exc:
+                message = " ".join(str(exc).split()) or type(exc).__name__
+                raise ConfigError(f"scheduler {scheduler}: cannot connect: {message}") from exc
+        else:
+            self._cluster = distributed.LocalCluster(
+                n_workers=local_cluster, threads_per_worker=1, processes=True,
+                host="127.0.0.1", dashboard_address=None, silence_logs=40,
+            )
+            self._client = distributed.Client(self._cluster, timeout=timeout)
+        info = self._client.scheduler_info()
+        self.workers = sum(w.get("nthreads", 1) for w in info.get("workers", {}).values()) or 1
+        self._scattered = {}
+        # load the compiled kernels on every worker at once, before the first task
+        try:
+            self._client.run(_warm_up_worker)
+        except Exception as exc:  # noqa: BLE001 - e.g. hcde not installed on the workers
+            self.close()
+            raise ConfigError(f"the Dask workers cannot run hcde: {type(exc).__name__}: "
+                              f"{' '.join(str(exc).split())}") from exc
+
+    def submit(self, fn, survey, chunk):
+        key = id(survey)
+        if key not in self._scattered:  # the survey travels once to each worker
+            self._scattered[key] = self._client.scatter(survey, broadcast=True)
+        return self._client.submit(fn, self._scattered[key], chunk, pure=False)
+
+    def as_completed(self, futures):
+        return self._distributed.as_completed(futures)
+
+    def cancel(self, futures):
+        if futures:
+            self._client.cancel(list(futures))
+
+    def close(self):
+        self._client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+
+def _warm_up_worker() -> None:
+    from hcde.surveys._warmup import warm_up
+
+    warm_up()
+
+
+def usable_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+def make_engine(*, workers: int | None = None, scheduler: str | None = None,
+                local_cluster: int | None = None, todo: int | None = None):
+    """The engine for the options (see the module docstring).
+
+    By default as many local processes as usable cores, but not more than the
+    ``todo`` points (a single point runs in this process).
+    """
+    if scheduler is not None and local_cluster is not None:
+        raise ConfigError("give either a scheduler address or a local cluster size, not both")
+    if local_cluster is not None and (not isinstance(local_cluster, int) or local_cluster < 1):
+        raise ConfigError(f"local cluster size must be an integer >= 1, got {local_cluster!r}")
+    if scheduler is not None or local_cluster is not None:
+        return _Dask(scheduler=scheduler, local_cluster=local_cluster)
+    if workers is None:
+        workers = usable_cores() if todo is None else max(1, min(usable_cores(), todo))
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
+    return _Inline() if workers == 1 else _Processes(workers)
+
+
+# --- the run ---------------------------------------------------------------------------------
+
+
+def run_survey(survey: Survey, out: str | os.PathLike | None = None, *,
+               workers: int | None = None, scheduler: str | None = None,
+               local_cluster: int | None = None, chunk_size: int | None = None,
+               progress: bool | None = None, max_points: int | None = None,
+               on_chunk: Callable | None = None, write: bool = True) -> SurveyResult:
+    """Run (or resume) a survey and, once complete, save ``OUT/survey.nc`` and ``OUT/survey.csv``.
+
+    out : directory of the checkpoint and results (None: in memory, no resume)
+    workers : local processes (1: in this process; default: the usable cores)
+    scheduler : address of a Dask scheduler ("tcp://host:8786")
+    local_cluster : number of workers of a Dask cluster started on loopback
+    chunk_size : points per task (default: about 4 tasks per worker, at most 16 points)
+    progress : show a tqdm bar on stderr (default: when stderr is a terminal)
+    max_points : stop once this run has computed at least that many points (for tests and
+        partial runs; the checkpoint keeps them and the next run resumes)
+    on_chunk : called with the list of finished rows after each checkpointed chunk
+    """
+    start = time.perf_counter()
+    out = Path(out) if out is not None else None
+    checkpoint = Checkpoint(out / CHECKPOINT, survey) if out is not None else None
+    records = checkpoint.load() if checkpoint is not None else {}
+    resumed = len(records)
+    points = survey.points()
+    todo = [(i, values) for i, values in enumerate(points) if i not in records]
+    if checkpoint is not None:
+        checkpoint.start()
+
+    engine = None
+    computed = 0
+    try:
+        if todo:
+            engine = make_engine(workers=workers, scheduler=scheduler, local_cluster=local_cluster,
+                                 todo=len(todo))
+            size = chunk_size or max(1, min(16, math.ceil(len(todo) / (4 * engine.workers))))
+            if not isinstance(size, int) or size < 1:
+                raise ConfigError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+            chunks = [todo[k:k + size] for k in range(0, len(todo), size)]
+            computed = _gather(engine, survey, chunks, records, checkpoint, progress,
+                               max_points, on_chunk)
+        engine_name = engine.name if engine is not None else "none"
+        n_workers = engine.workers if engine is not None else 0
+    finally:
+        if engine is not None:
+            engine.close()
+    result = SurveyResult(survey, records, out, engine_name, n_workers, computed, resumed)
+    if checkpoint is not None:
+        result.files["checkpoint"] = checkpoint.path
+    if result.complete:
+        from hcde.surveys.results import save_results, to_dataset
+
+        result.dataset = to_dataset(survey, records)
+        if write and out is not None:
+            result.files.update(save_results(result.dataset, out))
+    result.elapsed = time.perf_counter() - start
+    return result
+
+
+def _gather(engine, survey, chunks, records, checkpoint, progress, max_points, on_chunk) -> int:
+    from tqdm import tqdm
+
+    if progress is None:
+        progress = sys.stderr.isatty()
+    total = survey.n_points
+    bar = tqdm(total=total, initial=len(records), desc=f"survey {survey.name}", unit="design",
+               disable=not progress, file=sys.stderr, leave=False, dynamic_ncols=True)
+    futures = [engine.submit(run_chunk, survey, chunk) for chunk in chunks]
+    pending = set(range(len(futures)))
+    index = {id(f): k for k, f in enumerate(futures)}
+    computed = 0
+    try:
+        for future in engine.as_completed(futures):
+            rows = future.result()
+            pending.discard(index[id(future)])
+            if checkpoint is not None:
+                checkpoint.append(rows)
+            for i, values, status in rows:
+                records.setdefault(i, (values, status))
+            computed += len(rows)
+            bar.update(len(rows))
+            if on_chunk is not None:
+                on_chunk(rows)
+            if max_points is not None and computed >= max_points:
+                break
+    finally:
+        engine.cancel([futures[k] for k in pending])
+        bar.close()
+    return computed
