@@ -30,7 +30,14 @@ import numpy as np
 from scipy.interpolate import CubicSpline, PchipInterpolator
 from scipy.optimize import brentq
 
-from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium, SolverError
+from hcde.errors import (
+    ConfigError,
+    FoldPassed,
+    HCDEError,
+    NoEquilibrium,
+    NotConverged,
+    SolverError,
+)
 from hcde.membrane import kernel as K
 from hcde.numerics import newton
 from hcde.results import Fold, Path, State
@@ -153,7 +160,7 @@ class _Arclength:
             t = -t  # leave rest with the displacement growing
         return t
 
-    def solve(self, y_ref, t_ref, ds, guess=None):
+    def solve(self, y_ref, t_ref, ds, guess=None, tol=1e-11):
         """The point at weighted arclength ds from y_ref along t_ref (None if it fails)."""
         if guess is None:
             guess = y_ref + ds * t_ref / self.w
@@ -167,11 +174,19 @@ class _Arclength:
             return Fa, Ja, 0
 
         lower = np.array([1e-3, -np.inf, 1e-3, -np.inf, -np.inf])
-        res = newton(fun, guess, tol=1e-11, maxiter=12, lower=lower, slow_after=6,
+        res = newton(fun, guess, tol=tol, maxiter=12, lower=lower, slow_after=6,
                      max_halvings=4)
         if not res.converged:
             return None, res
         return res.x, res
+
+    def point_state(self, point: BranchPoint, *, status="ok", message=""):
+        """The State of a traced point (solved again on its own arclength constraint)."""
+        y = np.append(point.x, point.d)
+        yy, res = self.solve(y, point.t, 0.0, guess=y, tol=1e-9)
+        if yy is None:
+            raise NotConverged(f"voltage branch at displacement {point.d:.6g}: {res.message}")
+        return self.state(yy, status=status, message=message)
 
     def state(self, y, *, status="ok", message=""):
         """A State at y, from the last evaluation of the equations when it was at y."""
@@ -192,14 +207,16 @@ class _Arclength:
         return self.act._state(prob, pt, "voltage", status=status, message=message)
 
 
-def trace_voltage_branch(act, *, max_step: float = 0.08, min_step: float = 1e-6,
-                         max_points: int = 400) -> VoltageBranch:
+def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-4,
+                         max_points: int = 400, stop_at_limit: bool = False) -> VoltageBranch:
     """Trace the free actuator from rest through the limit of its stable branch to the end.
 
     The branch ends where no equilibrium is found even with the smallest step
     (the bottom membrane losing tension or reaching its material instability),
     where the top membrane becomes flat, or where e2 would turn negative. See
-    the module docstring for the limit of the stable branch (``fold``).
+    the module docstring for the limit of the stable branch (``fold``). With
+    ``stop_at_limit`` the trace stops once that limit is located (all that the
+    maximum voltage and the states of the stable branch need).
     """
     arc = _Arclength(act)
     rest = act.rest()
@@ -240,12 +257,14 @@ def trace_voltage_branch(act, *, max_step: float = 0.08, min_step: float = 1e-6,
         s += ds
         pts.append(BranchPoint(s, y_new[4], y_new[:4].copy(), t_new, fold is None))
         y, t = y_new, t_new
+        if stop_at_limit and fold is not None:
+            end_status, end_message = "stopped", "traced up to the maximum voltage only"
+            break
         iterations = res.iterations
         ds = min(ds * (1.6 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6), max_step)
     if fold is None and len(pts) > 1:
-        last = np.append(pts[-1].x, pts[-1].d)
-        state = arc.state(last, status="end",
-                          message=f"the voltage rises up to the end of the branch: {end_message}")
+        state = arc.point_state(pts[-1], status="end", message="the voltage rises up to the end "
+                                f"of the branch: {end_message}")
         fold = Fold("branch_end", state, "arclength", pts[-1].s)
     return VoltageBranch(pts, fold, end_status, end_message, arc.h0, arc.w)
 
@@ -280,10 +299,12 @@ def _locate_fold(arc, y, t, ds) -> Fold:
 def _diagnose_end(act, last: BranchPoint, res) -> str:
     """Say why the voltage branch cannot be continued past its last point."""
     arc = _Arclength(act)
-    y = np.append(last.x, last.d)
-    st = arc.state(y)
-    b = st.bottom_out
+    b = arc.point_state(last).bottom_out
     why = f"bottom membrane: min s1 = {b[K.MIN_S1]:.3g} mu, min ds1/dl1 = {b[K.MIN_S11]:.3g} mu"
+    if b[K.MIN_S1] < 0.05:
+        why += " (it nears loss of tension)"
+    elif b[K.MIN_S11] < 0.05:
+        why += " (it nears its electromechanical instability)"
     reason = K.STATUS_MESSAGES.get(getattr(res, "status", 0), "") if res is not None else ""
     tail = f" ({reason})" if reason and reason != "ok" else ""
     return (f"no equilibrium past displacement {last.d:.6g} A, voltage "

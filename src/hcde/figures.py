@@ -114,7 +114,7 @@ class Sec6:
     def past_fold(self) -> np.ndarray:
         """Per voltage-path state: True past the maximum voltage along the branch."""
         states = self.voltage_path.states
-        k = next((i for i, s in enumerate(states) if s is self.fold.state), None)
+        k = next((i for i, s in enumerate(states) if s.status == "fold"), None)
         if k is None:  # the fold is not a member of the path: place it by displacement
             d = self.voltage_path.array("apical_displacement", normalized=True)
             return d > self.fold.state.normalized("apical_displacement")
@@ -176,6 +176,7 @@ def compute(*, points: int = DEFAULT_POINTS, steps: int = DEFAULT_STEPS,
     act_force = Actuator(table1_design(shear_modulus=FORCE_SHEAR_MODULUS), steps=steps)
     act.rest()
     tick()
+    act.voltage_branch()  # the whole branch: Fig. 5a goes past the maximum to its end
     fold = act.max_voltage()
     if fold is None:
         raise HCDEError("the voltage path of the Table 1 actuator has no maximum voltage")
@@ -230,7 +231,7 @@ def compute(*, points: int = DEFAULT_POINTS, steps: int = DEFAULT_STEPS,
 
 def _branch_column(data: Sec6) -> list[str]:
     unstable = data.unstable
-    return ["fold" if s is data.fold.state else ("unstable" if u else "stable")
+    return ["fold" if s.status == "fold" else ("unstable" if u else "stable")
             for s, u in zip(data.voltage_path.states, unstable)]
 
 

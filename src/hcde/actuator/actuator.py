@@ -84,7 +84,8 @@ class Actuator:
                          kv=d.bottom.volume_unit / d.top.volume_unit)
         self.steps = steps
         self._rest: State | None = None
-        self._voltage_branch = None  # coarse path from rest to the fold, cached
+        self._voltage_branch = None  # the whole branch from rest, cached
+        self._stable_branch = None  # the branch from rest up to its limit, cached
         self._punch_branches: dict[float, object] = {}  # by e2
 
     # --- units --------------------------------------------------------------------
@@ -336,16 +337,24 @@ class Actuator:
                            fixed={"e2": e2}, targets=targets)
 
     # --- voltage ----------------------------------------------------------------------------
-    def voltage_branch(self):
-        """Coarse continuation from rest through the maximum voltage (cached).
+    def voltage_branch(self, *, whole: bool = True):
+        """The free actuator's branch from rest (a :class:`~hcde.continuation.VoltageBranch`).
 
-        Returns a :class:`~hcde.continuation.VoltageBranch`.
+        ``whole`` traces it through the maximum voltage to its end (cached); with
+        ``whole=False`` the trace stops at the limit of the stable branch, which
+        is all that :meth:`max_voltage` and the states below it need.
         """
-        if self._voltage_branch is None:
-            from hcde.continuation import trace_voltage_branch
+        from hcde.continuation import trace_voltage_branch
 
-            self._voltage_branch = trace_voltage_branch(self)
-        return self._voltage_branch
+        if whole:
+            if self._voltage_branch is None:
+                self._voltage_branch = trace_voltage_branch(self)
+            return self._voltage_branch
+        if self._voltage_branch is not None:
+            return self._voltage_branch
+        if self._stable_branch is None:
+            self._stable_branch = trace_voltage_branch(self, stop_at_limit=True)
+        return self._stable_branch
 
     def punch_branch(self, e2: float = 0.0):
         """The punch path in the contact radius at squared field e2 (cached per e2).
@@ -362,8 +371,12 @@ class Actuator:
         return self._punch_branches[e2]
 
     def max_voltage(self):
-        """The fold of the voltage path from rest (snap-through): a :class:`~hcde.results.Fold`."""
-        return self.voltage_branch().fold
+        """The limit of the stable branch from rest: a :class:`~hcde.results.Fold`.
+
+        Its ``kind`` is "max_voltage" (snap-through) or "branch_end" (the voltage
+        rises up to where the branch ends); None if the rest state is unstable.
+        """
+        return self.voltage_branch(whole=False).fold
 
     def solve_voltage_raw(self, e2: float, guess) -> State:
         """The voltage-controlled state at e2 from ``guess`` (st, p, sb), without the limit check."""
@@ -417,11 +430,11 @@ class Actuator:
         """
         if e2 == 0.0:
             return self.rest()
-        if self._voltage_branch is None and guess is None:
+        if self._voltage_branch is None and self._stable_branch is None and guess is None:
             state = self._ramp_voltage(e2)
             if state is not None:
                 return state
-        branch = self.voltage_branch()
+        branch = self.voltage_branch(whole=False)
         fold = branch.fold
         if fold is None:
             raise NoEquilibrium(f"no voltage-controlled branch from rest: {branch.end_message}")
@@ -484,6 +497,8 @@ class Actuator:
             return pt.x[3] - e2
 
         d_star = brentq(residual, lo, d_fold, xtol=1e-14, rtol=1e-13)
+        if d_star == d_fold:
+            return fold.state  # the requested voltage is the maximum itself
         if d_star not in memo:
             residual(d_star)
         prob, pt = memo[d_star]
