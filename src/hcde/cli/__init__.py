@@ -67,6 +67,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("hcde: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader (e.g. head) closed the pipe: not an error of ours
+        sys.stderr.close()
+        return 0
     return int(result or 0)
 
 
