@@ -1,0 +1,384 @@
+"""Measured bench data in, result files out: CSV with units in the headers, atomic writes.
+
+A data file is comma-separated text whose header names each column with its
+unit in square brackets::
+
+    # free stroke and blocking force of actuator 3 (lines starting with # are comments)
+    voltage [kV], stroke [mm], force [mN]
+    0.5, 0.012, 0.61
+    1.0, 0.055, 2.9
+
+The recognised columns are ``voltage`` (a voltage), ``stroke`` (a length; also
+``free_stroke``, ``displacement``, ``apical_displacement``,
+``punch_displacement``) and ``force`` (a force; also ``blocking_force``), in
+any unit pint knows of the right kind (``V``, ``kV``; ``m``, ``mm``, ``um``;
+``N``, ``mN``, ``gf``, ...). Other columns (a time stamp, a sample number) are
+ignored. Two of the three columns make a data set of one kind:
+
+========================  =====================================================
+columns                   kind
+========================  =====================================================
+voltage, stroke           ``"voltage_stroke"``: free stroke against voltage
+stroke, force             ``"stroke_force"``: blocking force against stroke
+voltage, force            ``"voltage_force"``: blocking force against voltage
+voltage, stroke, force    ``"joint"``: the full protocol of the paper's Fig. 2
+========================  =====================================================
+
+Every problem is one line of :class:`~hcde.errors.DataError` naming the file,
+the line and the column, e.g.
+``bench.csv line 7, column 2 (stroke [mm]): cannot read 'O.12' as a number``.
+
+Output files are never left half-written: :func:`atomic_write_text` writes a
+temporary file next to the target and renames it, and :class:`StagedOutputs`
+does the same for a set of files that belong together (a fit report), so that
+either all of them appear or none.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import math
+import os
+import re
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from hcde.errors import DataError, UnitError
+from hcde.io.units import SI_UNITS, parse_quantity
+
+#: canonical column -> (unit kind, accepted header names)
+COLUMNS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "voltage": ("voltage", ("voltage",)),
+    "stroke": ("length", ("stroke", "free_stroke", "displacement", "apical_displacement",
+                          "punch_displacement")),
+    "force": ("force", ("force", "blocking_force")),
+}
+
+#: kind of a data set from the columns it has
+KINDS: dict[frozenset, str] = {
+    frozenset({"voltage", "stroke"}): "voltage_stroke",
+    frozenset({"stroke", "force"}): "stroke_force",
+    frozenset({"voltage", "force"}): "voltage_force",
+    frozenset({"voltage", "stroke", "force"}): "joint",
+}
+
+#: units written by :func:`write_data` unless told otherwise
+DEFAULT_UNITS = {"voltage": "kV", "stroke": "mm", "force": "mN"}
+
+_HEADER = re.compile(r"^\s*(?P<name>[^\[\]]*?)\s*(?:\[\s*(?P<unit>[^\[\]]*?)\s*\])?\s*$")
+
+
+@dataclass(frozen=True)
+class MeasuredData:
+    """Bench measurements in SI, one entry per data row.
+
+    voltage : ndarray or None  voltage on the bottom membrane [V]
+    stroke : ndarray or None  free stroke (apical displacement of the top membrane) [m];
+        for stroke-force data the punch position below the rest apex [m]
+    force : ndarray or None  blocking force on the punch, voltage off [N]
+    """
+
+    voltage: np.ndarray | None = None
+    stroke: np.ndarray | None = None
+    force: np.ndarray | None = None
+    source: str = "data"  #: file name (or a label), for messages
+    units: dict = field(default_factory=dict)  #: column -> unit as written in the file
+    lines: np.ndarray | None = None  #: line number in the file of each row (1-based)
+    comments: tuple[str, ...] = ()  #: the comment lines of the file, without "#"
+
+    def __post_init__(self):
+        present = self.columns
+        if frozenset(present) not in KINDS:
+            raise DataError(
+                f"{self.source}: needs two of the columns voltage, stroke, force "
+                f"(got {', '.join(present) or 'none'})"
+            )
+        n = {len(getattr(self, c)) for c in present}
+        if len(n) != 1:
+            raise DataError(f"{self.source}: columns of different lengths")
+        if next(iter(n)) == 0:
+            raise DataError(f"{self.source}: no data rows")
+        for c in present:
+            values = np.asarray(getattr(self, c), dtype=float)
+            if not np.all(np.isfinite(values)):
+                raise DataError(f"{self.source}: column {c} has non-finite values")
+            object.__setattr__(self, c, values)
+        if self.voltage is not None and np.any(self.voltage < 0):
+            i = int(np.argmax(self.voltage < 0))
+            raise DataError(f"{self._where(i)}: voltage must be >= 0, got {self.voltage[i]:g} V")
+        if self.lines is None:
+            object.__setattr__(self, "lines", np.arange(1, len(self) + 1))
+
+    def _where(self, i: int) -> str:
+        line = int(self.lines[i]) if self.lines is not None else i + 1
+        return f"{self.source} line {line}"
+
+    @property
+    def columns(self) -> tuple[str, ...]:
+        """The columns present, in the order voltage, stroke, force."""
+        return tuple(c for c in COLUMNS if getattr(self, c) is not None)
+
+    @property
+    def kind(self) -> str:
+        """``"voltage_stroke"``, ``"stroke_force"``, ``"voltage_force"`` or ``"joint"``."""
+        return KINDS[frozenset(self.columns)]
+
+    def __len__(self) -> int:
+        return len(getattr(self, self.columns[0]))
+
+    def take(self, index) -> MeasuredData:
+        """The rows at ``index`` (an integer array), e.g. a bootstrap resample."""
+        index = np.asarray(index, dtype=int)
+        cols = {c: getattr(self, c)[index] for c in self.columns}
+        return MeasuredData(**cols, source=self.source, units=dict(self.units),
+                            lines=self.lines[index], comments=self.comments)
+
+
+# --- reading -----------------------------------------------------------------------------
+
+
+def _canonical(name: str) -> str | None:
+    key = re.sub(r"[\s\-]+", "_", name.strip().lower())
+    for column, (_, names) in COLUMNS.items():
+        if key in names:
+            return column
+    return None
+
+
+def _parse_header(cells: list[str], source: str, line: int) -> dict[str, tuple[int, str, float]]:
+    """column -> (index, unit text, SI factor) for the recognised columns."""
+    found: dict[str, tuple[int, str, float]] = {}
+    for j, cell in enumerate(cells):
+        where = f"{source} line {line}, column {j + 1} ({cell.strip()})"
+        match = _HEADER.match(cell)
+        name = match["name"] if match else cell
+        column = _canonical(name)
+        if column is None:
+            continue  # a column hcde does not use
+        kind = COLUMNS[column][0]
+        unit = match["unit"] if match else None
+        if column in found:
+            raise DataError(f"{where}: a second {column} column (the first is column "
+                            f"{found[column][0] + 1})")
+        if not unit:
+            raise DataError(
+                f"{where}: the header gives no unit; write it in brackets, e.g. "
+                f"'{column} [{DEFAULT_UNITS[column]}]'"
+            )
+        try:
+            factor = parse_quantity(f"1 {unit}", kind, column)
+        except UnitError as exc:
+            message = str(exc)
+            message = message[len(column) + 2:] if message.startswith(f"{column}: ") else message
+            message = message.replace(f"'1 {unit}'", repr(unit))
+            raise DataError(f"{where}: unit mismatch: {message}") from None
+        found[column] = (j, unit, factor)
+    return found
+
+
+def read_data(path: str | os.PathLike) -> MeasuredData:
+    """Read a measured-data CSV file (see the module docstring) into SI arrays."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except FileNotFoundError:
+        raise DataError(f"{path}: data file not found") from None
+    except OSError as exc:
+        raise DataError(f"{path}: cannot read data file: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise DataError(f"{path}: data file is not UTF-8 text ({exc.reason} at byte "
+                        f"{exc.start})") from None
+    return parse_data(text, source=path.name)
+
+
+def parse_data(text: str, *, source: str = "data") -> MeasuredData:
+    """Parse the text of a data file (see :func:`read_data`); ``source`` names it in errors."""
+    header = None
+    rows: list[tuple[int, list[str]]] = []
+    comments: list[str] = []
+    for number, raw in enumerate(io.StringIO(text), start=1):
+        line = raw.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            comments.append(line[1:].strip())
+            continue
+        try:
+            cells = next(csv.reader([line], skipinitialspace=True))
+        except csv.Error as exc:
+            raise DataError(f"{source} line {number}: not valid CSV: {exc}") from None
+        if header is None:
+            header = (number, cells)
+        else:
+            rows.append((number, cells))
+    if header is None:
+        raise DataError(f"{source}: empty file (no header line such as "
+                        "'voltage [kV], stroke [mm]')")
+    header_line, header_cells = header
+    found = _parse_header(header_cells, source, header_line)
+    if frozenset(found) not in KINDS:
+        have = ", ".join(f"{c!r}" for c in (h.strip() for h in header_cells) if c)
+        missing = [c for c in COLUMNS if c not in found]
+        raise DataError(
+            f"{source} line {header_line}: needs two of the columns voltage, stroke, force "
+            f"with units (missing {', '.join(missing)}; the header has {have})"
+        )
+    if not rows:
+        raise DataError(f"{source}: no data rows after the header (line {header_line})")
+    width = len(header_cells)
+    values = {c: np.empty(len(rows)) for c in found}
+    lines = np.empty(len(rows), dtype=int)
+    for i, (number, cells) in enumerate(rows):
+        if len(cells) != width:
+            raise DataError(f"{source} line {number}: {len(cells)} cells, but the header "
+                            f"(line {header_line}) has {width} columns")
+        lines[i] = number
+        for column, (j, unit, factor) in found.items():
+            cell = cells[j].strip()
+            where = f"{source} line {number}, column {j + 1} ({header_cells[j].strip()})"
+            if not cell:
+                raise DataError(f"{where}: empty cell; every row needs a {column}")
+            try:
+                number_value = float(cell)
+            except ValueError:
+                hint = ""
+                if re.match(r"^[+-]?[\d.]+(e[+-]?\d+)?\s*\S+$", cell, re.IGNORECASE):
+                    hint = f"; give the unit in the header ('{column} [{unit}]'), not in the cell"
+                raise DataError(f"{where}: cannot read {cell!r} as a number{hint}") from None
+            if not math.isfinite(number_value):
+                raise DataError(f"{where}: {cell!r} is not a finite number")
+            values[column][i] = number_value * factor
+    return MeasuredData(
+        **values, source=source, units={c: found[c][1] for c in found}, lines=lines,
+        comments=tuple(comments),
+    )
+
+
+# --- writing -----------------------------------------------------------------------------
+
+
+def data_text(data: MeasuredData, *, units: dict | None = None, comments=()) -> str:
+    """The CSV text of ``data`` in ``units`` (default kV, mm, mN), readable by :func:`read_data`."""
+    units = {**DEFAULT_UNITS, **(units or {})}
+    factors = {c: parse_quantity(f"1 {units[c]}", COLUMNS[c][0], c) for c in data.columns}
+    out = io.StringIO()
+    for line in comments:
+        out.write(f"# {line}\n")
+    out.write(", ".join(f"{c} [{units[c]}]" for c in data.columns) + "\n")
+    arrays = [getattr(data, c) / factors[c] for c in data.columns]
+    for row in zip(*arrays, strict=True):
+        out.write(", ".join(f"{v:.10g}" for v in row) + "\n")
+    return out.getvalue()
+
+
+def write_data(path, data: MeasuredData, *, units: dict | None = None, comments=()) -> None:
+    """Write ``data`` as a CSV file with units in the headers (atomically)."""
+    atomic_write_text(path, data_text(data, units=units, comments=comments))
+
+
+def atomic_write_text(path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def atomic_write_bytes(path, payload: bytes) -> None:
+    """Write ``payload`` to ``path`` through a temporary file in the same directory and a rename."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(payload)
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp's 0600 would make the file private
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+class StagedOutputs:
+    """A set of output files written together: all appear in ``directory``, or none.
+
+    >>> with StagedOutputs("out") as stage:
+    ...     stage.write_text("fit.json", text)
+    ...     figure.savefig(stage.path("fit.png"))
+
+    Files are written into a hidden staging directory inside ``directory``; when
+    the block ends without an exception they are renamed into place, otherwise
+    the staging directory is removed and ``directory`` keeps what it had.
+    ``directory`` is created if needed (and removed again on failure if it was
+    created here and is empty).
+    """
+
+    def __init__(self, directory):
+        self.directory = Path(directory)
+        self._stage: Path | None = None
+        self._names: list[str] = []
+        self._created = False
+
+    def __enter__(self) -> StagedOutputs:
+        if self.directory.exists() and not self.directory.is_dir():
+            raise DataError(f"{self.directory}: output path exists and is not a directory")
+        if not self.directory.exists():
+            try:
+                self.directory.mkdir(parents=True)
+            except OSError as exc:
+                raise DataError(f"{self.directory}: cannot create the output directory: "
+                                f"{exc.strerror or exc}") from None
+            self._created = True
+        self._stage = Path(tempfile.mkdtemp(prefix=".hcde-staging-", dir=self.directory))
+        return self
+
+    def path(self, name: str) -> Path:
+        """Where to write output ``name`` (a file name, no directories) while staging."""
+        if Path(name).name != name:
+            raise ValueError(f"output name must be a plain file name, got {name!r}")
+        if name not in self._names:
+            self._names.append(name)
+        return self._stage / name
+
+    def write_text(self, name: str, text: str) -> None:
+        self.path(name).write_text(text, encoding="utf-8")
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        try:
+            if exc_type is None:
+                missing = [n for n in self._names if not (self._stage / n).exists()]
+                if missing:
+                    raise DataError(f"{self.directory}: outputs not written: {', '.join(missing)}")
+                for name in self._names:
+                    os.replace(self._stage / name, self.directory / name)
+        finally:
+            shutil.rmtree(self._stage, ignore_errors=True)
+            if exc_type is not None and self._created:
+                with contextlib.suppress(OSError):
+                    self.directory.rmdir()
+        return False
+
+
+__all__ = [
+    "COLUMNS",
+    "DEFAULT_UNITS",
+    "KINDS",
+    "SI_UNITS",
+    "MeasuredData",
+    "StagedOutputs",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "data_text",
+    "parse_data",
+    "read_data",
+    "write_data",
+]
