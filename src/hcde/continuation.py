@@ -261,11 +261,19 @@ def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-4,
             end_status, end_message = "stopped", "traced up to the maximum voltage only"
             break
         iterations = res.iterations
-        ds = min(ds * (1.6 if iterations <= 3 else 1.0 if iterations <= 5 else 0.6), max_step)
+        ds = min(ds * (1.6 if iterations <= 3 else 1.25 if iterations <= 5 else 0.6), max_step)
+    else:
+        end_status = "truncated"
+        end_message = (f"the trace stopped after {max_points} points (arclength {s:.4g}) with the "
+                       "voltage still rising")
     if fold is None and len(pts) > 1:
-        state = arc.point_state(pts[-1], status="end", message="the voltage rises up to the end "
-                                f"of the branch: {end_message}")
-        fold = Fold("branch_end", state, "arclength", pts[-1].s)
+        if end_status == "truncated":
+            state = arc.point_state(pts[-1], status="end", message=end_message)
+            fold = Fold("trace_end", state, "apical_displacement", pts[-1].d)
+        else:
+            state = arc.point_state(pts[-1], status="end", message="the voltage rises up to the "
+                                    f"end of the branch: {end_message}")
+            fold = Fold("branch_end", state, "apical_displacement", pts[-1].d)
     return VoltageBranch(pts, fold, end_status, end_message, arc.h0, arc.w)
 
 

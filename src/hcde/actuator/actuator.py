@@ -439,6 +439,8 @@ class Actuator:
         if fold is None:
             raise NoEquilibrium(f"no voltage-controlled branch from rest: {branch.end_message}")
         if e2 > fold.state.e2 * (1 + 1e-12):
+            if fold.kind == "trace_end":
+                return self._extend_in_voltage(fold.state, e2)
             vmax = fold.state
             what = {"max_voltage": "snap-through", "branch_end": branch.end_message}[fold.kind]
             raise FoldPassed(
@@ -456,14 +458,53 @@ class Actuator:
         try:
             pt = self._solve(prob, guess[:3], f"voltage state (e2 = {e2:.6g})")
             state = self._state(prob, pt, "voltage")
-            if state.normalized("apical_displacement") <= d_fold * (1 + 1e-12) and state.stable:
+            # near a maximum the unstable twin lies past it in displacement
+            if state.stable and (fold.kind != "max_voltage"
+                                 or state.normalized("apical_displacement") <= d_fold * (1 + 1e-12)):
                 return state
+            if fold.kind != "max_voltage":
+                raise NoEquilibrium(f"voltage state (e2 = {e2:.6g}): the state found is unstable "
+                                    f"({state.message or 'stability sum ' + format(state.stability, '.3g')})")
         except HCDEError:
             if fold.kind != "max_voltage":
                 raise
         # near the fold the two branches meet: find the stable state in the displacement,
         # in which the voltage rises monotonically up to the fold
         return self._stable_state_by_displacement(e2, branch)
+
+    def _extend_in_voltage(self, start: State, e2: float, *, max_steps: int = 200) -> State:
+        """Continue in the voltage past the end of a truncated trace, checking every state."""
+        prob = self._voltage_problem(start.e2)
+        xs = [np.array([start.top_stretch, start.pressure_n, start.bottom_stretch])]
+        levels = [start.e2]
+        step = (e2 - start.e2) / 4
+        state = start
+        for _ in range(max_steps):
+            if levels[-1] >= e2:
+                return state
+            level = min(levels[-1] + step, e2)
+            guess = xs[-1] if len(xs) < 2 else (
+                xs[-1] + (xs[-1] - xs[-2]) * (level - levels[-1]) / (levels[-1] - levels[-2]))
+            prob.fixed["e2"] = level
+            try:
+                pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})", maxiter=10)
+                new = self._state(prob, pt, "voltage")
+            except HCDEError:
+                step *= 0.5
+                if step < 1e-9 * e2:
+                    break
+                continue
+            if not new.stable:
+                raise FoldPassed(f"voltage {math.sqrt(level):.6g} (normalised): the branch from "
+                                 f"rest loses stability past the traced part (stability sum "
+                                 f"{new.stability:.3g})", limit=state.voltage,
+                                 limit_name="max_voltage")
+            xs.append(pt.x)
+            levels.append(level)
+            state = new
+            step *= 1.5
+        raise NotConverged(f"voltage state (e2 = {e2:.6g}): the branch could not be continued "
+                           f"past e2 = {levels[-1]:.6g}")
 
     def _stable_state_by_displacement(self, e2: float, branch) -> State:
         from scipy.optimize import brentq
