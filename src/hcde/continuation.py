@@ -252,6 +252,14 @@ def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-4,
         if t_new is None:
             ds *= 0.5
             continue
+        if t_new @ t < math.cos(0.15):
+            # a sharp turn (a fold, or the displacement turning back) inside the step: shorter
+            # steps, so that no fold is stepped over and the branch is not left for another
+            ds *= 0.5
+            if ds < min_step:
+                end_status, end_message = "end", "the branch turns too sharply to follow"
+                break
+            continue
         if fold is None and t[3] > 0 >= t_new[3]:
             fold = _locate_fold(arc, y, t, ds)
         s += ds

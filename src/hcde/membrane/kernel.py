@@ -265,6 +265,10 @@ def shoot_impl(mp, kind, x, n, want, central, out, jac):
     so that the map stays smooth in B.
     """
     empty = np.empty((0, 6))
+    if kind == PUNCH and not (0.0 < x[3] < 1.0):
+        for j in range(N_OUT):
+            out[j] = np.nan
+        return BAD_START
     ngeo = geometric_start_steps(kind, x[3], n)
     st = integrate_impl(mp, kind, x[0], x[1], x[2], x[3], n, ngeo, out, empty)
     if st != OK:

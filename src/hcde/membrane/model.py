@@ -142,6 +142,8 @@ class Membrane:
 
     def profile(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0) -> Profile:
         """All fields along R for the given start (apex or punch edge)."""
+        if kind == K.PUNCH and not (0.0 < B < 1.0):
+            raise status_error(K.BAD_START, "profile")
         ngeo = K.geometric_start_steps(kind, B, self.steps)
         nodes = K.node_count(kind, self.steps, ngeo)
         prof = np.empty((nodes, 6))

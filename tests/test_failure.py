@@ -1,0 +1,271 @@
+"""Failure margins, the first failure of a sweep, and the failure map."""
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from hcde.actuator import Actuator
+from hcde.bifurcation import max_voltage, voltage_family
+from hcde.continuation import voltage_path
+from hcde.design import table1_design
+from hcde.errors import ConfigError, StretchLimit
+from hcde.failure import (
+    CODES,
+    KINDS,
+    BreakdownField,
+    _profile_margins,
+    _profiles_of,
+    failure_map,
+    margins,
+    path_failure,
+    state_failure,
+    voltage_onsets,
+)
+from hcde.materials import Gent
+
+
+@pytest.fixture(scope="module")
+def act():
+    a = Actuator()
+    a.rest()
+    return a
+
+
+@pytest.fixture(scope="module")
+def slack():
+    """A Gent actuator whose active membrane wrinkles (s2 < 0) before any snap-through."""
+    d = table1_design().with_membranes(prestretch=2.0, material=Gent(20.0))
+    a = Actuator(replace(d, apex_height=0.3 * d.top.length_unit))
+    a.rest()
+    return a
+
+
+def _gent10(volume):
+    d = table1_design().with_membranes(prestretch=2.0, material=Gent(10.0))
+    return Actuator(replace(d, apex_height=None, volume=volume * d.top.volume_unit))
+
+
+# --- margins of one state -------------------------------------------------------------------
+
+
+def test_margins_of_the_rest_state_are_normalised_by_the_flat_membrane(act):
+    rest = act.rest()
+    m = margins(act, rest)
+    top, bottom = act.profiles(rest)
+    lam = 4.0
+    w1 = lam - lam**-5  # neo-Hookean nominal stress of the flat prestretched membrane
+    w11 = 1 + 3 * lam**-6
+    s_min = min(np.minimum(top.s1, top.s2).min(), np.minimum(bottom.s1, bottom.s2).min())
+    assert m.loss_of_tension.margin == pytest.approx(s_min / w1, rel=1e-12)
+    k_min = min(top.ds1_dl1.min(), bottom.ds1_dl1.min())
+    assert m.material_instability.margin == pytest.approx(k_min / w11, rel=1e-12)
+    assert m.loss_of_tension.value == pytest.approx(s_min * act.design.top.shear_modulus)
+    assert all(x.margin > 0 for x in m.items())
+    assert m.snap_through.margin > 0 and m.breakdown is None and m.rupture is None
+    assert m.locking is None  # neo-Hookean: no stretch limit
+
+
+def test_breakdown_margin_at_the_apex_of_the_active_membrane(act):
+    s = act.solve(voltage=3000.0)
+    e_max = s.max_true_field
+    m = margins(act, s, breakdown_field=1.25 * e_max)
+    # (the kernel's maximum is over its grid, which starts at R = 1/n^2, the profile's at the
+    # apex itself: they differ by ~1e-8)
+    assert m.breakdown.margin == pytest.approx(1 - 1 / 1.25, rel=1e-7)
+    assert m.breakdown.membrane == "bottom" and m.breakdown.R == 0.0  # the paper's Sec. 6
+    assert margins(act, s, breakdown_field=0.99 * e_max).breakdown.failed
+    # a stretch-dependent breakdown field: the margin uses the local areal stretch
+    bf = BreakdownField(e0=2e7, exponent=0.6)
+    mb = margins(act, s, breakdown_field=bf)
+    _, bottom = act.profiles(s)
+    areal = bottom.l1 * bottom.l2
+    expect = np.min(1 - bottom.true_field * act.design.bottom.field_unit / (2e7 * areal**0.6))
+    assert mb.breakdown.margin == pytest.approx(expect, rel=1e-12)
+    # the same law as a callable
+    mc = margins(act, s, breakdown_field=lambda a: 2e7 * a**0.6)
+    assert mc.breakdown.margin == pytest.approx(mb.breakdown.margin, rel=1e-14)
+
+
+def test_breakdown_field_is_validated():
+    with pytest.raises(ConfigError):
+        BreakdownField(e0=-1.0)
+    with pytest.raises(ConfigError):
+        BreakdownField(e0=1e8, exponent=math.inf)
+    assert BreakdownField.of(None) is None
+    assert BreakdownField.of(2e8)(np.array([1.0, 4.0])).tolist() == [2e8, 2e8]
+
+
+def test_gent_locking_and_a_stretch_limit_fire_at_high_inflation():
+    act = _gent10(22.0)
+    rest = act.rest()
+    m = margins(act, rest, stretch_limit=3.0)
+    # close to locking, at the apex where the first invariant is largest
+    assert 0 < m.locking.margin < 0.05
+    assert m.locking.R == 0.0
+    top, _ = act.profiles(rest)
+    i1 = top.l1[0] ** 2 + top.l2[0] ** 2 + (top.l1[0] * top.l2[0]) ** -2
+    assert m.locking.margin == pytest.approx(1 - (i1 - 3) / 10.0, rel=1e-9)
+    # a stretch limit just below the largest stretch fails, just above it holds
+    lmax = m.rupture.value
+    assert margins(act, rest, stretch_limit=0.999 * lmax).rupture.failed
+    assert not margins(act, rest, stretch_limit=1.001 * lmax).rupture.failed
+    ff = state_failure(act, rest, stretch_limit=0.999 * lmax)
+    assert ff["kind"] == "rupture" and ff["value"] == pytest.approx(lmax)
+    # a little more fluid and the material locks: no equilibrium any more
+    with pytest.raises(StretchLimit):
+        _gent10(23.0).rest()
+    # a smaller fluid volume is farther from locking
+    assert margins(_gent10(10.0), _gent10(10.0).rest()).locking.margin > 0.3
+
+
+def test_loss_of_tension_fires_on_the_voltage_branch(slack):
+    on = voltage_onsets(slack, slack.rest())
+    e_lt = on["loss_of_tension"]
+    assert math.isfinite(e_lt) and e_lt < on["branch_end"]
+    assert on["snap_through"] == math.inf  # no fold before the membrane goes slack
+
+    def margin(e):
+        return margins(slack, slack.solve(voltage=e, normalized=True)).loss_of_tension.margin
+
+    exact = brentq(margin, 0.9 * e_lt, min(1.005 * e_lt, on["branch_end"]), xtol=1e-12)
+    assert e_lt == pytest.approx(exact, rel=2e-3)  # interpolated between family nodes
+    s = slack.solve(voltage=1.003 * exact, normalized=True)
+    m = margins(slack, s).loss_of_tension
+    assert m.failed and m.membrane == "bottom"
+    assert 0.2 < m.R < 0.9 and m.value < 0  # hoop compression between apex and clamp
+    _, bottom = slack.profiles(s)
+    i = int(np.argmin(np.minimum(bottom.s1, bottom.s2)))
+    assert bottom.s2[i] < 0 < bottom.s1[i]  # wrinkling: s1 stays positive, s2 does not
+    assert state_failure(slack, s)["kind"] == "loss_of_tension"
+    # a sweep through it reports it first, near the exact voltage
+    path = voltage_path(slack, points=41, to=1.01 * exact, normalized=True)
+    f = path_failure(slack, path)
+    assert f.kind == "loss_of_tension" and f.margin.membrane == "bottom"
+    step = 1.01 * exact / 40
+    assert f.load["voltage_normalized"] == pytest.approx(exact, abs=0.05 * step)
+
+
+def test_tension_and_tangent_modulus_collapse_at_the_end_of_table1s_branch(act):
+    """Past the fold the voltage branch of Table 1 ends at the apex of the active membrane,
+    where s = W1 - e^2 l^3 and ds1/dl1 = W11 - e^2 l^2 vanish together (neo-Hookean, l >> 1)."""
+    fam = voltage_family(act, act.rest(), until="end")
+    assert fam.status in ("material_instability", "loss_of_tension")
+    x = fam.curve.x[-1]
+    top, bottom = _profiles_of(act, x[0], x[1], 0.0, x[2], x[3])
+    raw = _profile_margins(act, top, bottom, breakdown=None, stretch_limit=None)
+    for kind in ("material_instability", "loss_of_tension"):
+        margin, membrane, i = raw[kind][:3]
+        assert 0 < margin < 0.01 and membrane == "bottom" and bottom.R[i] == 0.0
+    rest = margins(act, act.rest())
+    assert rest.material_instability.margin > 0.9 and rest.loss_of_tension.margin > 0.9
+    # ... but the snap-through at the maximum voltage comes first
+    on = voltage_onsets(act, act.rest())
+    assert on["snap_through"] == pytest.approx(act.max_voltage().state.normalized("voltage"),
+                                               rel=1e-9)
+    assert on["material_instability"] == math.inf
+
+
+# --- sweeps -----------------------------------------------------------------------------------
+
+
+def test_breakdown_along_a_voltage_sweep(act):
+    vmax = act.max_voltage().state.voltage
+    eb = 6.0e7
+
+    def field(v):
+        return act.solve(voltage=v).max_true_field - eb
+
+    exact = brentq(field, 1000.0, 0.999 * vmax, xtol=1e-6)
+    path = voltage_path(act, points=60, to=0.99 * vmax)
+    f = path_failure(act, path, breakdown_field=eb)
+    assert f.kind == "breakdown" and f.margin.membrane == "bottom" and f.margin.R == 0.0
+    assert f.load["voltage"] == pytest.approx(exact, rel=2e-3)
+    on = voltage_onsets(act, act.rest(), breakdown_field=eb)
+    assert on["breakdown"] * act.design.bottom.voltage_unit == pytest.approx(exact, rel=1e-3)
+
+
+def test_a_sweep_through_the_fold_fails_by_snap_through(act):
+    path = voltage_path(act, points=30)  # continued past the maximum voltage
+    f = path_failure(act, path)
+    assert f.kind == "snap_through"
+    assert f.load["voltage"] == pytest.approx(act.max_voltage().state.voltage, rel=1e-9)
+    # with a low breakdown field, breakdown comes first
+    assert path_failure(act, path, breakdown_field=5e7).kind == "breakdown"
+
+
+# --- the failure map ---------------------------------------------------------------------------
+
+
+def test_failure_map_columns_are_voltage_paths(act):
+    vols = np.linspace(0.5, 1.5, 5) * act.total_volume
+    fmap = failure_map(act, volumes=vols, points=8, breakdown_field=7e7)
+    assert fmap.codes.shape == (5, 8)
+    # once failed, a cell stays failed as the voltage rises
+    assert np.all(np.diff((fmap.codes > 0).astype(int), axis=1) >= 0)
+    snap = fmap.onsets[:, KINDS.index("snap_through")]
+    d = act.design
+    for i in (0, 4):
+        # the same fold from an actuator designed with that volume, its own rest state
+        ref = Actuator(replace(d, apex_height=None, volume=vols[i] * d.top.volume_unit))
+        fold = max_voltage(ref)
+        assert abs(fold.stability) < 1e-9
+        assert snap[i] == pytest.approx(fold.value, rel=1e-9)
+        # and it is the largest voltage of the branch, traced with small steps
+        fam = voltage_family(ref, ref.rest(), until="fold")
+        assert fold.state.e2 >= fam.column("e2").max() * (1 - 1e-12)
+    # more fluid: a softer actuator snaps at a lower voltage
+    assert np.all(np.diff(snap) < 0)
+    bd = fmap.onsets[:, KINDS.index("breakdown")]
+    for i in range(5):
+        first = fmap.first(i)
+        assert first[1] == pytest.approx(min(bd[i], snap[i]))
+        assert fmap.codes[i, -1] == CODES[first[0]]
+    frame = fmap.to_frame()
+    assert len(frame) == 40 and set(frame["mode"]) <= {"none", "breakdown", "snap_through"}
+    assert {"snap_through [V]", "first_mode"} <= set(fmap.onsets_frame().columns)
+
+
+def test_failure_map_in_two_processes_equals_the_serial_map(act):
+    vols = np.linspace(0.6, 1.4, 4) * act.total_volume
+    serial = failure_map(act, volumes=vols, points=4, breakdown_field=7e7)
+    parallel = failure_map(act, volumes=vols, points=4, breakdown_field=7e7, workers=2)
+    assert np.array_equal(serial.codes, parallel.codes)
+    assert np.allclose(serial.onsets, parallel.onsets, rtol=1e-12, equal_nan=True)
+
+
+def test_failure_map_validates_its_options(act):
+    with pytest.raises(ConfigError):
+        failure_map(act, points=1)
+    with pytest.raises(ConfigError):
+        failure_map(act, start="sideways")
+    with pytest.raises(ConfigError):
+        failure_map(act, volumes=[-1.0, 2.0])
+    with pytest.raises(ConfigError):
+        margins(act, act.rest(), stretch_limit=0.5)
+
+
+def test_cli_envelope(tmp_path, capsys, act):
+    import json
+
+    import pandas as pd
+
+    from hcde.cli import main
+
+    argv = ["envelope", "--normalized", "--volumes", "20", "40", "--voltage-max", "0.25",
+            "--points", "4", "--breakdown-field", "4.0", "--workers", "1", "--out",
+            str(tmp_path), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["volume_range_normalized"] == [20.0, 40.0]
+    assert out["breakdown_field"] == pytest.approx(4.0 * act.design.bottom.field_unit)
+    assert sum(out["first_modes"].values()) == 4
+    frame = pd.read_csv(tmp_path / "envelope.csv")
+    assert len(frame) == 16 and set(frame["mode"]) <= {"none", *KINDS}
+    onsets = pd.read_csv(tmp_path / "envelope_onsets.csv")
+    assert len(onsets) == 4 and (tmp_path / "envelope.png").exists()
+    # the design's own column: breakdown (E_B = 4 sqrt(mu/eps)) comes before the snap-through
+    assert out["design_first_failure"]["mode"] == "breakdown"
+    assert main(["envelope", "--points", "1"]) == 2
