@@ -26,6 +26,20 @@ def test_solve_voltage_json_contract(capsys):
     assert out["stable"] is True and out["converged"] is True and out["residual"] < 1e-9
     assert out["voltage"] == pytest.approx(2500.0)
     assert out["max_voltage"] == pytest.approx(3046.76, rel=1e-5)
+    assert out["max_voltage_normalized"] == pytest.approx(0.181635, rel=1e-5)
+    # one equilibrium at 2.5 kV for the Table 1 fluid volume, and it is this one
+    assert len(out["all_states"]) == 1 and out["all_states"][0]["stable"] is True
+    assert out["all_states"][0]["apical_displacement"] == pytest.approx(out["apical_displacement"],
+                                                                        rel=1e-8)
+    assert out["first_failure"] is None
+
+
+def test_solve_reports_the_first_failure_with_a_breakdown_field(capsys):
+    out = run_json(capsys, ["solve", "--voltage", "2.5 kV", "--breakdown-field", "30 MV/m",
+                            "--json"])
+    failure = out["first_failure"]
+    assert failure["kind"] == "breakdown" and failure["membrane"] == "bottom"
+    assert out["max_true_field"] > 30e6
 
 
 def test_solve_punch_and_normalised_round_trip(capsys):

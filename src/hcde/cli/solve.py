@@ -42,19 +42,16 @@ def loads_from_args(args) -> dict:
 
 def _report(act, state, args) -> dict:
     out = {"design": act.design.name, **state.to_dict()}
-    try:
-        from hcde.stability import solve_report
-    except ImportError:  # the stability layer is optional
-        solve_report = None
+    from hcde.stability import solve_report
+
     fold = act.max_voltage()
     if fold is not None:
         out["max_voltage"] = fold.state.voltage
         out["max_voltage_normalized"] = fold.state.normalized("voltage")
-    if solve_report is not None:
-        breakdown = None
-        if args.breakdown_field is not None:
-            breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
-        out.update(solve_report(act, state, breakdown_field=breakdown))
+    breakdown = None
+    if args.breakdown_field is not None:
+        breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
+    out.update(solve_report(act, state, breakdown_field=breakdown))
     return out
 
 

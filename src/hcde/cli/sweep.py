@@ -25,6 +25,8 @@ def register(sub) -> None:
     p.add_argument("--points", type=int, default=50, help="number of states (default 50)")
     p.add_argument("--out", default=None, help="CSV file to write (default: print a summary)")
     p.add_argument("--voltage", default=None, help="punch sweeps: voltage kept on (default 0)")
+    p.add_argument("--breakdown-field", default=None,
+                   help="breakdown field for the failure report (e.g. '2e8 V/m')")
     p.add_argument("--quantity", choices=("displacement", "force"), default=None,
                    help="punch sweeps with --normalized: what --to is (default displacement)")
     common.add_common_options(p)
@@ -78,7 +80,10 @@ def run(args) -> int:
         tmp = out.with_name(out.name + ".part")
         path.to_csv(tmp)
         tmp.replace(out)  # never leave a half-written CSV behind
-    summary = _summary(act, path, kind, args.out)
+    breakdown = None
+    if args.breakdown_field is not None:
+        breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
+    summary = _summary(act, path, kind, args.out, breakdown)
     if args.json:
         common.print_json(summary)
     else:
@@ -89,12 +94,15 @@ def run(args) -> int:
                   f"{f.state.apical_displacement:.6g} m")
         if path.message:
             print(f"  {path.message}")
+        failure = summary.get("first_failure")
+        if failure:
+            print(f"  first failure: {failure}")
         if args.out:
             print(f"  wrote {args.out}")
     return 0
 
 
-def _summary(act, path, kind, out) -> dict:
+def _summary(act, path, kind, out, breakdown=None) -> dict:
     summary = {
         "kind": kind,
         "points": len(path),
@@ -109,10 +117,7 @@ def _summary(act, path, kind, out) -> dict:
     if fold is not None:
         summary["max_voltage"] = fold.state.voltage
         summary["max_voltage_normalized"] = fold.state.normalized("voltage")
-    try:
-        from hcde.stability import path_report
-    except ImportError:
-        path_report = None
-    if path_report is not None:
-        summary.update(path_report(act, path))
+    from hcde.stability import sweep_report
+
+    summary.update(sweep_report(act, path, breakdown_field=breakdown))
     return summary
