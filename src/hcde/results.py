@@ -53,6 +53,7 @@ class State:
     stable: bool | None = None
     status: str = "ok"  #: "ok", "fold", or the failure that ends a path
     message: str = ""
+    steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
 
     # --- unit factors ----------------------------------------------------------------
     @property
@@ -149,7 +150,7 @@ class State:
         """(top, bottom) :class:`~hcde.membrane.model.Profile` of the fields along R."""
         from hcde.actuator.actuator import Actuator  # late: results sit below actuator
 
-        return Actuator(self.design).profiles(self)
+        return Actuator(self.design, steps=self.steps).profiles(self)
 
 
 def column_label(key: str, unit: str) -> str:

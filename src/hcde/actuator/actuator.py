@@ -13,7 +13,7 @@ load (physics notes).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -33,6 +33,12 @@ from hcde.results import State
 
 #: residual above which a state is not accepted (normalised units)
 ACCEPT_RESIDUAL = 1e-9
+#: contact radius / A below which the punched membrane's slopes are taken at this value
+B_FLOOR = 1e-4
+#: smallest contact radius / A that a punch state resolves (smaller: the free state)
+B_RESOLVED = 1e-6
+#: |dp/dtau| or |dV/dtau| (unit tangent) below which a stability verdict is not trusted
+SLOPE_NOISE = 1e-7
 
 
 def _finite(name: str, value, *, low: float | None = None, low_open: bool = False) -> float:
@@ -146,7 +152,7 @@ class Actuator:
             bottom_out=pt.bottom_out, rest_top_height_n=rest_h, residual=pt.residual,
             converged=True, stability=stab,
             stable=stable,
-            status=status, message=message,
+            status=status, message=message, steps=self.steps,
         )
 
     # --- stability ------------------------------------------------------------------
@@ -205,6 +211,10 @@ class Actuator:
         """
         (pt, vt), (pb, vb) = top, bottom
         kp, kv = self.pair.kp, self.pair.kv
+        if min(abs(pt), abs(pb), abs(vt), abs(vb)) < SLOPE_NOISE:
+            total = float(pt / vt + pb / (vb * kp * kv)) if vt and vb else math.nan
+            return total, None, ("stability undetermined: a membrane's characteristic is at a "
+                                 "turning point (slopes at round-off level)")
         # compliances in top units: V_b counts kv V_b, p_b = kp p
         with np.errstate(divide="ignore", invalid="ignore"):
             c_t = vt / pt
@@ -219,6 +229,10 @@ class Actuator:
         return total, modes == 0, why
 
     def _central_slopes(self, st, p, B, sb, e2, control):
+        # dz/dB and dV/dB vanish like B: below B_FLOOR the B column is round-off, and the
+        # slopes (continuous in B) are taken at the floor instead
+        if 0.0 < B < B_FLOOR:
+            B = B_FLOOR
         kind = K.PUNCH if B > 0 else K.APEX
         want_t = (0, 1, 3) if B > 0 else (0, 1)
         top = self.pair.top.shot(kind, st, p, 0.0, B, want_t, central=True)
@@ -251,7 +265,8 @@ class Actuator:
         """
         last = problem.last
         need_t = {0, 1, 3} if B > 0 else {0, 1}
-        if (last is not None and np.array_equal(last[0], x) and last[1].bottom_jac is not None
+        if (B == 0.0 or B >= B_FLOOR) and (
+                last is not None and np.array_equal(last[0], x) and last[1].bottom_jac is not None
                 and need_t <= set(last[1].top_jac) and {0, 1} <= set(last[1].bottom_jac)):
             ev = last[1]
             top_jac = {k: ev.top_jac[k] for k in need_t}
@@ -572,6 +587,12 @@ class Actuator:
             from hcde.continuation import punch_guess
 
             guess = punch_guess(self, e2, B=B, height=height, force=force, contact=contact)
+        contact_guess = B if B is not None else float(guess[2])
+        if contact_guess < B_RESOLVED:
+            # a contact this small changes the state by O(B^2) ~ 1e-12: the free state it is
+            return replace(free, control=control,
+                           message=f"punch load below resolution (contact radius < {B_RESOLVED:g} "
+                                   "A): the free state")
         prob = self._punch_problem(e2, B=B, height=height, force=force, contact=contact)
         x0 = guess if B is None else np.asarray(guess)[[0, 1, 3]]
         pt = self._solve(prob, x0, f"punch state ({control})")

@@ -43,7 +43,8 @@ def make_actuator(args):
     from hcde.actuator import Actuator
     from hcde.membrane.model import DEFAULT_STEPS
 
-    steps = getattr(args, "steps", None) or DEFAULT_STEPS
+    steps = getattr(args, "steps", None)
+    steps = DEFAULT_STEPS if steps is None else steps
     return Actuator(load_design_arg(args), steps=steps)
 
 

@@ -75,11 +75,7 @@ def run(args) -> int:
     finally:
         bar.close()
     if args.out:
-        out = Path(args.out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_name(out.name + ".part")
-        path.to_csv(tmp)
-        tmp.replace(out)  # never leave a half-written CSV behind
+        _write_csv(path, args.out)
     breakdown = None
     if args.breakdown_field is not None:
         breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
@@ -100,6 +96,21 @@ def run(args) -> int:
         if args.out:
             print(f"  wrote {args.out}")
     return 0
+
+
+def _write_csv(path, target: str) -> None:
+    out = Path(target)
+    if target.endswith(("/", "\\")) or out.is_dir():
+        raise ConfigError(f"--out: give a file name, not a directory ({target!r})")
+    tmp = out.with_name(out.name + ".part")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        path.to_csv(tmp)
+        tmp.replace(out)  # never leave a half-written CSV behind
+    except OSError as exc:
+        if tmp.parent.exists():
+            tmp.unlink(missing_ok=True)
+        raise ConfigError(f"--out: cannot write {target!r}: {exc.strerror or exc}") from None
 
 
 def _summary(act, path, kind, out, breakdown=None) -> dict:
