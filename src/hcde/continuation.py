@@ -173,9 +173,16 @@ class _Arclength:
             Ja = np.vstack([J, t_ref * self.w])
             return Fa, Ja, 0
 
+        def residual(y):
+            self.problem.targets["height_t"] = self.h0 - y[4]
+            ev = self.problem.evaluate(y[:4], jacobian=False)
+            if ev.status != 0:
+                return None, ev.status
+            return np.append(ev.F, (t_ref * self.w) @ (y - y_ref) - ds), 0
+
         lower = np.array([1e-3, -np.inf, 1e-3, -np.inf, -np.inf])
         res = newton(fun, guess, tol=tol, maxiter=12, lower=lower, slow_after=6,
-                     max_halvings=4)
+                     max_halvings=4, residual=residual)
         if not res.converged:
             return None, res
         return res.x, res

@@ -29,6 +29,7 @@ def newton(
     max_step: np.ndarray | None = None,
     slow_after: int = 8,
     max_halvings: int = 8,
+    residual: Callable | None = None,
 ) -> NewtonResult:
     """Solve F(x) = 0 by damped Newton.
 
@@ -40,6 +41,11 @@ def newton(
     not reached |F| < 1e-6 after ``slow_after`` iterations is abandoned: from a
     guess that good it would converge quadratically, so slow progress means a
     singular point nearby (a fold of the parametrisation), not a far guess.
+
+    ``residual(x)`` -> (F, status), when given, evaluates trial points without
+    the Jacobian; the Jacobian is then computed only where another step is
+    needed, so a converged answer costs one Jacobian less. The returned
+    ``jacobian`` may then belong to the previous iterate.
     """
     x = np.array(x0, dtype=float)
     F, J, status = fun(x)
@@ -68,7 +74,11 @@ def newton(
             if lower is not None and np.any(xn <= lower):
                 t *= 0.5
                 continue
-            Fn, Jn, st = fun(xn)
+            if residual is not None:
+                Fn, st = residual(xn)
+                Jn = None
+            else:
+                Fn, Jn, st = fun(xn)
             if st == 0 and Fn is not None:
                 nn = float(np.max(np.abs(Fn)))
                 if nn < norm or nn < tol or t < 1e-3:
@@ -83,8 +93,17 @@ def newton(
                                     f"{it} iterations): near-singular Jacobian", Jn)
             return NewtonResult(x, False, norm, it, "line search failed", J, last_status)
         step = float(np.max(np.abs(xn - x)))
-        x, F, J, norm = xn, Fn, Jn, nn
+        contraction = nn / norm if norm > 0 else 0.0
+        x, F, norm = xn, Fn, nn
+        if Jn is not None:
+            J = Jn
         if norm < tol or (step < 1e-14 * (1.0 + float(np.max(np.abs(x)))) and norm < 1e3 * tol):
             return NewtonResult(x, True, norm, it, "converged", J)
+        # another step is needed; in the quadratic regime (|F| fell by 1e3 or more) the
+        # Jacobian of the previous iterate is good enough (a chord step), else recompute it
+        if Jn is None and not (t == 1.0 and contraction < 1e-3):
+            F, J, st = fun(x)
+            if st != 0 or F is None:
+                return NewtonResult(x, False, norm, it, "evaluation failed", None, st)
     return NewtonResult(x, norm < tol, norm, maxiter, "converged" if norm < tol else
                         f"no convergence in {maxiter} iterations (|F| = {norm:.3g})", J)

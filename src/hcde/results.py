@@ -49,7 +49,9 @@ class State:
     rest_top_height_n: float = 0.0  #: rest apex height of the top membrane / A_top
     residual: float = 0.0  #: max |residual| of the equilibrium equations (normalised)
     converged: bool = True
-    stability: float = math.nan  #: dp_top/dV_top + dp_bot/dV_bot (top units); > 0 is stable
+    #: dp_top/dV_top + dp_bot/dV_bot (top units), to ~1e-4 relative (from the Jacobian of the
+    #: last Newton iterate; recomputed with central differences near a sign change)
+    stability: float = math.nan
     stable: bool | None = None
     status: str = "ok"  #: "ok", "fold", or the failure that ends a path
     message: str = ""

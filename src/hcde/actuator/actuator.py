@@ -263,10 +263,13 @@ class Actuator:
         Forward differences give each slope to ~1e-7; close to a fold (sum small
         against its terms) the sign needs the central-difference recomputation.
         """
-        last = problem.last
+        last = problem.last_jacobian
         need_t = {0, 1, 3} if B > 0 else {0, 1}
+        # the Jacobian may be from the last Newton iterate, within ~1e-5 of x: slopes to ~1e-5,
+        # enough for the verdict away from its sign changes (checked below)
         if (B == 0.0 or B >= B_FLOOR) and (
-                last is not None and np.array_equal(last[0], x) and last[1].bottom_jac is not None
+                last is not None and np.allclose(last[0], x, rtol=1e-4, atol=1e-8)
+                and last[1].bottom_jac is not None
                 and need_t <= set(last[1].top_jac) and {0, 1} <= set(last[1].bottom_jac)):
             ev = last[1]
             top_jac = {k: ev.top_jac[k] for k in need_t}
@@ -276,8 +279,8 @@ class Actuator:
             kp, kv = self.pair.kp, self.pair.kv
             c_t, c_b = vt_ / pt_ if pt_ else np.inf, kp * kv * vb_ / pb_ if pb_ else np.inf
             # forward differences carry ~1e-7 errors: near any sign change recompute centrally
-            clear = (min(abs(pt_), abs(pb_)) > 1e-5 and min(abs(vt_), abs(vb_)) > 1e-5
-                     and abs(c_t + c_b) > 1e-4 * (abs(c_t) + abs(c_b)))
+            clear = (min(abs(pt_), abs(pb_)) > 1e-4 and min(abs(vt_), abs(vb_)) > 1e-4
+                     and abs(c_t + c_b) > 1e-3 * (abs(c_t) + abs(c_b)))
             if clear:
                 return self._verdict(top, bottom)
         return self.stability(st, p, B, sb, e2, control=control)

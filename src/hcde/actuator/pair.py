@@ -37,6 +37,7 @@ from hcde.membrane.model import Membrane
 from hcde.numerics import NewtonResult, newton
 
 UNKNOWNS = ("st", "p", "B", "sb", "e2")
+_NONE = np.zeros(0, dtype=np.int64)
 EQUATIONS = ("clamp_t", "clamp_b", "volume", "height_t", "volume_t", "force", "contact")
 
 
@@ -102,6 +103,7 @@ class PairProblem:
         self._bot_want = np.array([k for _, k in self._bot_cols], dtype=np.int64)
         self._central = False
         self.last = None  # (x, Evaluation) of the latest evaluation
+        self.last_jacobian = None  # the same for the latest evaluation with a Jacobian
 
     def value(self, x: np.ndarray, name: str) -> float:
         i = self._index.get(name)
@@ -109,44 +111,47 @@ class PairProblem:
             return float(x[i])
         return float(self.fixed.get(name, 0.0))
 
-    def evaluate(self, x: np.ndarray) -> Evaluation:
+    def evaluate(self, x: np.ndarray, *, jacobian: bool = True) -> Evaluation:
+        """Residuals at x, with the Jacobian unless ``jacobian`` is False (J is then zero)."""
         pair = self.pair
         n = len(self.unknowns)
         st, p, B = self.value(x, "st"), self.value(x, "p"), self.value(x, "B")
         F = np.empty(n)
         J = np.zeros((n, n))
-        top = pair.top.shot(self._kind, st, p, 0.0, B, self._top_want, central=self._central)
+        top_want, bot_want = (self._top_want, self._bot_want) if jacobian else (_NONE, _NONE)
+        top_cols, bot_cols = (self._top_cols, self._bot_cols) if jacobian else ((), ())
+        top = pair.top.shot(self._kind, st, p, 0.0, B, top_want, central=self._central)
         if not top.ok:
             return Evaluation(F, J, top.out, None, top.status, "top")
         bot = None
         if self._needs_bottom:
             sb, e2 = self.value(x, "sb"), self.value(x, "e2")
-            bot = pair.bottom.shot(K.APEX, sb, pair.kp * p, e2, 0.0, self._bot_want,
+            bot = pair.bottom.shot(K.APEX, sb, pair.kp * p, e2, 0.0, bot_want,
                                    central=self._central)
             if not bot.ok:
                 return Evaluation(F, J, top.out, bot.out, bot.status, "bottom")
         for row, eq in enumerate(self.equations):
             if eq == "clamp_t":
                 F[row] = top.out[K.R_END] - pair.top.prestretch
-                for c, (col, _) in enumerate(self._top_cols):
+                for c, (col, _) in enumerate(top_cols):
                     J[row, col] += top.jac[K.R_END, c]
             elif eq == "clamp_b":
                 F[row] = bot.out[K.R_END] - pair.bottom.prestretch
-                for c, (col, k) in enumerate(self._bot_cols):
+                for c, (col, k) in enumerate(bot_cols):
                     J[row, col] += bot.jac[K.R_END, c] * (pair.kp if k == 1 else 1.0)
             elif eq == "volume":
                 F[row] = top.out[K.V_END] + pair.kv * bot.out[K.V_END] - self.targets["volume"]
-                for c, (col, _) in enumerate(self._top_cols):
+                for c, (col, _) in enumerate(top_cols):
                     J[row, col] += top.jac[K.V_END, c]
-                for c, (col, k) in enumerate(self._bot_cols):
+                for c, (col, k) in enumerate(bot_cols):
                     J[row, col] += pair.kv * bot.jac[K.V_END, c] * (pair.kp if k == 1 else 1.0)
             elif eq == "height_t":
                 F[row] = -top.out[K.Z_END] - self.targets["height_t"]
-                for c, (col, _) in enumerate(self._top_cols):
+                for c, (col, _) in enumerate(top_cols):
                     J[row, col] -= top.jac[K.Z_END, c]
             elif eq == "volume_t":
                 F[row] = top.out[K.V_END] - self.targets["volume_t"]
-                for c, (col, _) in enumerate(self._top_cols):
+                for c, (col, _) in enumerate(top_cols):
                     J[row, col] += top.jac[K.V_END, c]
             elif eq == "force":
                 b = st * B
@@ -154,19 +159,21 @@ class PairProblem:
                 for u, d in (("st", 2 * math.pi * st * B * B * p),
                              ("B", 2 * math.pi * st * st * B * p),
                              ("p", math.pi * b * b)):
-                    if u in self._index:
+                    if jacobian and u in self._index:
                         J[row, self._index[u]] += d
             elif eq == "contact":
                 F[row] = st * B - self.targets["contact"]
                 for u, d in (("st", B), ("B", st)):
-                    if u in self._index:
+                    if jacobian and u in self._index:
                         J[row, self._index[u]] += d
-        top_jac = {k: top.jac[:, c] for c, (_, k) in enumerate(self._top_cols)}
+        top_jac = {k: top.jac[:, c] for c, (_, k) in enumerate(top_cols)}
         bot_jac = None
         if bot is not None:
-            bot_jac = {k: bot.jac[:, c] for c, (_, k) in enumerate(self._bot_cols)}
+            bot_jac = {k: bot.jac[:, c] for c, (_, k) in enumerate(bot_cols)}
         ev = Evaluation(F, J, top.out, None if bot is None else bot.out, 0, "", top_jac, bot_jac)
         self.last = (x.copy(), ev)
+        if jacobian:
+            self.last_jacobian = (x.copy(), ev)
         return ev
 
     def _fun(self, x):
@@ -175,16 +182,22 @@ class PairProblem:
             return None, None, ev.status
         return ev.F, ev.J, 0
 
+    def _residual(self, x):
+        ev = self.evaluate(x, jacobian=False)
+        if ev.status != 0:
+            return None, ev.status
+        return ev.F, 0
+
     def lower_bounds(self) -> np.ndarray:
         lo = {"st": 1e-3, "sb": 1e-3, "B": 1e-9, "p": -np.inf, "e2": -np.inf}
         return np.array([lo[u] for u in self.unknowns])
 
-    def solve(self, x0, *, tol: float = 1e-11, maxiter: int = 30, **options) -> NewtonResult:
+    def solve(self, x0, *, tol: float = 1e-10, maxiter: int = 30, **options) -> NewtonResult:
         """Newton from x0; ``options`` go to :func:`hcde.numerics.newton`."""
         max_step = np.array([{"st": 0.5, "sb": 0.5, "B": 0.1, "p": np.inf, "e2": 0.05}[u]
                              for u in self.unknowns])
         return newton(self._fun, x0, tol=tol, maxiter=maxiter, lower=self.lower_bounds(),
-                      max_step=max_step, **options)
+                      max_step=max_step, residual=self._residual, **options)
 
     def jacobian(self, x: np.ndarray, *, central: bool = True) -> Evaluation:
         """Evaluation at x with (by default) central-difference Jacobians (error ~1e-10)."""
