@@ -279,12 +279,14 @@ class Membrane:
     def stiffness(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0) -> float:
         """dp/dV along the free membrane's characteristic at fixed e2 (kind APEX).
 
-        With the clamp r(1; s, p) = lambda fixed: dp/ds = -r_s / r_p and
-        dV/ds = V_s + V_p dp/ds. Central differences (error ~1e-10).
+        With the clamp r(1; s, p) = lambda fixed the characteristic has the
+        tangent (ds, dp) = (-r_p, r_s), so dp/dV = r_s / (V_p r_s - V_s r_p).
+        Central differences (error ~1e-10).
         """
         sh = self.shot(kind, s, p, e2, B, (0, 1), central=True)
         if not sh.ok:
             raise status_error(sh.status, "stiffness")
         (r_s, r_p), (v_s, v_p) = sh.jac[K.R_END], sh.jac[K.V_END]
-        dp_ds = -r_s / r_p
-        return dp_ds / (v_s + v_p * dp_ds)
+        # along the tangent (-r_p, r_s) of the clamp r = lambda; no division by r_p, which
+        # vanishes at the flat membrane (r is even in p)
+        return r_s / (v_p * r_s - v_s * r_p)
