@@ -151,3 +151,22 @@ def test_bad_membrane_options():
         Membrane(steps=3)
     with pytest.raises(ConfigError, match="prestretch"):
         Membrane(prestretch=0.9)
+
+
+@pytest.mark.parametrize("kind,s,p,B", [(K.APEX, 4.3, 0.6, 0.0), (K.PUNCH, 4.2, 0.4, 0.3)])
+def test_shot_jacobians_match_independent_differences(kind, s, p, B):
+    """The kernel's forward and central Jacobians against differences taken from outside."""
+    m = Membrane()
+    want = (0, 1, 2, 3) if kind == K.PUNCH else (0, 1, 2)
+    base = np.array([s, p, 0.02, B])
+    forward = m.shot(kind, *base, want).jac
+    central = m.shot(kind, *base, want, central=True).jac
+    for c, k in enumerate(want):
+        h = 1e-5 * max(abs(base[k]), 1e-2)
+        plus, minus = base.copy(), base.copy()
+        plus[k] += h
+        minus[k] -= h
+        outside = (m.shot(kind, *plus).out[:5] - m.shot(kind, *minus).out[:5]) / (2 * h)
+        scale = np.max(np.abs(outside))
+        assert np.max(np.abs(central[:, c] - outside)) < 1e-8 * scale
+        assert np.max(np.abs(forward[:, c] - outside)) < 1e-5 * scale
