@@ -285,3 +285,17 @@ def test_state_dict_has_si_and_normalised_twins(act):
 
 def test_kernel_status_names(act):
     assert K.STATUS_MESSAGES[K.LOSS_OF_TENSION].startswith("longitudinal stress")
+
+
+def test_hoop_compression_is_flagged_not_hidden():
+    """A Gent actuator driven to the end of its branch wrinkles: the state says so."""
+    d = replace(table1_design().with_membranes(prestretch=2.0, material=Gent(jm=20.0)),
+                apex_height=1.5e-3)
+    act = Actuator(d)
+    limit = act.max_voltage().state
+    state = act.solve(voltage=limit.voltage)
+    assert state.margins["min_s2"] < 0
+    assert state.status in ("loss_of_tension", "fold", "end")
+    assert "loss of tension" in state.message
+    early = act.solve(voltage=0.5 * limit.voltage)
+    assert early.status == "ok" and early.margins["min_s2"] > 0

@@ -53,7 +53,8 @@ class State:
     #: last Newton iterate; recomputed with central differences near a sign change)
     stability: float = math.nan
     stable: bool | None = None
-    status: str = "ok"  #: "ok", "fold", or the failure that ends a path
+    #: "ok"; "fold" or "end" for the limit of a branch; "loss_of_tension" when s2 <= 0 somewhere
+    status: str = "ok"
     message: str = ""
     steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
 

@@ -146,6 +146,15 @@ class Actuator:
                 message = f"{message}; {why}" if message else why
         else:
             stab, stable = math.nan, None
+        for name, out in (("top", pt.top_out), ("bottom", pt.bottom_out)):
+            if out[K.MIN_S2] <= 0.0:
+                # s1 <= 0 stops the kernel; hoop compression does not, but membrane theory
+                # no longer holds there (the membrane wrinkles): flag the state
+                why = (f"loss of tension: s2 <= 0 (min {out[K.MIN_S2]:.3g} mu) on the {name} "
+                       "membrane; it wrinkles and membrane theory no longer holds")
+                message = f"{message}; {why}" if message else why
+                if status == "ok":
+                    status = "loss_of_tension"
         return State(
             design=self.design, control=control, top_stretch=st, pressure_n=p,
             reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,

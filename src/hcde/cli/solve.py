@@ -79,4 +79,6 @@ def run(args) -> int:
         mv = report["max_voltage" + suffix]
         print(f"  {'max_voltage':22s} {mv:.6g} {'' if args.normalized else 'V'}")
     print(f"  {'residual':22s} {report['residual']:.2e}")
+    if report["status"] != "ok" or report["message"]:
+        print(f"  {'status':22s} {report['status']}: {report['message']}")
     return 0
