@@ -109,12 +109,6 @@ class VoltageBranch:
             return np.array([np.interp(e2, e2s, ys[:, j]) for j in range(4)])
         return inverse(e2)[:4]
 
-    def displacement_for_e2(self, e2: float) -> float:
-        _, _, _, inverse, e2s, ys = self._as_arrays()
-        if inverse is None:
-            return float(np.interp(e2, e2s, ys[:, 4]))
-        return float(inverse(np.clip(e2, e2s[0], e2s[-1]))[4])
-
 
 def height_point(act, d, guess):
     """Solve the free actuator at apical displacement d (normalised), the voltage unknown."""

@@ -411,6 +411,47 @@ class Actuator:
         pt = self._solve(prob, np.asarray(guess)[:3], f"voltage state (e2 = {e2:.6g})")
         return self._state(prob, pt, "voltage")
 
+    def _march_in_voltage(self, start: State, e2: float, *, first_step: float, adaptive: bool,
+                          require_growth: bool, max_steps: int = 200, **newton_options):
+        """Natural continuation in e2 from ``start`` up to ``e2``, every state checked stable.
+
+        Returns (state at e2, "") or (last state reached, why it stopped): "failed"
+        (a step did not converge; ``adaptive`` halves the step first), "unstable",
+        or "no growth" (``require_growth``: the stroke did not grow).
+        """
+        prob = self._voltage_problem(start.e2)
+        xs = [np.array([start.top_stretch, start.pressure_n, start.bottom_stretch])]
+        levels = [start.e2]
+        step = first_step
+        state = start
+        for _ in range(max_steps):
+            if levels[-1] >= e2:
+                return state, ""
+            level = min(levels[-1] + step, e2)
+            guess = xs[-1] if len(xs) < 2 else (
+                xs[-1] + (xs[-1] - xs[-2]) * (level - levels[-1]) / (levels[-1] - levels[-2]))
+            prob.fixed["e2"] = level
+            try:
+                pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})",
+                                 **newton_options)
+                new = self._state(prob, pt, "voltage")
+            except HCDEError:
+                step *= 0.5
+                if not adaptive or step < 1e-9 * e2:
+                    return state, "failed"
+                continue
+            if new.stable is not True:
+                return new, "unstable"
+            if require_growth and (new.normalized("apical_displacement")
+                                   <= state.normalized("apical_displacement")):
+                return new, "no growth"
+            xs.append(pt.x)
+            levels.append(level)
+            state = new
+            if adaptive:
+                step *= 1.5
+        return state, "failed"
+
     def _ramp_voltage(self, e2: float, steps: int = 2) -> State | None:
         """Ramp the voltage up from rest in a few steps, each state checked stable.
 
@@ -423,30 +464,10 @@ class Actuator:
         rest = self.rest()
         if rest.stable is not True:
             return None
-        prob = self._voltage_problem(0.0)
-        xs = [np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])]
-        levels = [0.0]
-        state = rest
-        for k in range(1, steps + 1):
-            level = e2 * k / steps
-            if len(xs) >= 2:
-                guess = xs[-1] + (xs[-1] - xs[-2]) * (level - levels[-1]) / (levels[-1] - levels[-2])
-            else:
-                guess = xs[-1]
-            prob.fixed["e2"] = level
-            try:
-                pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})", maxiter=8,
-                                 slow_after=5, max_halvings=3)
-            except HCDEError:
-                return None
-            new = self._state(prob, pt, "voltage")
-            if new.stable is not True or (new.normalized("apical_displacement")
-                                          <= state.normalized("apical_displacement")):
-                return None
-            xs.append(pt.x)
-            levels.append(level)
-            state = new
-        return state
+        state, why = self._march_in_voltage(rest, e2, first_step=e2 / steps, adaptive=False,
+                                            require_growth=True, maxiter=8, slow_after=5,
+                                            max_halvings=3)
+        return None if why else state
 
     def solve_voltage(self, e2: float, *, guess=None) -> State:
         """Equilibrium at squared normalised field e2 on the branch from rest (no punch).
@@ -499,39 +520,19 @@ class Actuator:
         # in which the voltage rises monotonically up to the fold
         return self._stable_state_by_displacement(e2, branch)
 
-    def _extend_in_voltage(self, start: State, e2: float, *, max_steps: int = 200) -> State:
+    def _extend_in_voltage(self, start: State, e2: float) -> State:
         """Continue in the voltage past the end of a truncated trace, checking every state."""
-        prob = self._voltage_problem(start.e2)
-        xs = [np.array([start.top_stretch, start.pressure_n, start.bottom_stretch])]
-        levels = [start.e2]
-        step = (e2 - start.e2) / 4
-        state = start
-        for _ in range(max_steps):
-            if levels[-1] >= e2:
-                return state
-            level = min(levels[-1] + step, e2)
-            guess = xs[-1] if len(xs) < 2 else (
-                xs[-1] + (xs[-1] - xs[-2]) * (level - levels[-1]) / (levels[-1] - levels[-2]))
-            prob.fixed["e2"] = level
-            try:
-                pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})", maxiter=10)
-                new = self._state(prob, pt, "voltage")
-            except HCDEError:
-                step *= 0.5
-                if step < 1e-9 * e2:
-                    break
-                continue
-            if not new.stable:
-                raise FoldPassed(f"voltage {math.sqrt(level):.6g} (normalised): the branch from "
-                                 f"rest loses stability past the traced part (stability sum "
-                                 f"{new.stability:.3g})", limit=state.voltage,
-                                 limit_name="max_voltage")
-            xs.append(pt.x)
-            levels.append(level)
-            state = new
-            step *= 1.5
-        raise NotConverged(f"voltage state (e2 = {e2:.6g}): the branch could not be continued "
-                           f"past e2 = {levels[-1]:.6g}")
+        state, why = self._march_in_voltage(start, e2, first_step=(e2 - start.e2) / 4,
+                                            adaptive=True, require_growth=False, maxiter=10)
+        if why == "unstable":
+            raise FoldPassed(f"voltage {math.sqrt(state.e2):.6g} (normalised): the branch from "
+                             f"rest loses stability past the traced part (stability sum "
+                             f"{state.stability:.3g})", limit=state.voltage,
+                             limit_name="max_voltage")
+        if why:
+            raise NotConverged(f"voltage state (e2 = {e2:.6g}): the branch could not be "
+                               f"continued past e2 = {state.e2:.6g}")
+        return state
 
     def _stable_state_by_displacement(self, e2: float, branch) -> State:
         from scipy.optimize import brentq
