@@ -287,7 +287,8 @@ class Actuator:
             (pt_, vt_), (pb_, vb_) = top, bottom
             kp, kv = self.pair.kp, self.pair.kv
             c_t, c_b = vt_ / pt_ if pt_ else np.inf, kp * kv * vb_ / pb_ if pb_ else np.inf
-            # forward differences carry ~1e-7 errors: near any sign change recompute centrally
+            # these slopes carry ~1e-5 errors (previous iterate, forward differences): near any
+            # sign change, recompute them centrally at x
             clear = (min(abs(pt_), abs(pb_)) > 1e-4 and min(abs(vt_), abs(vb_)) > 1e-4
                      and abs(c_t + c_b) > 1e-3 * (abs(c_t) + abs(c_b)))
             if clear:
