@@ -21,7 +21,7 @@ from hcde.bifurcation import (
     voltage_family,
 )
 from hcde.design import table1_design
-from hcde.errors import ConfigError
+from hcde.errors import ConfigError, NoEquilibrium
 from hcde.materials import Gent
 from hcde.membrane.model import Membrane
 from hcde.stability import Load, equilibria
@@ -360,3 +360,110 @@ def test_cli_cycle_of_the_snapping_actuator(tmp_path, capsys, snapping):
     frame = pd.read_csv(tmp_path / "cycle.csv")
     assert list(frame["phase"]).count("jump") == 2
     assert frame["voltage [V]"].iloc[0] == 0.0 and frame["voltage [V]"].iloc[-1] == 0.0
+
+
+# --- review fixes: the critical point beyond the first scan, no maximum, over-filled designs ----
+
+
+def _dislam():
+    """Table 1 with a less prestretched bottom membrane (3.5): bistable only far beyond the
+    pressure maxima of the two membranes."""
+    d = table1_design()
+    return Actuator(replace(d, bottom=replace(d.bottom, prestretch=3.5)))
+
+
+def test_critical_point_is_found_beyond_the_first_scanned_range():
+    from hcde.bifurcation import _pressure_max_volumes
+
+    act = _dislam()
+    cp = critical_point(act)
+    assert cp is not None and cp.kind == "fold" and abs(cp.stability) < 1e-10
+    # beyond 2.5 times the sum of the pressure-maximum volumes, the first range scanned
+    assert cp.value > 2.5 * sum(_pressure_max_volumes(act))
+    assert len(equilibria(act, total_volume=cp.value * (1 - 2e-3))) == 1
+    assert len(equilibria(act, total_volume=cp.value * (1 + 2e-3))) == 3
+
+
+def test_no_pressure_maximum_means_no_critical_volume(tmp_path, capsys):
+    d = table1_design().with_membranes(material=Gent(100.0))
+    act = Actuator(d)
+    with pytest.raises(NoEquilibrium):
+        pressure_maximum(act.pair.top)  # the Gent curve stiffens before it can turn
+    design = tmp_path / "gent.toml"
+    design.write_text('name = "gent"\n[membrane]\nmaterial = "gent"\njm = 100.0\n'
+                      '[fluid]\napex_height = "1.78 mm"\n')
+    out = _run_json(capsys, ["bistability", str(design), "--out", str(tmp_path / "o"),
+                             "--points", "20", "--json"])
+    assert out["critical_volume"] is None and out["critical_kind"] is None
+    assert "does not lose stability" in out["critical_message"]
+    assert out["bistable"] is False and len(out["rest_states"]) == 1
+
+
+def test_critical_apex_height_is_the_rest_height_holding_the_critical_volume(act, dissimilar):
+    from hcde.bifurcation import rest_apex_height
+
+    for a in (act, dissimilar):
+        cp = critical_point(a)
+        h = rest_apex_height(a, cp.value)
+        d = replace(a.design, apex_height=h * a.design.top.length_unit, volume=None)
+        assert Actuator(d).total_volume == pytest.approx(cp.value, rel=1e-8)
+        if a.pair.identical:  # the symmetric state at the pitchfork is that rest state
+            assert h == pytest.approx(cp.state.normalized("top_apex_height"), rel=1e-8)
+    # dissimilar: the rest state is not the fold state (its top apex is higher)
+    assert h > cp.state.normalized("top_apex_height") * 1.01
+
+
+def test_critical_point_of_an_overfilled_dissimilar_design_ignores_its_rest(tmp_path, capsys):
+    d = table1_design()
+    d = replace(d, bottom=replace(d.bottom, shear_modulus=1.02 * d.bottom.shear_modulus))
+    small = critical_point(Actuator(d))
+    over = replace(d, apex_height=None, volume=300.0 * d.top.volume_unit)
+    from hcde.io.config import dump_design
+
+    design = tmp_path / "over.toml"
+    design.write_text(dump_design(over))
+    out = _run_json(capsys, ["bistability", str(design), "--out", str(tmp_path / "o"),
+                             "--points", "20", "--no-switching", "--json"])
+    assert out["critical_volume_normalized"] == pytest.approx(small.value, rel=1e-9)
+    assert out["volume_normalized"] == pytest.approx(300.0, rel=1e-12)
+    built = replace(d, apex_height=out["critical_apex_height"])
+    assert Actuator(built).total_volume == pytest.approx(small.value, rel=1e-8)
+    assert out["critical_fold_top_apex_height_normalized"] == pytest.approx(
+        small.state.normalized("top_apex_height"), rel=1e-9)
+
+
+def test_families_of_an_overfilled_identical_design_start_from_a_stable_state(bistable):
+    from hcde.stability import UNSTABLE_REST_NOTE
+
+    assert bistable.rest().stable is False  # the symmetric rest state
+    up = stable_rest_states(bistable)[0]
+    fam = voltage_family(bistable, until="fold")
+    assert UNSTABLE_REST_NOTE in fam.message
+    assert fam.column("st")[0] == pytest.approx(up.top_stretch, rel=1e-12)
+    fold = next(f for f in fam.folds if f.kind == "max_voltage")
+    assert fold.state.stable is None  # S = 0: marginal
+    assert fold.value == pytest.approx(switching_voltage(bistable).value, rel=1e-9)
+    # the punch displacement is measured from that stable state's apex
+    load = Load.from_si(bistable, punch_displacement=0.0)
+    assert load.height == pytest.approx(up.normalized("top_apex_height"), rel=1e-12)
+
+
+def test_cycle_marks_its_fold_states_marginal(tmp_path, snapping):
+    import pandas as pd
+
+    vmax = max_voltage_of(snapping)
+    cycle = hysteresis_cycle(snapping, 1.05 * vmax, points=6)
+    phases = list(cycle.phases)
+    assert "fold" in phases
+    for s, ph in zip(cycle.states, phases):
+        assert (s.stable is None) == (ph == "fold")
+    cycle.to_csv(tmp_path / "c.csv")
+    frame = pd.read_csv(tmp_path / "c.csv")
+    assert frame.loc[frame["phase"] == "fold", "stable"].isna().all()
+    assert frame.loc[frame["phase"] != "fold", "stable"].astype(bool).all()
+
+
+def max_voltage_of(act):
+    from hcde.bifurcation import max_voltage
+
+    return max_voltage(act).si

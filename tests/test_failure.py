@@ -269,3 +269,57 @@ def test_cli_envelope(tmp_path, capsys, act):
     # the design's own column: breakdown (E_B = 4 sqrt(mu/eps)) comes before the snap-through
     assert out["design_first_failure"]["mode"] == "breakdown"
     assert main(["envelope", "--points", "1"]) == 2
+
+
+# --- columns without an equilibrium -------------------------------------------------------------
+
+
+def test_failure_map_marks_columns_beyond_the_inflation_limit(tmp_path, capsys):
+    import json
+
+    import pandas as pd
+
+    from hcde.cli import main
+    from hcde.io.config import dump_design
+    from hcde.stability import Load, characteristic, equilibria
+
+    act = _gent10(20.0)
+    # the Gent membrane locks: its free characteristic ends below half of the larger volume
+    top = characteristic(act, "top", Load(), v_max=100.0)
+    assert top.status != "ok" and top.v_max < 20.0
+    assert len(equilibria(act, total_volume=20.0).stable) == 1
+    assert len(equilibria(act, total_volume=40.0)) == 0  # beyond the inflation limit
+    fmap = failure_map(act, volumes=[20.0, 40.0], points=4)
+    assert list(fmap.computed) == [True, False]
+    assert np.all(fmap.codes[1] == CODES["no_equilibrium"])
+    assert np.all(fmap.codes[0] != CODES["no_equilibrium"])
+    assert fmap.first(1)[0] == "no_equilibrium" and math.isnan(fmap.first(1)[1])
+    assert fmap.first(0)[0] in KINDS + ("none",)
+    assert math.isnan(fmap.start_heights[1]) and np.isfinite(fmap.start_heights[0])
+    assert set(fmap.to_frame()["mode"][4:]) == {"no_equilibrium"}
+    assert fmap.onsets_frame()["first_mode"][1] == "no_equilibrium"
+    # the CLI counts it, and a height axis leaves out the column without a rest height
+    design = tmp_path / "gent.toml"
+    design.write_text(dump_design(act.design))
+    argv = ["envelope", str(design), "--normalized", "--volumes", "20", "40", "--points", "2",
+            "--voltage-max", "1.5", "--x-axis", "height", "--workers", "1", "--out",
+            str(tmp_path), "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["first_modes"]["no_equilibrium"] == 1 and sum(out["first_modes"].values()) == 2
+    frame = pd.read_csv(tmp_path / "envelope.csv")
+    assert (frame["mode"] == "no_equilibrium").sum() == 2
+    assert (tmp_path / "envelope.png").stat().st_size > 5_000
+
+
+def test_failure_map_plot_with_no_rest_height_at_all():
+    from hcde.plotting_stability import plot_failure_map
+
+    act = _gent10(20.0)
+    fmap = failure_map(act, volumes=[40.0, 50.0], voltages=[0.0, 0.5])
+    assert np.all(fmap.codes == CODES["no_equilibrium"])
+    ax = plot_failure_map(fmap, x="height", si=False)
+    assert ax.collections == [] or all(len(c.get_array()) == 0 for c in ax.collections)
+    import matplotlib.pyplot as plt
+
+    plt.close(ax.figure)

@@ -54,10 +54,12 @@ from hcde.stability import (
     _membrane_scales,
     characteristic,
     crossings,
+    design_total_volume,
     equilibria,
     make_state,
     pair_function,
     polish,
+    stable_rest,
     trace_curve,
 )
 
@@ -103,10 +105,17 @@ def _e2_tension_loss(act) -> float:
     return w1 / lam**3
 
 
+def _volume_scale(act) -> float:
+    """A volume scale of the pair from its membranes alone [top A^3]: the two prestretched
+    hemispherical caps (2 pi / 3) lambda^3, close to the volumes of their pressure maxima."""
+    lt, lb = act.pair.top.prestretch, act.pair.bottom.prestretch
+    return 2.0 * math.pi / 3.0 * (lt**3 + act.pair.kv * lb**3)
+
+
 def _scales(act, names, x0):
     lt, lb = act.pair.top.prestretch, act.pair.bottom.prestretch
     ref = {"st": 0.05 * lt, "sb": 0.05 * lb, "B": 0.2, "e2": 0.2 * _e2_tension_loss(act),
-           "total": max(0.2 * act.total_volume, 1e-3)}
+           "total": max(0.1 * _volume_scale(act), 1e-3)}
     out = []
     for i, n in enumerate(names):
         out.append(max(abs(float(x0[i])), 0.02) if n == "p" else ref[n])
@@ -257,6 +266,8 @@ def _locate_between(act, fun, names, fixed, xa, xb, D, control, *, kind, paramet
             continue  # a pole of S (a membrane's volume turns), not a fold
         x = point(u)
         state = _state_at(act, names, fixed, x, control, status="fold", message=kind)
+        # S = 0 up to the solver's accuracy: the fold is marginal, neither stable nor unstable
+        state = replace_state(state, stable=None)
         return LimitPoint(kind, parameter, value_of(x), state, s_root)
     raise SolverError(f"no zero of the stability sum in the {kind} bracket")
 
@@ -277,7 +288,8 @@ def voltage_family(act, start: State | None = None, *, direction: int = 1,
                    locate: bool = True) -> Family:
     """The free actuator at the fluid volume of ``start`` as the voltage varies.
 
-    Traced from ``start`` (default the rest state) towards increasing (``direction``
+    Traced from ``start`` (default the rest state; when it is unstable, the stable rest state
+    with the highest top apex, noted in the message) towards increasing (``direction``
     = 1) or decreasing (-1) field, through every fold, until the family ends (a
     membrane fails), the field would become negative or exceeds ``e2_stop``
     (default 10 times the field at which the flat bottom membrane loses
@@ -286,7 +298,9 @@ def voltage_family(act, start: State | None = None, *, direction: int = 1,
     """
     if until not in ("end", "fold"):
         raise ConfigError(f"until must be 'end' or 'fold', got {until!r}")
-    start = act.rest() if start is None else start
+    note = ""
+    if start is None:
+        start, note = stable_rest(act)
     if start.reference_contact_radius_n > 0:
         raise ConfigError("a voltage family starts from a free (unpunched) state")
     names = ("st", "p", "sb", "e2")
@@ -341,7 +355,8 @@ def voltage_family(act, start: State | None = None, *, direction: int = 1,
                                      value_of=lambda x: math.sqrt(max(x[3], 0.0))))
             except (SolverError, ValueError, np.linalg.LinAlgError):
                 continue
-    return Family("voltage", names, fixed, curve, tuple(folds), curve.status, curve.message)
+    message = "; ".join(m for m in (curve.message, note) if m)
+    return Family("voltage", names, fixed, curve, tuple(folds), curve.status, message)
 
 
 def punch_family(act, start: State | None = None, *, b_max: float = 0.975,
@@ -353,7 +368,9 @@ def punch_family(act, start: State | None = None, *, b_max: float = 0.975,
     "min_height" / "max_height" (turning points of the punch position, S under
     displacement control vanishes).
     """
-    start = act.rest() if start is None else start
+    note = ""
+    if start is None:
+        start, note = stable_rest(act)
     names = ("st", "p", "B", "sb")
     fixed = {"e2": start.e2, "total": _total_of(start)}
     x0 = _first_contact(act, start)
@@ -386,15 +403,18 @@ def punch_family(act, start: State | None = None, *, b_max: float = 0.975,
                 except (SolverError, ValueError, np.linalg.LinAlgError):
                     continue
     folds.sort(key=lambda f: f.state.reference_contact_radius_n)
-    return Family("punch", names, fixed, curve, tuple(folds), curve.status, curve.message)
+    message = "; ".join(m for m in (curve.message, note) if m)
+    return Family("punch", names, fixed, curve, tuple(folds), curve.status, message)
 
 
 # --- the maximum voltage, verified -------------------------------------------------------------
 
 
-def max_voltage(act) -> LimitPoint | None:
-    """The maximum voltage on the branch from rest, located as S = 0 along the voltage family."""
-    fam = voltage_family(act, act.rest(), until="fold")
+def max_voltage(act, start: State | None = None) -> LimitPoint | None:
+    """The maximum voltage on the branch from ``start``, located as S = 0 along the voltage
+    family (default: the rest state; when it is unstable, the stable rest state with the
+    highest top apex, see :func:`hcde.stability.stable_rest`)."""
+    fam = voltage_family(act, start, until="fold")
     for f in fam.folds:
         if f.kind == "max_voltage":
             return f
@@ -405,10 +425,11 @@ def verify_max_voltage(act) -> dict:
     """The core's maximum voltage (Brent on de2/dd) against S = 0 along the traced family.
 
     Returns both voltages and apical displacements (normalised) and their relative
-    differences.
+    differences. Both start from the core's rest state (even an unstable one), so that
+    the same branch is compared.
     """
     core: Fold = act.max_voltage()
-    mine = max_voltage(act)
+    mine = max_voltage(act, act.rest())
     if core is None or mine is None:
         return {"core": None if core is None else core.state.normalized("voltage"),
                 "located": None if mine is None else mine.value}
@@ -539,9 +560,12 @@ def symmetric_pitchfork(act) -> LimitPoint:
         if sa > 0 and sb > 0:
             break
     if vals is None:
-        raise NoEquilibrium("the symmetric state does not lose stability in the traced range")
+        raise NoEquilibrium(f"the symmetric state does not lose stability in the traced range "
+                            f"of total volumes up to {vols[-1]:.6g} A^3 (one membrane's "
+                            f"pressure-volume curve: {curve.status}"
+                            f"{': ' + curve.message if curve.message else ''})")
     T = brentq(S, vals[0], vals[1], xtol=1e-13 * vals[1], rtol=1e-14)
-    state = _symmetric_state(act, T)
+    state = replace_state(_symmetric_state(act, T), stable=None)  # marginal: S = 0
     return LimitPoint("pitchfork", "total_volume", T, state, state.stability)
 
 
@@ -557,30 +581,59 @@ def _pressure_max_volumes(act) -> list[float]:
 
 
 def critical_point(act, *, scan: int = 300) -> LimitPoint | None:
-    """Where bistability begins as the fluid volume grows (None if not in the scanned range).
+    """Where bistability begins as the fluid volume grows (None if there is none).
 
     Identical membranes: the symmetric pitchfork. Dissimilar membranes: the
     first fold of the zero-load equilibria in the total volume (the count of
     equilibria rises from one to three), located by Brent's method on S along
-    the equal-pressure family in the top volume.
+    the equal-pressure family in the top volume. :func:`critical_search` also
+    gives the reason when there is no critical point.
+    """
+    return critical_search(act, scan=scan)[0]
+
+
+def critical_search(act, *, scan: int = 300, doublings: int = 4) -> tuple[LimitPoint | None, str]:
+    """(critical point or None, message): :func:`critical_point` with the reason for None.
+
+    For dissimilar membranes the total volume is scanned (``scan`` volumes) up to
+    2.5 times the sum of the membranes' pressure-maximum volumes; while the count
+    of equilibria has not risen the range is doubled (at most ``doublings``
+    times), or until a membrane's characteristic ends (it fails).
     """
     if act.pair.identical:
-        return symmetric_pitchfork(act)
+        try:
+            return symmetric_pitchfork(act), ""
+        except NoEquilibrium as exc:
+            return None, f"no critical volume: {exc}"
     vmaxes = _pressure_max_volumes(act)
     if not vmaxes:
-        return None
+        return None, ("no critical volume: neither membrane's pressure-volume curve has a "
+                      "maximum, so the zero-load state stays unique")
     v_scan = 2.5 * sum(vmaxes) if len(vmaxes) == 2 else 5.0 * vmaxes[0]
     load = Load()
-    top = characteristic(act, "top", load, v_max=1.02 * v_scan)
-    bot = characteristic(act, "bottom", load, v_max=1.02 * v_scan)
-    totals = np.linspace(v_scan / scan, v_scan, scan)
-    prev = crossings(top, bot, totals[0])
-    for j in range(1, scan):
-        cur = crossings(top, bot, totals[j])
-        if len(cur) >= len(prev) + 2:
-            return _dissimilar_fold(act, top, bot, totals[j - 1], totals[j], len(prev))
-        prev = cur
-    return None
+    lo, prev = None, None
+    for _ in range(doublings + 1):
+        top = characteristic(act, "top", load, v_max=1.02 * v_scan)
+        bot = characteristic(act, "bottom", load, v_max=1.02 * v_scan)
+        # the volumes both characteristics cover
+        reach = min(v_scan, top.v_max, bot.v_max)
+        step = v_scan / scan if lo is None else (v_scan - lo) / scan
+        totals = np.arange(step if lo is None else lo + step, reach + 0.5 * step, step)
+        totals = totals[totals <= reach * (1 + 1e-12)]
+        for T in totals:
+            cur = crossings(top, bot, float(T))
+            if prev is not None and len(cur) >= len(prev[1]) + 2:
+                return _dissimilar_fold(act, top, bot, prev[0], float(T), len(prev[1])), ""
+            prev = (float(T), cur)
+        ended = [f"{c.membrane} ({c.status}: {c.message})" for c in (top, bot)
+                 if c.status != "ok" and c.v_max < v_scan]
+        if ended:
+            return None, (f"no critical volume up to total volume {reach:.6g} A^3 (top units): "
+                          f"the characteristic of the {' and '.join(ended)} ends there")
+        lo = v_scan
+        v_scan *= 2.0
+    return None, (f"no critical volume: the count of zero-load equilibria does not rise in the "
+                  f"scanned total volumes up to {lo:.6g} A^3 (top units)")
 
 
 def _dissimilar_fold(act, top, bot, Ta, Tb, n_before) -> LimitPoint:
@@ -614,8 +667,69 @@ def _dissimilar_fold(act, top, bot, Ta, Tb, n_before) -> LimitPoint:
     D = _scales(act, names, xs[0])
     lp = _locate_between(act, fun, names, fixed, xs[0], xs[1], D, "voltage", kind="fold",
                          parameter="total_volume", value_of=lambda x: float(x[3]))
-    state = replace_state(lp.state, control="rest", status="fold", message="bistability begins")
+    state = replace_state(lp.state, control="rest", status="fold", message="bistability begins",
+                          stable=None)
     return LimitPoint("fold", "total_volume", lp.value, state, lp.stability)
+
+
+def _rest_total_of_height(act, h: float) -> float:
+    """Total fluid volume [top A^3] of the design built from the rest apex height h [top A]
+    (the core's rest convention: the top membrane at apex height h, the bottom at the same
+    fluid pressure)."""
+    from dataclasses import replace
+
+    from hcde.actuator import Actuator
+
+    d = replace(act.design, apex_height=h * act.design.top.length_unit, volume=None)
+    return Actuator(d, steps=act.steps).total_volume
+
+
+def rest_apex_height(act, total: float, guess: float | None = None) -> float:
+    """The rest apex height h [top A] of the design whose rest total volume is ``total``.
+
+    Root of total_volume(h) - total (the core's rest convention, see
+    :func:`_rest_total_of_height`) by Brent's method to 1e-14 relative,
+    bracketed on a geometric grid of heights up to the design's limit (the
+    bracket nearest ``guess``, default the ring radius, when there are several).
+    Raises :class:`NoEquilibrium` when no rest apex height gives that volume.
+    """
+    lam = act.pair.top.prestretch
+    h0 = lam if guess is None or not guess > 0 else float(guess)
+    h_cap = 4.9 * lam  # the design allows apex heights up to 5 ring radii
+
+    def f(h):
+        return _rest_total_of_height(act, h) - total
+
+    def safe(h):
+        try:
+            return f(h)
+        except HCDEError:
+            return math.nan
+
+    # bracket on a geometric grid of heights, keeping only heights where the core's rest
+    # state converges; of several brackets the one nearest h0
+    hs = np.geomspace(0.02 * lam, h_cap, 81)
+    fs = np.array([safe(h) for h in hs])
+    brackets = [k for k in range(len(hs) - 1)
+                if np.isfinite(fs[k]) and np.isfinite(fs[k + 1]) and fs[k] * fs[k + 1] <= 0]
+    if not brackets:
+        ok = hs[np.isfinite(fs)]
+        span = f"{ok.min():.6g} to {ok.max():.6g} A" if ok.size else "no height"
+        raise NoEquilibrium(
+            f"no rest apex height gives the total volume {total:.6g} A^3: the core's rest "
+            f"state (top membrane at the apex height, bottom at the same pressure) converges "
+            f"for {span} and does not reach that volume continuously there")
+    k = min(brackets, key=lambda j: abs(math.log(hs[j] / h0)))
+    lo, hi = float(hs[k]), float(hs[k + 1])
+    if fs[k] == 0:
+        return lo
+    if fs[k + 1] == 0:
+        return hi
+    try:
+        return brentq(f, lo, hi, xtol=1e-14 * hi, rtol=1e-14, maxiter=200)
+    except HCDEError as exc:
+        raise NoEquilibrium(f"no rest apex height gives the total volume {total:.6g} A^3: "
+                            f"{exc}") from exc
 
 
 def replace_state(state: State, **changes) -> State:
@@ -645,6 +759,7 @@ class Diagram:
     volumes: np.ndarray
     table: np.ndarray
     critical: LimitPoint | None
+    critical_message: str = ""  #: why there is no critical point (when ``critical`` is None)
 
     def column(self, name: str) -> np.ndarray:
         return self.table[:, DIAGRAM_COLUMNS.index(name)]
@@ -686,10 +801,11 @@ def bifurcation_diagram(act, volumes=None, *, points: int = 200, critical: bool 
     Default volumes: ``points`` values from 2 % to 160 % of the critical volume
     (extended to include the design's own volume).
     """
-    crit = critical_point(act) if critical else None
+    crit, crit_msg = critical_search(act) if critical else (None, "not searched")
     if volumes is None:
-        ref = crit.value if crit is not None else act.total_volume
-        hi = max(1.6 * ref, 1.2 * act.total_volume)
+        own = design_total_volume(act)
+        ref = crit.value if crit is not None else own
+        hi = max(1.6 * ref, 1.2 * own)
         volumes = np.linspace(0.02 * ref, hi, points)
     volumes = np.asarray(volumes, float)
     if volumes.ndim != 1 or volumes.size < 1 or np.any(volumes <= 0):
@@ -720,7 +836,7 @@ def bifurcation_diagram(act, volumes=None, *, points: int = 200, critical: bool 
                          1.0 if c.stable else 0.0))
         last = [(frac, bi) for frac, bi, *_ in cur]
     table = np.array(rows, float) if rows else np.zeros((0, len(DIAGRAM_COLUMNS)))
-    return Diagram(act.design, volumes, table, crit)
+    return Diagram(act.design, volumes, table, crit, crit_msg)
 
 
 # --- bistable states and switching --------------------------------------------------------------------
@@ -998,9 +1114,11 @@ __all__ = [
     "Switch",
     "bifurcation_diagram",
     "critical_point",
+    "critical_search",
     "hysteresis_cycle",
     "max_voltage",
     "pressure_maximum",
+    "rest_apex_height",
     "punch_family",
     "stable_rest_states",
     "switching_force",

@@ -42,8 +42,11 @@ from hcde.results import Path, State
 #: failure modes, in the order of the map's codes (0 is "none")
 KINDS = ("breakdown", "loss_of_tension", "rupture", "locking", "material_instability",
          "snap_through")
-#: map code of each mode (0: no failure yet)
-CODES = {"none": 0, **{k: i + 1 for i, k in enumerate(KINDS)}}
+#: names of the map's codes: "none" (no failure yet), the modes, and "no_equilibrium" (the
+#: column could not be computed: no stable rest state at that volume, or the solver failed)
+MODE_NAMES = ("none",) + KINDS + ("no_equilibrium",)
+#: map code of each mode (0: no failure yet; len(KINDS) + 1: not computed)
+CODES = {k: i for i, k in enumerate(MODE_NAMES)}
 
 
 @dataclass(frozen=True)
@@ -324,7 +327,9 @@ def state_failure(act, state: State, *, breakdown_field=None, stretch_limit=None
     first = min(failed, key=lambda m: m.margin)
     if len(failed) > 1 and state.reference_contact_radius_n == 0 and state.e2 > 0:
         try:
-            onset = voltage_onsets(act, act.rest(), e2_stop=state.e2 * (1 + 1e-9),
+            from hcde.stability import stable_rest
+
+            onset = voltage_onsets(act, stable_rest(act)[0], e2_stop=state.e2 * (1 + 1e-9),
                                    breakdown_field=breakdown_field, stretch_limit=stretch_limit)
             cand = [(onset[m.kind], m) for m in failed if m.kind in onset
                     and math.isfinite(onset[m.kind])]
@@ -482,8 +487,10 @@ class FailureMap:
     ``codes[i, j]`` is the :data:`CODES` value of the first mode failed at
     volume ``volumes[i]`` [A^3] once the voltage has risen to ``voltages[j]``
     [H sqrt(mu/eps)] along the branch from the stable rest state (0: none
-    yet). ``onsets[i, k]`` is the voltage at which mode ``KINDS[k]`` first fails
-    (inf: never before the branch ends or the largest voltage).
+    yet; ``CODES["no_equilibrium"]`` for every voltage of a column that could not
+    be computed). ``onsets[i, k]`` is the voltage at which mode ``KINDS[k]`` first
+    fails (inf: never before the branch ends or the largest voltage; NaN in a
+    column that could not be computed).
     """
 
     design: object = field(repr=False)
@@ -495,11 +502,19 @@ class FailureMap:
     settings: dict = field(default_factory=dict)
 
     def mode(self, i: int, j: int) -> str:
-        return (("none",) + KINDS)[int(self.codes[i, j])]
+        return MODE_NAMES[int(self.codes[i, j])]
+
+    @property
+    def computed(self) -> np.ndarray:
+        """Per volume: False where the column could not be computed (no equilibrium)."""
+        return ~np.all(np.isnan(self.onsets), axis=1)
 
     def first(self, i: int) -> tuple[str, float]:
-        """(mode, normalised voltage) of the first failure at volume index i ("none", inf)."""
+        """(mode, normalised voltage) of the first failure at volume index i: ("none", inf)
+        if nothing fails, ("no_equilibrium", nan) if the column could not be computed."""
         row = self.onsets[i]
+        if np.all(np.isnan(row)):
+            return "no_equilibrium", math.nan
         if not np.any(np.isfinite(row)):
             return "none", math.inf
         k = int(np.nanargmin(np.where(np.isfinite(row), row, np.inf)))
@@ -510,7 +525,7 @@ class FailureMap:
         import pandas as pd
 
         d = self.design
-        names = ("none",) + KINDS
+        names = MODE_NAMES
         V, E = np.meshgrid(self.volumes, self.voltages, indexing="ij")
         H = np.repeat(self.start_heights[:, None], self.voltages.size, axis=1)
         return pd.DataFrame({
@@ -596,7 +611,9 @@ def failure_map(act, *, volumes=None, voltages=None, points: int = 50, breakdown
     bf = BreakdownField.of(breakdown_field)
     xl = _check_stretch_limit(stretch_limit)
     if volumes is None:
-        volumes = np.linspace(0.2, 2.0, points) * act.total_volume
+        from hcde.stability import design_total_volume
+
+        volumes = np.linspace(0.2, 2.0, points) * design_total_volume(act)
     volumes = np.asarray(volumes, float)
     if volumes.ndim != 1 or np.any(~np.isfinite(volumes)) or np.any(volumes <= 0):
         raise ConfigError("volumes must be positive total volumes")
@@ -622,6 +639,9 @@ def failure_map(act, *, volumes=None, voltages=None, points: int = 50, breakdown
     voltages = np.asarray(voltages, float)
     codes = np.zeros((volumes.size, voltages.size), dtype=int)
     for i in range(volumes.size):
+        if np.all(np.isnan(onsets[i])):
+            codes[i, :] = CODES["no_equilibrium"]
+            continue
         row = np.where(np.isfinite(onsets[i]), onsets[i], np.inf)
         k = int(np.argmin(row))
         if math.isfinite(row[k]):
@@ -662,6 +682,7 @@ def _parallel(act, tasks, workers, progress):
 __all__ = [
     "CODES",
     "KINDS",
+    "MODE_NAMES",
     "BreakdownField",
     "Failure",
     "FailureMap",

@@ -21,6 +21,7 @@ MODE_COLORS = {
     "locking": "#9467bd",
     "material_instability": "#1f77b4",
     "snap_through": "#7f7f7f",
+    "no_equilibrium": "#262626",
 }
 
 
@@ -76,17 +77,23 @@ def plot_failure_map(fmap, *, ax=None, x: str = "volume", si: bool = True):
     from matplotlib.colors import BoundaryNorm, ListedColormap
     from matplotlib.patches import Patch
 
-    from hcde.failure import KINDS
+    from hcde.failure import KINDS, MODE_NAMES
 
     ax = _axes(ax, (6.4, 4.6))
-    names = ("none",) + KINDS
+    names = MODE_NAMES
     cmap = ListedColormap([MODE_COLORS[n] for n in names])
     norm = BoundaryNorm(np.arange(len(names) + 1) - 0.5, cmap.N)
     xs = fmap.volumes if x == "volume" else fmap.start_heights
-    order = np.argsort(xs)
+    # columns without a start state have no rest apex height: left out of a height axis
+    keep = np.nonzero(np.isfinite(xs))[0]
+    order = keep[np.argsort(xs[keep])]
     xs = xs[order]
-    ax.pcolormesh(xs, fmap.voltages, fmap.codes[order].T, cmap=cmap, norm=norm,
-                  shading="nearest")
+    if xs.size:
+        ax.pcolormesh(xs, fmap.voltages, fmap.codes[order].T, cmap=cmap, norm=norm,
+                      shading="nearest")
+    else:
+        ax.text(0.5, 0.5, "no column has a rest state", transform=ax.transAxes,
+                ha="center", va="center", fontsize=9)
     onset = np.where(np.isfinite(fmap.onsets), fmap.onsets, np.inf).min(axis=1)[order]
     ax.plot(xs, np.where(np.isfinite(onset), onset, np.nan), "k-", lw=1.0)
     # where each mode would set in (dotted), also behind the first one
@@ -95,7 +102,7 @@ def plot_failure_map(fmap, *, ax=None, x: str = "volume", si: bool = True):
         if np.any(np.isfinite(on)):
             ax.plot(xs, np.where(np.isfinite(on), on, np.nan), ":", lw=1.2,
                     color="k" if kind == "snap_through" else MODE_COLORS[kind])
-    present = sorted(set(int(c) for c in np.unique(fmap.codes)))
+    present = sorted(set(int(c) for c in np.unique(fmap.codes[order])))
     handles = [Patch(color=MODE_COLORS[names[c]], label=names[c].replace("_", " "))
                for c in present]
     ax.legend(handles=handles, fontsize=8, loc="upper right",

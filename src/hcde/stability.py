@@ -126,7 +126,9 @@ class Load:
                 force: float | None = None, normalized: bool = False) -> Load:
         """The load of :meth:`Actuator.solve`'s keywords (SI unless ``normalized``).
 
-        punch_displacement : float  punch face below the rest apex height [m] (or / A)
+        punch_displacement : float  punch face below the rest apex height [m] (or / A);
+            when the design's rest state is unstable (an over-filled design), below the
+            apex of the stable rest state with the highest top apex (:func:`stable_rest`)
         force : float  punch force [N] (or / (mu A H))
         """
         e2 = act.e2_of(voltage, normalized=normalized)
@@ -135,7 +137,7 @@ class Load:
             raise ConfigError("give at most one punch load")
         if punch_displacement is not None:
             d = punch_displacement if normalized else punch_displacement / top.length_unit
-            h0 = act.rest().normalized("top_apex_height")
+            h0 = stable_rest(act)[0].normalized("top_apex_height")
             return cls(e2, height=h0 - d)
         if force is not None:
             return cls(e2, force=force if normalized else force / top.force_unit)
@@ -986,6 +988,40 @@ def fixed_volume_stable(act, st, p, B, sb, e2) -> str:
     return ""
 
 
+def design_total_volume(act) -> float:
+    """The design's total fluid volume [top A^3], without solving its rest state when the
+    design gives the volume (an over-filled design may have no rest state near the guess)."""
+    d = act.design
+    if getattr(d, "volume", None) is not None:
+        return float(d.volume) / d.top.volume_unit
+    return act.total_volume
+
+
+#: note added to results that start from :func:`stable_rest` instead of the design's rest state
+UNSTABLE_REST_NOTE = ("started from the stable zero-load state with the highest top apex: the "
+                      "design's own (symmetric) rest state is unstable")
+
+
+def stable_rest(act) -> tuple[State, str]:
+    """(start state, note): the design's rest state when it is stable, else the stable
+    zero-load equilibrium at the design's volume with the highest top apex (an over-filled
+    design whose symmetric rest state is unstable) and :data:`UNSTABLE_REST_NOTE`."""
+    from hcde.errors import NoEquilibrium
+
+    try:
+        rest = act.rest()
+    except HCDEError:
+        rest = None
+    if rest is not None and rest.stable is not False:
+        return rest, ""
+    stable = equilibria(act, Load()).stable
+    if not stable:
+        if rest is not None:
+            return rest, "the design's rest state is unstable and no stable one exists"
+        raise NoEquilibrium("the actuator has no stable rest state at its fluid volume")
+    return stable[0], UNSTABLE_REST_NOTE
+
+
 def _rest_height(act) -> float:
     try:
         return act.rest().normalized("top_apex_height")
@@ -1102,7 +1138,7 @@ def equilibria(act, load: Load | None = None, *, total_volume: float | None = No
     resolution (a load a hair from a fold) may be missed.
     """
     load = Load() if load is None else load
-    total = act.total_volume if total_volume is None else float(total_volume)
+    total = design_total_volume(act) if total_volume is None else float(total_volume)
     if not (math.isfinite(total) and total > 0):
         raise ConfigError(f"total volume must be > 0, got {total_volume!r}")
     vmax = 1.02 * total
@@ -1243,6 +1279,7 @@ def sweep_report(act, path, *, breakdown_field=None, stretch_limit=None) -> dict
 __all__ = [
     "CONTROLS",
     "PAIR_AUX",
+    "UNSTABLE_REST_NOTE",
     "Characteristic",
     "Crossing",
     "Curve",
@@ -1252,6 +1289,7 @@ __all__ = [
     "Piece",
     "characteristic",
     "crossings",
+    "design_total_volume",
     "equilibria",
     "fixed_volume_determinant",
     "fixed_volume_stable",
@@ -1262,6 +1300,7 @@ __all__ = [
     "pair_function",
     "polish",
     "solve_report",
+    "stable_rest",
     "sweep_report",
     "trace_curve",
 ]

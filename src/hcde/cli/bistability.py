@@ -30,9 +30,14 @@ def register(sub) -> None:
 
 def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, object]:
     """The JSON report and the diagram."""
-    from hcde.bifurcation import bifurcation_diagram, switching_force, switching_voltage
+    from hcde.bifurcation import (
+        bifurcation_diagram,
+        rest_apex_height,
+        switching_force,
+        switching_voltage,
+    )
     from hcde.errors import HCDEError
-    from hcde.stability import Load, equilibria
+    from hcde.stability import Load, design_total_volume, equilibria
 
     diagram = bifurcation_diagram(act, points=points)
     d = act.design
@@ -41,20 +46,28 @@ def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, obj
     if crit is None:
         out.update(critical_volume=None, critical_volume_normalized=None,
                    critical_apex_height=None, critical_apex_height_normalized=None,
-                   critical_kind=None)
+                   critical_kind=None, critical_message=diagram.critical_message)
     else:
         s = crit.state
+        out.update(critical_kind=crit.kind, critical_volume=crit.si,
+                   critical_volume_normalized=crit.value)
+        # the rest apex height of the design whose rest state holds the critical volume
+        try:
+            h = rest_apex_height(act, crit.value, guess=s.normalized("top_apex_height"))
+            out.update(critical_apex_height=h * d.top.length_unit,
+                       critical_apex_height_normalized=h)
+        except HCDEError as exc:
+            out.update(critical_apex_height=None, critical_apex_height_normalized=None,
+                       critical_apex_height_message=str(exc))
         out.update(
-            critical_kind=crit.kind,
-            critical_volume=crit.si, critical_volume_normalized=crit.value,
-            critical_apex_height=s.si("top_apex_height"),
-            critical_apex_height_normalized=s.normalized("top_apex_height"),
-            critical_bottom_apex_height=s.si("bottom_apex_height"),
-            critical_bottom_apex_height_normalized=s.normalized("bottom_apex_height"),
+            critical_fold_top_apex_height=s.si("top_apex_height"),
+            critical_fold_top_apex_height_normalized=s.normalized("top_apex_height"),
+            critical_fold_bottom_apex_height=s.si("bottom_apex_height"),
+            critical_fold_bottom_apex_height_normalized=s.normalized("bottom_apex_height"),
             critical_pressure=s.si("pressure"), critical_pressure_normalized=s.pressure_n,
             critical_stability=crit.stability,
         )
-    total = act.total_volume
+    total = design_total_volume(act)
     out["volume"] = total * d.top.volume_unit
     out["volume_normalized"] = total
     eq = equilibria(act, Load())
@@ -97,12 +110,15 @@ def run(args) -> int:
         return 0
     print(f"design: {out['design']}")
     if out["critical_volume"] is None:
-        print("  no critical volume found: the zero-load state stays unique")
+        print(f"  {out.get('critical_message') or 'no critical volume found'}")
     else:
         print(f"  {out['critical_kind']} at total fluid volume {out['critical_volume'] * 1e9:.6g} "
               f"mm^3 ({out['critical_volume_normalized']:.6g} A^3)")
-        print(f"  rest apex height there {out['critical_apex_height'] * 1e3:.6g} mm "
-              f"({out['critical_apex_height_normalized']:.6g} A)")
+        if out["critical_apex_height"] is not None:
+            print(f"  rest apex height there {out['critical_apex_height'] * 1e3:.6g} mm "
+                  f"({out['critical_apex_height_normalized']:.6g} A)")
+        else:
+            print(f"  rest apex height there: {out.get('critical_apex_height_message', '-')}")
     print(f"  design volume {out['volume'] * 1e9:.6g} mm^3: "
           f"{'bistable' if out['bistable'] else 'one stable rest state'}")
     for key, unit, k in (("switching_voltage", "V", 1.0), ("switching_force", "mN", 1e3)):

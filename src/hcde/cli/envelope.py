@@ -123,8 +123,10 @@ def run(args) -> int:
     print(f"design: {d.name}")
     print(f"  first failure over {fmap.volumes.size} fluid volumes: "
           + ", ".join(f"{k} x{v}" for k, v in sorted(modes.items())))
-    if own is not None:
+    if own is not None and own["voltage"] is not None:
         print(f"  at the design's volume: {own['mode']} at {own['voltage']:.6g} V")
+    elif own is not None:
+        print(f"  at the design's volume: {own['mode']}")
     print(f"  wrote {csv}, {onsets} and {png}")
     return 0
 
@@ -132,9 +134,12 @@ def run(args) -> int:
 def _own_column(act, fmap, bf, stretch_limit, start):
     """The first failure at the design's own fluid volume (one more voltage path)."""
     from hcde.failure import KINDS, _column
+    from hcde.stability import design_total_volume
 
     e2_stop = float(fmap.voltages[-1]) ** 2 * (1 + 1e-9)
-    onsets, _ = _column(act, act.total_volume, e2_stop, bf, stretch_limit, start)
+    onsets, _ = _column(act, design_total_volume(act), e2_stop, bf, stretch_limit, start)
+    if np.all(np.isnan(onsets)):
+        return {"mode": "no_equilibrium", "voltage": None, "voltage_normalized": None}
     row = np.where(np.isfinite(onsets), onsets, np.inf)
     k = int(np.argmin(row))
     vu = act.design.bottom.voltage_unit
