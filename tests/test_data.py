@@ -131,6 +131,12 @@ def test_take_resamples_rows_with_their_lines():
         ("voltage [kV], stroke [mm], stroke [um]\n1, 2, 3\n", ["line 1, column 3",
                                                                "second stroke column"]),
         ("voltage [kV], stroke [mm]\n1, 0.05\n-2, 0.26\n", ["line 3", "voltage must be >= 0"]),
+        # a known column with its unit in a wrong form is an error, not an ignored column
+        ("stroke [mm], force (mN)\n1, 2\n", ["line 1, column 2 (force (mN))", "force [mN]"]),
+        ("stroke [mm], Force_mN\n1, 2\n", ["line 1, column 2 (Force_mN)", "force column"]),
+        ("voltage [kV], stroke [mm], force [mN] peak\n1, 2, 3\n",
+         ["line 1, column 3 (force [mN] peak)", "NAME [UNIT]"]),
+        ("# note\nvoltage (kV), stroke [mm]\n1, 2\n", ["line 2, column 1", "voltage [kV]"]),
     ],
 )
 def test_bad_files_get_one_line_naming_line_and_column(text, expected):
@@ -141,6 +147,11 @@ def test_bad_files_get_one_line_naming_line_and_column(text, expected):
     assert message.startswith("bench.csv")
     for part in expected:
         assert part in message, message
+
+
+def test_unknown_columns_that_only_start_like_a_known_name_are_ignored():
+    data = parse_data("voltage [kV], force_sensor_temp [C], stroke [mm], forces\n1, 20, 0.1, 3\n")
+    assert data.kind == "voltage_stroke" and data.stroke[0] == pytest.approx(1e-4, rel=1e-15)
 
 
 def test_unreadable_files(tmp_path):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -285,6 +286,34 @@ def test_a_fit_ending_beyond_the_maximum_voltage_fails_clearly(paper):
     assert info.value.limit == pytest.approx(result.max_voltage)
 
 
+def test_branch_end_is_not_called_a_snap_through():
+    # a Gent design whose stable branch ends with the voltage still rising (Fold.kind
+    # "branch_end" near 10.9 kV): points above it are beyond the branch, not a snap-through
+    design = replace(table1_design(), top=replace(table1_design().top, material=Gent(40.0)),
+                     bottom=replace(table1_design().bottom, material=Gent(40.0)))
+    model = ModelAtData()
+    fold = Actuator(design).max_voltage()
+    assert fold.kind == "branch_end"
+    assert model.max_voltage_kind(design) == "branch_end"
+    assert model.max_voltage(design) == pytest.approx(fold.state.voltage, rel=1e-12)
+    volts = np.array([0.3, 0.6, 1.4]) * fold.state.voltage
+    data = MeasuredData(voltage=volts, stroke=np.array([2e-4, 5e-4, 1.6e-3]))
+    result = fit(data, design, ("jm",), max_nfev=1, throw=False, model=model)
+    assert result.status == "beyond_max_voltage"
+    assert result.max_voltage_kind == "branch_end"
+    assert "snap-through" in result.message and "not a snap-through" in result.message
+    assert json.loads(result.to_json())["max_voltage_kind"] == "branch_end"
+
+
+def test_zero_degrees_of_freedom_is_not_ok(paper):
+    data = MeasuredData(voltage=V30[10:11], stroke=paper[0][10:11])
+    result = fit(data, table1_design(field_unit=1.7e7), ("field_unit",), throw=False)
+    assert result.dof == 0 and result.status == "no_interval"
+    assert "0 degrees of freedom" in result.message
+    assert result.values["field_unit"] == pytest.approx(1.73e7, rel=1e-6)
+    assert all(math.isnan(x) for x in result.ci95["field_unit"])
+
+
 def test_not_converged_raises(paper):
     data = MeasuredData(voltage=V30, stroke=paper[0])
     with pytest.raises(NotConverged, match="least squares stopped"):
@@ -301,6 +330,14 @@ def test_not_converged_raises(paper):
         ({"voltage", "stroke"}, ("jm",), "gent only"),
         ({"voltage", "stroke"}, ("thickness_of_glue",), "unknown design key"),
         ({"voltage", "stroke"}, (), "at least one"),
+        # exact degeneracies: H sqrt(mu/eps) from voltage-stroke, mu A H from stroke-force
+        ({"voltage", "stroke"}, ("thickness", "shear_modulus"), "H sqrt\\(mu/eps\\)"),
+        ({"voltage", "stroke"}, ("relative_permittivity", "thickness"), "H sqrt"),
+        ({"voltage", "stroke"}, ("thickness", "field_unit"), "H sqrt"),
+        ({"stroke", "force"}, ("thickness", "shear_modulus"), "mu A H"),
+        ({"stroke", "force"}, ("shear_modulus", "field_unit"), "mu A H"),
+        ({"voltage", "stroke"}, ("shear_modulus", "top.shear_modulus"), "overlapping"),
+        ({"voltage", "stroke", "force"}, ("prestretch", "bottom.prestretch"), "overlapping"),
     ],
 )
 def test_unfittable_requests_are_refused(columns, names, match):

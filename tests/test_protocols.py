@@ -175,6 +175,23 @@ def test_work_integrals_converge_with_the_quadrature(act, loaded):
                                rtol=1e-12)
 
 
+def test_free_stroke_past_the_deepest_punch_position_keeps_the_protocol_values(act):
+    # regression: with s(V) >= D, work_free used the 0..D integral and the blocking
+    # force was NaN; both depend on s only
+    s = free_stroke(act, [2000.0])[0]
+    D = 0.5 * s
+    result = force_stroke(act, [2000.0], to_displacement=D, quad_points=16, points=5)
+    row = result.work.iloc[0]
+    assert row["status"] == "ok"
+    assert row["blocking_force [N]"] == pytest.approx(blocking_force(act, [s])[0], rel=1e-9)
+    deep = force_stroke(act, [2000.0], to_displacement=1.5 * s, quad_points=16, points=5)
+    assert row["work_free [J]"] == pytest.approx(deep.work["work_free [J]"][0], rel=1e-9)
+    # with no contact at V on, the cycle work is the whole voltage-off integral to D,
+    # less than the free-stroke work (F_0 > 0 between D and s)
+    assert row["loaded_force [N]"] == 0.0
+    assert 0.0 < row["work [J]"] < row["work_free [J]"]
+
+
 def test_loaded_variant_flags_voltages_beyond_the_maximum(act):
     vmax = act.max_voltage().state.voltage
     result = force_stroke(act, [1.2 * vmax], to_displacement=1e-3, quad_points=8, points=5)

@@ -107,6 +107,21 @@ def test_quoted_dotted_key_and_log_spacing():
     assert s.design_at({p.name: 20e3}).top.shear_modulus == table1_design().top.shear_modulus
 
 
+def test_membrane_keys_win_over_unscoped_keys_whatever_the_file_order():
+    s = loads_survey("""
+    [parameters]
+    bottom.prestretch = { values = [3.5] }
+    prestretch = { values = [4.5] }
+    top.material = { values = ["gent"] }
+    material = { values = ["neo-hookean"] }
+    [metrics]
+    rest_pressure = {}
+    """)
+    d = s.design_at(s.points()[0])
+    assert (d.top.prestretch, d.bottom.prestretch) == (4.5, 3.5)
+    assert d.top.material.name == "gent" and d.bottom.material.name == "neo-hookean"
+
+
 def test_design_path_is_relative_to_the_survey_file(tmp_path):
     (tmp_path / "base.toml").write_text('[membrane]\nprestretch = 3.0\n[fluid]\n'
                                         'apex_height = "1.5 mm"\n')
@@ -133,6 +148,11 @@ def test_design_path_is_relative_to_the_survey_file(tmp_path):
     ("[optimize]\nobjectiv = 'free_stroke'", ["objectiv"]),
     ("[optimize]\nobjective = 'speed'\nmax_voltage = '3 kV'", ["objective", "speed"]),
     ("colour = 'red'", ["colour", "top-level"]),
+    # output names that would overwrite a results variable or a parameter coordinate
+    ("[metrics]\nstatus = { kind = 'free_stroke', voltage = '1 kV' }", ["status", "reserved"]),
+    ("[metrics]\npoint = { kind = 'free_stroke', voltage = '1 kV' }", ["point", "reserved"]),
+    ("[parameters]\nprestretch = { from = 3, to = 5, points = 2 }\n[metrics]\n"
+     "prestretch = { kind = 'free_stroke', voltage = '1 kV' }", ["prestretch", "reserved"]),
 ])
 def test_bad_survey_files_name_the_key(text, words):
     rest = "\n[metrics]\nrest_pressure = {}\n" if "[metrics]" not in text else ""
@@ -244,6 +264,7 @@ def test_metrics_match_the_core_protocol():
     assert values["free_stroke"] == pytest.approx(free.apical_displacement, rel=1e-9)
     assert values["max_voltage"] == fold.voltage
     assert values["max_voltage_stroke"] == fold.apical_displacement
+    assert values["max_voltage_snap_through"] == 1.0  # Table 1 snaps through at the fold
     assert values["blocking_force"] == pytest.approx(blocked.force, rel=1e-8)
     assert values["work"] == pytest.approx(0.5 * values["free_stroke"] * values["blocking_force"],
                                            rel=1e-12)
@@ -258,6 +279,23 @@ def test_metrics_match_the_core_protocol():
     # physics: the stroke grows with voltage up to the fold, and the force is positive
     assert 0 < values["free_stroke"] < values["max_voltage_stroke"]
     assert values["max_voltage"] > 2500.0 and values["blocking_force"] > 0
+
+
+def test_a_branch_end_is_not_recorded_as_a_snap_through():
+    # Gent jm = 40: the stable branch ends near 10.9 kV with the voltage still rising
+    from hcde.materials import Gent
+
+    base = table1_design()
+    design = base.__class__(top=base.top.__class__(**{**vars(base.top), "material": Gent(40.0)}),
+                            bottom=base.bottom.__class__(**{**vars(base.bottom),
+                                                            "material": Gent(40.0)}),
+                            apex_height=base.apex_height, name="gent40")
+    fold = Actuator(design).max_voltage()
+    assert fold.kind == "branch_end"
+    values, status = evaluate_design(design, (MetricSpec("vmax", "max_voltage"),))
+    assert status == "ok"
+    assert values["vmax"] == fold.state.voltage and values["vmax_snap_through"] == 0.0
+    assert "snap-through" not in MetricSpec("vmax", "max_voltage").outputs()["vmax"][1]
 
 
 def test_a_failing_metric_is_recorded_and_the_others_kept():

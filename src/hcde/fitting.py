@@ -124,6 +124,10 @@ _UPPER = {"c2_fraction": 1.0, "prestretch": 50.0}
 _FAILED_RESIDUAL = 1e3  #: weighted residual of a point the model cannot solve
 _FOLD_PENALTY = 10.0
 _ACCEPT = 1e-9  #: max |residual| of an accepted equilibrium (normalised), as in the core
+#: identifiability: least / largest singular value of the weighted-residual Jacobian (in
+#: relative changes of the constants), and the largest |correlation| of two constants
+_MIN_SV_RATIO = 1e-5
+_MAX_CORRELATION = 0.9999
 
 
 # --- parameters <-> designs ----------------------------------------------------------------
@@ -232,6 +236,7 @@ class _Shape:
     memo_d: dict = field(default_factory=dict)  #: e2 -> displacement / A (None: beyond fold)
     memo_f: dict = field(default_factory=dict)  #: displacement / A -> force / (mu A H)
     fold: object = False  #: (e2, d) of the maximum voltage, None if none; False: not computed
+    fold_kind: str = ""  #: Fold.kind of it: "max_voltage" (snap-through), "branch_end", ...
     branch: object = None  #: punch branch (voltage off) for first guesses
     branch_h: float = math.inf  #: the lowest punch height the branch reached
 
@@ -339,6 +344,7 @@ class ModelAtData:
             # (the state's own displacement: ``fold.value`` is an arclength for a branch end)
             s.fold = None if fold is None else (
                 float(fold.state.e2), float(fold.state.normalized("apical_displacement")))
+            s.fold_kind = "" if fold is None else str(fold.kind)
         return s.fold
 
     def free_displacements(self, s: _Shape, e2s, tags) -> tuple[np.ndarray, list]:
@@ -497,6 +503,15 @@ class ModelAtData:
         fold = self._fold(self._shape(design))
         return None if fold is None else math.sqrt(fold[0]) * design.bottom.voltage_unit
 
+    def max_voltage_kind(self, design: ActuatorDesign) -> str | None:
+        """What ends the stable branch of ``design``: the core's ``Fold.kind``.
+
+        ``"max_voltage"`` is a snap-through (the voltage turns back); ``"branch_end"``
+        or ``"trace_end"`` mean the voltage still rises where the branch ends.
+        """
+        s = self._shape(design)
+        return None if self._fold(s) is None else s.fold_kind
+
 
 # --- the result ----------------------------------------------------------------------------
 
@@ -509,7 +524,9 @@ class FitResult:
     fitted constants, in their SI units (:data:`hcde.io.config.KEY_KINDS`).
     """
 
-    status: str  #: "ok", "not_converged", "beyond_max_voltage", "model_failed", "not_identifiable"
+    #: "ok", "not_converged", "beyond_max_voltage", "model_failed", "not_identifiable",
+    #: "no_interval" (as many constants as points: no degree of freedom left)
+    status: str
     message: str
     names: tuple[str, ...]
     values: dict  #: fitted value of each constant [SI]
@@ -529,6 +546,8 @@ class FitResult:
     ci95_bootstrap: dict | None = None  #: (low, high) percentile intervals [SI]
     bootstrap_values: np.ndarray | None = field(repr=False, default=None)  #: N x p
     max_voltage: float | None = None  #: of the fitted design [V]
+    #: what ends its stable branch: "max_voltage" (snap-through), "branch_end", "trace_end"
+    max_voltage_kind: str | None = None
 
     @property
     def success(self) -> bool:
@@ -582,6 +601,7 @@ class FitResult:
             "dof": self.dof,
             "nfev": self.nfev,
             "max_voltage": self.max_voltage,
+            "max_voltage_kind": self.max_voltage_kind,
             "bootstrap_samples": (0 if self.bootstrap_values is None
                                   else int(len(self.bootstrap_values))),
             "design": design_to_dict(self.design) if self.design is not None else None,
@@ -618,6 +638,25 @@ def _check_identifiable(kind: str, names) -> None:
     if kind == "stroke_force" and "relative_permittivity" in bases:
         raise ConfigError("relative_permittivity: stroke-force data (voltage off) do not "
                           "depend on the permittivity")
+    # exact degeneracies of the normalised model: voltage-stroke data see H sqrt(mu/eps)
+    # only, stroke-force data mu H only (field_unit alone is realised by mu)
+    if kind == "voltage_stroke" and "thickness" in bases and scale:
+        raise ConfigError(
+            f"thickness, {', '.join(scale)}: voltage-stroke data depend on them only through "
+            "the voltage unit H sqrt(mu/eps); fit one of them")
+    if kind == "stroke_force":
+        pair = [b for b in ("thickness", "shear_modulus", "field_unit") if b in bases]
+        if len(pair) > 1:
+            raise ConfigError(
+                f"{', '.join(pair)}: stroke-force data (voltage off) depend on them only "
+                "through the force unit mu A H (and do not see the permittivity that "
+                "field_unit would change with shear_modulus fitted); fit one of them")
+    for base, keys in bases.items():
+        scopes = {_split(k)[0] for k in keys}
+        if len(keys) > 1 and (scopes & {"", "membrane"}):
+            raise ConfigError(
+                f"{', '.join(keys)}: overlapping constants (an unscoped key sets both "
+                "membranes); fit either the unscoped key or the top./bottom. ones")
     if len(scale) == 3:
         raise ConfigError("give at most two of shear_modulus, relative_permittivity, field_unit")
     if len(set(names)) != len(names):
@@ -786,9 +825,20 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
     if dof > 0:
         s2 = ss / dof
         u, sv, vt = np.linalg.svd(J, full_matrices=False)
-        if sv.size and sv[-1] > 1e-8 * sv[0]:
+        if sv.size and sv[-1] > _MIN_SV_RATIO * sv[0]:
             cov = s2 * (vt.T / sv**2) @ vt * np.outer(scale, scale)
-        else:
+        if np.all(np.isfinite(cov)) and p > 1:
+            sd = np.sqrt(np.abs(np.diag(cov)))
+            with np.errstate(invalid="ignore", divide="ignore"):
+                corr = cov / np.outer(sd, sd)
+            np.fill_diagonal(corr, 0.0)
+            if not np.all(np.isfinite(corr)) or np.max(np.abs(corr)) > _MAX_CORRELATION:
+                i, j = np.unravel_index(int(np.nanargmax(np.abs(corr))), corr.shape)
+                status = "not_identifiable"
+                message = (f"the data do not determine the constants independently (the "
+                           f"correlation of {names[i]} and {names[j]} is {corr[i, j]:.8f}); "
+                           "fix one of them")
+        elif not np.all(np.isfinite(cov)):
             status = "not_identifiable"
             weak = names[int(np.argmax(np.abs(vt[-1])))] if sv.size else names[0]
             message = (f"the data do not determine the constants independently (Jacobian "
@@ -799,7 +849,9 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
     ci95 = {nme: (values[nme] - tq * stderr[nme], values[nme] + tq * stderr[nme])
             for nme in names}
     if dof <= 0:
-        message += f"; {n} points for {p} constants: no interval"
+        status = "no_interval"
+        message += (f"; {n} points for {p} constants (0 degrees of freedom): the residuals "
+                    "cannot estimate the scatter, no interval")
 
     # residual table
     rows = []
@@ -824,15 +876,16 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
         rms_by[k] = float(np.sqrt(np.mean(r * r))) if np.all(np.isfinite(r)) else math.nan
     rms = rms_by[datasets[0]] if len(datasets) == 1 else float(np.sqrt(ss / n))
 
-    vmax = None
+    vmax = vkind = None
     flags_all = [f for k in datasets for f in pred[k][1]]
     n_beyond = sum(f == "beyond_max_voltage" for f in flags_all)
     n_failed = sum(bool(f) and f != "beyond_max_voltage" for f in flags_all)
     if n_beyond:
         try:
             vmax = model.max_voltage(fitted)
+            vkind = model.max_voltage_kind(fitted)
         except HCDEError:
-            vmax = None
+            vmax = vkind = None
     if res.status <= 0:
         status, message = "not_converged", f"least squares stopped: {res.message.rstrip('.')}"
         message += _correlation_note(names, cov)
@@ -843,8 +896,14 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
     if n_beyond:
         status = "beyond_max_voltage"
         v_text = f"{vmax:.6g} V" if vmax is not None else "?"
-        message = (f"{n_beyond} data voltage(s) lie above the maximum voltage {v_text} of the "
-                   "fitted design (snap-through): the model has no free stroke there")
+        if vkind in (None, "max_voltage"):
+            message = (f"{n_beyond} data voltage(s) lie above the maximum voltage {v_text} of "
+                       "the fitted design (snap-through): the model has no free stroke there")
+        else:
+            message = (f"{n_beyond} data voltage(s) lie above {v_text}, where the stable "
+                       f"voltage branch of the fitted design ends ({vkind.replace('_', ' ')}: "
+                       "the voltage still rises there, not a snap-through): the model has no "
+                       "free stroke there")
 
     # bootstrap
     ci_boot, boot_values = None, None
@@ -881,6 +940,7 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
         rms_residual=rms, rms_by_dataset=rms_by, sigma=dict(w), covariance=cov,
         residuals=residuals, design=fitted, data=data, n_points=n, dof=dof, nfev=nfev,
         ci95_bootstrap=ci_boot, bootstrap_values=boot_values, max_voltage=vmax,
+        max_voltage_kind=vkind,
     )
     if throw and status != "ok":
         if status == "beyond_max_voltage":

@@ -449,9 +449,15 @@ def force_stroke(act, voltages, *, to_displacement: float | None = None, points:
         try:
             free = act.solve(voltage=vn, normalized=True)
             sn = free.normalized("apical_displacement")
-            if sn < Dn:
+            # the paper's protocol state (punch held at s(V), voltage off) and the
+            # free-stroke cycle work depend on s only, whatever D is
+            if sn < h0n:
                 blocked_n = blocking_states(act, [sn], normalized=True)[0].normalized("force")
-            w_free = w_off if sn >= Dn else _force_integral(act, 0.0, 0.0, sn, quad_points)
+                w_free = _force_integral(act, 0.0, 0.0, sn, quad_points)
+            else:
+                status = "stroke_beyond_apex"
+                message = (f"free stroke {sn * A:.6g} m reaches the rest apex height "
+                           f"{h0n * A:.6g} m: no blocking state")
             if sn < Dn and vn > 0:
                 on = punch_path(act, voltage=vn, to_displacement=Dn, points=points,
                                 normalized=True)

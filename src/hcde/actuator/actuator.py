@@ -313,7 +313,15 @@ class Actuator:
                 guess = pair.bottom.cap_guess(apex_height=h0 / self.a_ratio)[0]
                 prob = PairProblem(pair, ("sb",), ("clamp_b",),
                                    fixed={"st": top.apex_stretch, "p": top.pressure})
-                sb = self._solve(prob, [guess], "rest state (bottom membrane)").x[0]
+                try:
+                    sb = self._solve(prob, [guess], "rest state (bottom membrane)").x[0]
+                except HCDEError as exc:
+                    p_si = top.pressure * d.top.pressure_unit
+                    raise NoEquilibrium(
+                        f"rest state: with the top membrane at apex_height {d.apex_height:g} m the "
+                        f"fluid pressure is {p_si:.6g} Pa, and the bottom membrane finds no "
+                        f"equilibrium at that pressure (above its pressure maximum, or on another "
+                        f"branch); give the fluid by volume instead ({exc})") from None
             bot = pair.bottom.shot(K.APEX, sb, pair.kp * top.pressure)
             total = top.volume + pair.kv * bot.volume
             x0 = [top.apex_stretch, top.pressure, sb]

@@ -151,6 +151,32 @@ def _canonical(name: str) -> str | None:
     return None
 
 
+def _check_misformed(cell: str, where: str) -> None:
+    """Raise for a known column name with its unit in a wrong form (``force (mN)``,
+    ``Force_mN``, ``force [mN] peak``); other unknown columns are left alone."""
+    names = sorted(((n, c) for c, (_, ns) in COLUMNS.items() for n in ns),
+                   key=lambda nc: -len(nc[0]))
+    for name, column in names:
+        pattern = r"\s*" + r"[\s_\-]+".join(map(re.escape, name.split("_"))) + \
+            r"(?![a-z])[\s_\-]*(?P<rest>.*?)\s*$"
+        match = re.match(pattern, cell, flags=re.IGNORECASE)
+        if match is None:
+            continue
+        rest = match["rest"]
+        looks_like_unit = bool(rest) and rest[0] in "([{"
+        if rest and not looks_like_unit:
+            try:
+                parse_quantity(f"1 {rest}", COLUMNS[column][0], column)
+                looks_like_unit = True
+            except Exception:  # noqa: BLE001 - any failure: not a unit
+                looks_like_unit = False
+        if looks_like_unit:
+            raise DataError(
+                f"{where}: looks like the {column} column, but the header is not "
+                f"'NAME [UNIT]'; write it e.g. '{column} [{DEFAULT_UNITS[column]}]'")
+        return
+
+
 def _parse_header(cells: list[str], source: str, line: int) -> dict[str, tuple[int, str, float]]:
     """column -> (index, unit text, SI factor) for the recognised columns."""
     found: dict[str, tuple[int, str, float]] = {}
@@ -160,6 +186,7 @@ def _parse_header(cells: list[str], source: str, line: int) -> dict[str, tuple[i
         name = match["name"] if match else cell
         column = _canonical(name)
         if column is None:
+            _check_misformed(cell, where)
             continue  # a column hcde does not use
         kind = COLUMNS[column][0]
         unit = match["unit"] if match else None

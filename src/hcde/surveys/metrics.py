@@ -7,8 +7,12 @@ defaults to the name). The kinds, their options and their outputs (SI):
 kind            options                      outputs
 ============== ============================ ==============================================
 free_stroke     voltage                      NAME: apical displacement at the voltage [m]
-max_voltage     (none)                       NAME: maximum (snap-through) voltage [V],
-                                             NAME_stroke: free stroke there [m]
+max_voltage     (none)                       NAME: highest voltage of the stable branch
+                                             from rest [V], NAME_stroke: free stroke
+                                             there [m], NAME_snap_through: 1 if the
+                                             branch ends in a snap-through (the
+                                             voltage turns back), 0 if it ends with
+                                             the voltage still rising [-]
 blocking_force  voltage | stroke             NAME: force on the punch held at the free-stroke
                                              position (or at ``stroke``), voltage off [N]
 work            voltage                      NAME: free stroke x blocking force / 2 [J]
@@ -312,7 +316,10 @@ def _free_stroke(ev: Evaluator, m: MetricSpec):
 
 def _max_voltage(ev: Evaluator, m: MetricSpec):
     fold = ev.fold()
-    return {m.name: fold.state.voltage, m.name + "_stroke": fold.state.apical_displacement}
+    # the core's Fold.kind: "max_voltage" is a snap-through (the voltage turns back);
+    # "branch_end" / "trace_end": the voltage still rises where the stable branch ends
+    return {m.name: fold.state.voltage, m.name + "_stroke": fold.state.apical_displacement,
+            m.name + "_snap_through": 1.0 if fold.kind == "max_voltage" else 0.0}
 
 
 def _blocking_force(ev: Evaluator, m: MetricSpec):
@@ -411,8 +418,11 @@ KINDS: dict[str, _Kind] = {
     "free_stroke": _Kind(("voltage",), ("voltage",), _free_stroke,
                          _one("m", lambda m: f"free stroke (apical displacement) {_at(m)}")),
     "max_voltage": _Kind((), (), _max_voltage, lambda m: {
-        m.name: ("V", "maximum voltage (snap-through) on the branch from rest"),
-        m.name + "_stroke": ("m", "free stroke at the maximum voltage")}),
+        m.name: ("V", "highest voltage of the stable branch from rest (see NAME_snap_through)"),
+        m.name + "_stroke": ("m", "free stroke at the maximum voltage"),
+        m.name + "_snap_through": ("1", "1: the branch ends in a snap-through (the voltage "
+                                   "turns back); 0: it ends with the voltage still rising "
+                                   "(branch or trace end)")}),
     "blocking_force": _Kind(("voltage", "stroke"), (), _blocking_force, _one("N", lambda m: (
         "blocking force, voltage off, punch at the free-stroke position " + _at(m)
         if m.voltage is not None else f"blocking force, voltage off, punch at {m.stroke:g} m"))),
@@ -445,13 +455,24 @@ def parse_metrics(table: Mapping) -> tuple[MetricSpec, ...]:
     """The [metrics] table -> specs, in file order; errors name the metric and option."""
     specs = [parse_metric(name, options) for name, options in table.items()]
     names: dict[str, str] = {}
+    reserved = reserved_names()
     for spec in specs:
         for out in spec.outputs():
+            if out in reserved:
+                raise ConfigError(f"[metrics] {spec.name}: output {out!r} is reserved (a "
+                                  "variable of the results or a design key); rename the metric")
             if out in names:
                 raise ConfigError(f"[metrics] {spec.name}: output {out!r} clashes with metric "
                                   f"{names[out]!r}; rename one")
             names[out] = spec.name
     return tuple(specs)
+
+
+def reserved_names() -> frozenset[str]:
+    """Names no metric output may take: result variables and design keys (parameters)."""
+    from hcde.io.config import KEY_KINDS
+
+    return frozenset(("status", "point", "_row", "material", *KEY_KINDS))
 
 
 def parse_metric(name: str, options) -> MetricSpec:

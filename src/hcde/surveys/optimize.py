@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcde.errors import ConfigError, NoEquilibrium
+from hcde.errors import ConfigError, DataError, NoEquilibrium
 from hcde.io.units import parse_quantity
 from hcde.surveys.metrics import OBJECTIVES, MetricSpec, evaluate_design
 
@@ -283,7 +283,11 @@ def optimize(survey, problem: Problem | None = None, out: str | os.PathLike | No
     optimum = _search(survey, problem, params, feasible)
     optimum.files.update(result.files)
     if out is not None:
-        optimum.files.update(save_optimum(optimum, out))
+        try:
+            optimum.files.update(save_optimum(optimum, out))
+        except OSError as exc:
+            raise DataError(f"{exc.filename or out}: cannot write the optimum: "
+                            f"{exc.strerror or type(exc).__name__}") from exc
     return optimum
 
 

@@ -24,6 +24,7 @@ survey (a different design, parameters, metrics or steps) is refused.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -195,7 +196,7 @@ class _Inline:
     def cancel(self, futures):
         pass
 
-    def close(self):
+    def close(self, abort: bool = False):
         pass
 
 
@@ -215,7 +216,9 @@ class _Processes:
         else:  # pragma: no cover - Windows
             ctx = multiprocessing.get_context("spawn")
         self.workers = workers
-        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        # each worker exits by itself when this process dies (SIGKILL leaves no clean-up)
+        self._pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                         initializer=_watch_parent, initargs=(os.getpid(),))
 
     def submit(self, fn, *args):
         return self._pool.submit(fn, *args)
@@ -229,7 +232,18 @@ class _Processes:
         for f in futures:
             f.cancel()
 
-    def close(self):
+    def close(self, abort: bool = False):
+        """Shut the pool down; ``abort``: terminate the workers at once (interrupted run)."""
+        if abort:
+            for proc in list(getattr(self._pool, "_processes", {}).values()):
+                try:
+                    proc.terminate()
+                except (OSError, AttributeError):  # pragma: no cover - already gone
+                    pass
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            for proc in list(getattr(self._pool, "_processes", None) or {}):
+                pass
+            return
         self._pool.shutdown(wait=True, cancel_futures=True)
 
 
@@ -282,10 +296,58 @@ class _Dask:
         if futures:
             self._client.cancel(list(futures))
 
-    def close(self):
+    def close(self, abort: bool = False):
         self._client.close()
         if self._cluster is not None:
             self._cluster.close()
+
+
+def _watch_parent(parent: int, period: float = 1.0) -> None:
+    """Worker initializer: a daemon thread that ends the worker once ``parent`` is gone.
+
+    It polls ``os.getppid()`` (the worker's own parent, the fork server or the main
+    process, changes when that dies) and whether the main process ``parent`` exists.
+    """
+    import threading
+
+    ppid = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(period)
+            gone = os.getppid() != ppid
+            if not gone:
+                try:
+                    os.kill(parent, 0)
+                except ProcessLookupError:
+                    gone = True
+                except OSError:  # pragma: no cover - exists, owned by another user
+                    pass
+            if gone:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="hcde-parent-watch", daemon=True).start()
+
+
+@contextlib.contextmanager
+def terminate_on_sigterm():
+    """SIGTERM raises SystemExit(143) in the main thread while in this block, so that the
+    engine is shut down (workers terminated) and the checkpoint kept; no-op elsewhere."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def on_term(signum, frame):
+        raise SystemExit(128 + signum)
+
+    previous = signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def _warm_up_worker() -> None:
@@ -342,14 +404,16 @@ def run_survey(survey: Survey, out: str | os.PathLike | None = None, *,
     on_chunk : called with the list of finished rows after each checkpointed chunk
     """
     start = time.perf_counter()
-    out = Path(out) if out is not None else None
+    out = prepare_out(out) if out is not None else None
     checkpoint = Checkpoint(out / CHECKPOINT, survey) if out is not None else None
-    records = checkpoint.load() if checkpoint is not None else {}
+    with _os_errors(out):
+        records = checkpoint.load() if checkpoint is not None else {}
     resumed = len(records)
     points = survey.points()
     todo = [(i, values) for i, values in enumerate(points) if i not in records]
     if checkpoint is not None:
-        checkpoint.start()
+        with _os_errors(out):
+            checkpoint.start()
 
     engine = None
     computed = 0
@@ -365,6 +429,11 @@ def run_survey(survey: Survey, out: str | os.PathLike | None = None, *,
                                max_points, on_chunk)
         engine_name = engine.name if engine is not None else "none"
         n_workers = engine.workers if engine is not None else 0
+    except BaseException:  # SIGTERM (terminate_on_sigterm), Ctrl-C, an error: stop the workers
+        if engine is not None:
+            engine.close(abort=True)
+            engine = None
+        raise
     finally:
         if engine is not None:
             engine.close()
@@ -376,9 +445,33 @@ def run_survey(survey: Survey, out: str | os.PathLike | None = None, *,
 
         result.dataset = to_dataset(survey, records)
         if write and out is not None:
-            result.files.update(save_results(result.dataset, out))
+            with _os_errors(out):
+                result.files.update(save_results(result.dataset, out))
     result.elapsed = time.perf_counter() - start
     return result
+
+
+def prepare_out(out: str | os.PathLike) -> Path:
+    """The output directory, created if needed; a one-line DataError if it cannot be."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise DataError(f"{out}: exists and is not a directory; give another --out")
+    with _os_errors(out):
+        out.mkdir(parents=True, exist_ok=True)
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise DataError(f"{out}: output directory is not writable")
+    return out
+
+
+@contextlib.contextmanager
+def _os_errors(out):
+    """Turn an OSError on the output files into a one-line DataError."""
+    try:
+        yield
+    except OSError as exc:
+        target = exc.filename or out
+        raise DataError(f"{target}: cannot write the survey output: "
+                        f"{exc.strerror or type(exc).__name__}") from exc
 
 
 def _gather(engine, survey, chunks, records, checkpoint, progress, max_points, on_chunk) -> int:

@@ -235,15 +235,21 @@ def unit_samples(sampling: Sampling, dims: int) -> np.ndarray:
 
 
 def apply_parameters(design: ActuatorDesign, values: Mapping) -> ActuatorDesign:
-    """``design`` with each ``name -> value`` (SI, or a material name) applied in order.
+    """``design`` with each ``name -> value`` (SI, or a material name) applied.
 
-    Materials are applied first, so that ``jm`` of a Gent point lands on the new law.
+    Materials are applied first, so that ``jm`` of a Gent point lands on the new law;
+    then the unscoped keys (both membranes), then the ``top.`` / ``bottom.`` ones, so
+    that ``bottom.prestretch`` wins over ``prestretch`` whatever the order in the file.
     """
     from dataclasses import replace
 
     from hcde.materials import make_material
 
-    items = sorted(values.items(), key=lambda kv: kv[0].rpartition(".")[2] != MATERIAL_KEY)
+    def rank(item):
+        scope, _, key = item[0].rpartition(".")
+        return (key != MATERIAL_KEY, scope not in ("", "membrane"))
+
+    items = sorted(values.items(), key=rank)
     for name, value in items:
         scope, _, key = name.rpartition(".")
         if key == MATERIAL_KEY:
