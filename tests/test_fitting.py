@@ -242,6 +242,10 @@ def test_joint_fit_with_noise_weights_each_data_set_by_its_scatter():
         lo, hi = at_v.ci95[name]
         assert lo < true < hi, name
     assert result.rms_residual == pytest.approx(1.0, rel=0.1)  # weighted by the scatter
+    # per data set in SI: each about its own scatter (the force one with the stroke noise)
+    summary = result.summary()
+    assert summary["rms_by_dataset"]["stroke"] == pytest.approx(STROKE_NOISE, rel=0.3)
+    assert summary["rms_by_dataset"]["force"] == pytest.approx(expected, rel=0.3)
 
 
 def test_bootstrap_is_seeded_and_brackets_the_estimate(paper):
@@ -303,6 +307,18 @@ def test_branch_end_is_not_called_a_snap_through():
     assert result.max_voltage_kind == "branch_end"
     assert "snap-through" in result.message and "not a snap-through" in result.message
     assert json.loads(result.to_json())["max_voltage_kind"] == "branch_end"
+
+
+def test_a_numerically_degenerate_pair_is_not_identifiable(paper, monkeypatch):
+    # without the up-front refusal, thickness and shear_modulus on voltage-stroke data (only
+    # H sqrt(mu/eps) matters) correlate at |r| ~ 1 - 1e-13: the Jacobian test must catch it
+    import hcde.fitting as fitting
+
+    monkeypatch.setattr(fitting, "_check_identifiable", lambda kind, names: None)
+    data = MeasuredData(voltage=V30[::3], stroke=_noisy(paper[0][::3], STROKE_NOISE, seed=2))
+    result = fit(data, table1_design(), ("thickness", "shear_modulus"), throw=False)
+    assert result.status == "not_identifiable", result.message
+    assert "do not determine the constants independently" in result.message
 
 
 def test_zero_degrees_of_freedom_is_not_ok(paper):
@@ -378,7 +394,10 @@ def test_cli_fit_writes_the_report_and_prints_json(vs_file, tmp_path, capsys):
     code = main(["fit", str(vs_file), "--fit", "shear_modulus", "--out", str(out), "--json"])
     assert code == 0
     printed = json.loads(capsys.readouterr().out)
-    assert set(printed) == {"shear_modulus", "rms_residual"}
+    assert set(printed) == {"shear_modulus", "rms_residual", "rms_by_dataset"}
+    # a single data set: the RMS residual is in metres, the same in both entries
+    assert printed["rms_by_dataset"] == {"stroke": printed["rms_residual"]}
+    assert printed["rms_residual"] == pytest.approx(STROKE_NOISE, rel=0.5)
     lo, hi = printed["shear_modulus"]["ci95"]
     assert lo < printed["shear_modulus"]["value"] < hi
     assert lo < MU_V < hi
@@ -390,6 +409,27 @@ def test_cli_fit_writes_the_report_and_prints_json(vs_file, tmp_path, capsys):
     assert report["status"] == "ok"
     assert report["parameters"]["shear_modulus"]["unit"] == "Pa"
     assert (out / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_fit_steps_zero_is_refused_not_the_default(vs_file, tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["fit", str(vs_file), "--fit", "field_unit", "--out", str(out),
+                 "--steps", "0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "steps" in err and "got 0" in err
+    assert not out.exists()
+
+
+def test_cli_fit_refuses_a_degenerate_pair_up_front(tmp_path, capsys):
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "synthetic_voltage_stroke.csv"
+    out = tmp_path / "report"
+    assert main(["fit", str(example), "--fit", "thickness,shear_modulus", "--out", str(out),
+                 "--json"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "H sqrt(mu/eps)" in err
+    assert not out.exists()
 
 
 def test_cli_fit_failure_leaves_no_output(vs_file, tmp_path, capsys):

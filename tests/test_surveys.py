@@ -151,6 +151,23 @@ def test_design_path_is_relative_to_the_survey_file(tmp_path):
     # output names that would overwrite a results variable or a parameter coordinate
     ("[metrics]\nstatus = { kind = 'free_stroke', voltage = '1 kV' }", ["status", "reserved"]),
     ("[metrics]\npoint = { kind = 'free_stroke', voltage = '1 kV' }", ["point", "reserved"]),
+    # list values where a name is expected: one line, no TypeError
+    ("[metrics]\nx = { kind = ['free_stroke'] }", ["x kind", "string"]),
+    ("[metrics]\nobjective = { objective = ['work'], voltage = '1 kV' }", ["objective"]),
+    ("[optimize]\nobjective = ['work']\nvoltage = '1 kV'", ["[optimize] objective"]),
+    ("[parameters]\nprestretch = { from = 3, to = 4, points = 2 }\n"
+     "[optimize]\nmethod = ['nelder-mead']\nvoltage = '1 kV'", ["[optimize] method"]),
+    ("[sampling]\nmethod = ['grid']", ["[sampling] method"]),
+    ("[parameters]\nprestretch = { from = 3, to = 4, points = 2, spacing = ['log'] }",
+     ["prestretch", "spacing"]),
+    # sizes checked when the file is read
+    ("[parameters]\nprestretch = { from = 3, to = 4, points = 2000000 }", ["points", "1000000"]),
+    ("[parameters]\nprestretch = { from = 3, to = 4, points = 1000 }\n"
+     "apex_height = { from = '1 mm', to = '2 mm', points = 1001 }", ["1001000 points"]),
+    ("[sampling]\nmethod = 'random'\nsamples = 1000001", ["samples", "1000000"]),
+    ("steps = 100001", ["steps", "100000"]),
+    # a Gent constant on the neo-Hookean base design: every point would fail
+    ("[parameters]\njm = { values = [40, 100] }", ["jm", "gent"]),
     ("[parameters]\nprestretch = { from = 3, to = 5, points = 2 }\n[metrics]\n"
      "prestretch = { kind = 'free_stroke', voltage = '1 kV' }", ["prestretch", "reserved"]),
 ])
@@ -283,13 +300,13 @@ def test_metrics_match_the_core_protocol():
 
 def test_a_branch_end_is_not_recorded_as_a_snap_through():
     # Gent jm = 40: the stable branch ends near 10.9 kV with the voltage still rising
+    from dataclasses import replace
+
     from hcde.materials import Gent
 
     base = table1_design()
-    design = base.__class__(top=base.top.__class__(**{**vars(base.top), "material": Gent(40.0)}),
-                            bottom=base.bottom.__class__(**{**vars(base.bottom),
-                                                            "material": Gent(40.0)}),
-                            apex_height=base.apex_height, name="gent40")
+    design = replace(base, top=replace(base.top, material=Gent(40.0)),
+                     bottom=replace(base.bottom, material=Gent(40.0)))
     fold = Actuator(design).max_voltage()
     assert fold.kind == "branch_end"
     values, status = evaluate_design(design, (MetricSpec("vmax", "max_voltage"),))
@@ -513,6 +530,74 @@ def test_killed_survey_process_resumes_and_loses_no_point(small_reference, tmp_p
     xr.testing.assert_identical(load_results(out), small_reference.dataset)
 
 
+def _descendants(pid: int) -> set[int]:
+    """Live descendant processes of ``pid`` (Linux /proc), zombies excluded."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if fields[0] != "Z":
+                parents[int(entry.name)] = int(fields[1])
+    out, frontier = set(), {pid}
+    while frontier:
+        frontier = {c for c, p in parents.items() if p in frontier} - out
+        out |= frontier
+    return out
+
+
+def _alive(pids) -> set[int]:
+    alive = set()
+    for pid in pids:
+        try:
+            state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.add(pid)
+    return alive
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_no_worker_survives_the_survey_process(tmp_path, sig):
+    survey_file = tmp_path / "many.toml"
+    survey_file.write_text(
+        "[parameters]\nprestretch = { from = 3.5, to = 4.5, points = 40 }\n"
+        "[metrics]\nfree_stroke = { voltage = '2 kV' }\n")
+    out = tmp_path / "out"
+    code = "import sys; from hcde.cli import main; sys.exit(main())"
+    cmd = [sys.executable, "-c", code, "survey", str(survey_file), "--out", str(out),
+           "--workers", "2", "--chunk-size", "1", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    checkpoint = out / CHECKPOINT
+    workers: set[int] = set()
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and proc.poll() is None:
+            workers |= _descendants(proc.pid)
+            if checkpoint.exists() and len(checkpoint.read_bytes().splitlines()) >= 3:
+                break
+            time.sleep(0.01)
+        workers |= _descendants(proc.pid)
+        assert proc.poll() is None and len(workers) >= 2  # the pool is up, mid-survey
+        proc.send_signal(sig)
+        code = proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=30)
+    assert code == (143 if sig == signal.SIGTERM else -signal.SIGKILL)
+    deadline = time.monotonic() + 15
+    while _alive(workers) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not _alive(workers)
+    assert not (out / "survey.nc").exists()
+    assert len(checkpoint.read_bytes().splitlines()) >= 3
+
+
 # --- the optimum -----------------------------------------------------------------------------
 
 OPT = """
@@ -613,6 +698,22 @@ def test_cli_errors_exit_2_with_one_line(tmp_path, capsys, content, words):
     assert main(["optimize", str(EXAMPLE), "--out", str(tmp_path / "o2"), "--voltage", "4 kV",
                  "--max-voltage", "3 kV"]) == 2
     assert "exceeds" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("kind", ["file", "below_a_file"])
+def test_a_bad_out_directory_is_one_line(tmp_path, capsys, kind):
+    path = tmp_path / "small.toml"
+    path.write_text("[metrics]\nrest_pressure = {}\n")
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    out = afile if kind == "file" else afile / "sub"
+    assert main(["survey", str(path), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hcde: error: ") and err.count("\n") == 1 and str(out) in err
+    assert afile.read_text() == "x"
+    assert main(["optimize", str(EXAMPLE), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("hcde: error: ") and err.count("\n") == 1
 
 
 def test_plots_from_a_dataset(small_reference, tmp_path):

@@ -554,7 +554,14 @@ class FitResult:
         return self.status == "ok"
 
     def summary(self) -> dict:
-        """``{name: {"value": SI, "ci95": [lo, hi]}, ..., "rms_residual": x}`` (the CLI's JSON)."""
+        """``{name: {"value": SI, "ci95": [lo, hi]}, ..., "rms_residual": x,
+        "rms_by_dataset": {dataset: SI}}`` (the CLI's JSON).
+
+        ``rms_residual`` is in the data set's SI unit [m or N] for a single data set,
+        but for a joint fit it is the RMS of the *weighted* residuals [-] (each data set
+        divided by its ``sigma``); ``rms_by_dataset`` is always in SI, per data set
+        (``"stroke"`` [m], ``"force"`` / ``"force_v"`` [N]).
+        """
         out: dict = {}
         for name in self.names:
             entry = {"value": self.values[name], "ci95": list(self.ci95[name])}
@@ -562,6 +569,7 @@ class FitResult:
                 entry["ci95_bootstrap"] = list(self.ci95_bootstrap[name])
             out[name] = entry
         out["rms_residual"] = self.rms_residual
+        out["rms_by_dataset"] = dict(self.rms_by_dataset)
         return out
 
     def to_json(self) -> str:
@@ -626,6 +634,8 @@ def _jsonable(value):
 
 
 def _check_identifiable(kind: str, names) -> None:
+    if len(set(names)) != len(names):
+        raise ConfigError(f"a constant is named twice in {', '.join(names)}")
     bases = {}
     for n in names:
         bases.setdefault(_split(n)[1], []).append(n)
@@ -651,7 +661,7 @@ def _check_identifiable(kind: str, names) -> None:
                 f"{', '.join(pair)}: stroke-force data (voltage off) depend on them only "
                 "through the force unit mu A H (and do not see the permittivity that "
                 "field_unit would change with shear_modulus fitted); fit one of them")
-    for base, keys in bases.items():
+    for keys in bases.values():
         scopes = {_split(k)[0] for k in keys}
         if len(keys) > 1 and (scopes & {"", "membrane"}):
             raise ConfigError(

@@ -85,7 +85,7 @@ def _force_actuator(args):
 
     if not Path(args.force_design).exists():
         raise ConfigError(f"--force-design: design file {args.force_design!r} not found")
-    return Actuator(load_design(args.force_design), steps=args.steps or DEFAULT_STEPS)
+    return Actuator(load_design(args.force_design), steps=DEFAULT_STEPS if args.steps is None else args.steps)
 
 
 def run(args) -> int:

@@ -15,7 +15,10 @@ def register(sub) -> None:
                     "joint fit). Writes DIR/fit.json, DIR/fit.png, DIR/fitted_design.toml and "
                     "DIR/residuals.csv, all or none. A voltage-stroke fit of shear_modulus "
                     "with the permittivity given fits the mu that sets sqrt(mu/eps), as in "
-                    "the paper.")
+                    "the paper. --json prints each constant (value, ci95, SI), rms_residual "
+                    "(SI for one data set; for joint data the RMS of the residuals divided "
+                    "by each data set's sigma, dimensionless) and rms_by_dataset (SI: m for "
+                    "stroke, N for force).")
     p.add_argument("data", metavar="DATA.csv", help="measured data with units in the headers")
     p.add_argument("--design", default=None, metavar="DESIGN.toml",
                    help="the known design (the built-in Table 1 actuator if omitted)")
@@ -108,7 +111,7 @@ def run(args) -> int:
     bar = common.progress_bar(args.bootstrap, "bootstrap") if args.bootstrap else None
     try:
         result = fit(data, design, names, initial=initial, bootstrap=args.bootstrap,
-                     seed=args.seed, steps=args.steps or DEFAULT_STEPS,
+                     seed=args.seed, steps=DEFAULT_STEPS if args.steps is None else args.steps,
                      max_nfev=args.max_nfev, force_at=args.force_at, throw=True,
                      progress=(lambda i, n: bar.update(1)) if bar is not None else None)
     finally:
@@ -119,7 +122,7 @@ def run(args) -> int:
     from hcde.plotting_fit import plot_fit, save_figure
 
     curves = model_curves(result.design, data, datasets=tuple(result.rms_by_dataset),
-                          steps=args.steps or DEFAULT_STEPS)
+                          steps=DEFAULT_STEPS if args.steps is None else args.steps)
     fig = plot_fit(result, curves)
     report = result.to_json()
     with StagedOutputs(args.out) as stage:

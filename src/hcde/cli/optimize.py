@@ -61,6 +61,7 @@ def run(args) -> int:
     from hcde.cli.common import print_json
     from hcde.io.units import format_quantity
     from hcde.surveys.optimize import optimize, problem_from_survey
+    from hcde.surveys.run import terminate_on_sigterm
 
     survey = load_survey_arg(args)
     problem = problem_from_survey(
@@ -70,7 +71,8 @@ def run(args) -> int:
         starts=args.starts, maxiter=args.maxiter, method=args.method,
     )
     kwargs = engine_kwargs(args)
-    optimum = optimize(survey, problem, args.out, **kwargs)
+    with terminate_on_sigterm():  # SIGTERM: workers stopped, the checkpoint kept
+        optimum = optimize(survey, problem, args.out, **kwargs)
     data = optimum.to_dict()
     if args.json:
         print_json(data)

@@ -87,11 +87,12 @@ def register(subparsers) -> None:
 
 def run(args) -> int:
     from hcde.cli.common import print_json
-    from hcde.surveys.run import run_survey
+    from hcde.surveys.run import run_survey, terminate_on_sigterm
 
     survey = load_survey_arg(args)
     kwargs = engine_kwargs(args)
-    result = run_survey(survey, args.out, chunk_size=args.chunk_size, **kwargs)
+    with terminate_on_sigterm():  # SIGTERM: workers stopped, the checkpoint kept
+        result = run_survey(survey, args.out, chunk_size=args.chunk_size, **kwargs)
     summary = result.summary()
     if args.plot and result.dataset is not None:
         from hcde.surveys.plots import save_figures

@@ -483,6 +483,8 @@ def parse_metric(name: str, options) -> MetricSpec:
     if not name.isidentifier():
         raise ConfigError(f"{where}: a metric name must be a plain identifier (letters, digits, _)")
     kind = options.get("kind", name)
+    if not isinstance(kind, str):
+        raise ConfigError(f"{where} kind: must be a string such as \"free_stroke\", got {kind!r}")
     if kind not in KINDS:
         raise ConfigError(f"{where}: unknown metric kind {kind!r}; allowed: {', '.join(KINDS)} "
                           "(or name = { kind = ..., ... })")
@@ -495,7 +497,7 @@ def parse_metric(name: str, options) -> MetricSpec:
             allowed = ", ".join(spec.options) or "none"
             raise ConfigError(f"{where} {key}: unknown option of {kind}; allowed: {allowed}")
         if key == "objective":
-            if raw not in OBJECTIVES:
+            if not isinstance(raw, str) or raw not in OBJECTIVES:
                 raise ConfigError(f"{where} objective: must be one of {', '.join(OBJECTIVES)}; "
                                   f"got {raw!r}")
             values[key] = raw

@@ -107,7 +107,7 @@ def problem_from_survey(survey, **overrides) -> Problem:
         return value
 
     objective = table.get("objective", "free_stroke")
-    if objective not in OBJECTIVES:
+    if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise ConfigError(f"[optimize] objective: must be one of {', '.join(OBJECTIVES)}; "
                           f"got {objective!r}")
     voltage = quantity("voltage", "voltage")
@@ -149,7 +149,7 @@ def problem_from_survey(survey, **overrides) -> Problem:
             raise ConfigError(f"[optimize] {key}: must be an integer >= {low}, got {v!r}")
         ints[key] = v
     method = table.get("method", "nelder-mead")
-    if method not in METHODS:
+    if not isinstance(method, str) or method not in METHODS:
         raise ConfigError(f"[optimize] method: must be one of {', '.join(METHODS)}; got {method!r}")
     xatol = table.get("xatol", 1e-3)
     if isinstance(xatol, bool) or not isinstance(xatol, (int, float)) or not 0 < xatol < 1:

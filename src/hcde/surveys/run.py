@@ -235,14 +235,15 @@ class _Processes:
     def close(self, abort: bool = False):
         """Shut the pool down; ``abort``: terminate the workers at once (interrupted run)."""
         if abort:
-            for proc in list(getattr(self._pool, "_processes", {}).values()):
+            procs = list((getattr(self._pool, "_processes", None) or {}).values())
+            for proc in procs:
                 try:
                     proc.terminate()
                 except (OSError, AttributeError):  # pragma: no cover - already gone
                     pass
             self._pool.shutdown(wait=False, cancel_futures=True)
-            for proc in list(getattr(self._pool, "_processes", None) or {}):
-                pass
+            for proc in procs:
+                proc.join(timeout=5)
             return
         self._pool.shutdown(wait=True, cancel_futures=True)
 

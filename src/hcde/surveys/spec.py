@@ -66,6 +66,9 @@ PARAMETER_KEYS = ("from", "to", "points", "values", "spacing")
 SCOPES = ("top", "bottom", "membrane")
 #: the non-numeric parameter: a built-in material law by name (default constants)
 MATERIAL_KEY = "material"
+#: the largest survey (points of a grid or samples) and RK4 resolution a file may ask for
+MAX_POINTS = 1_000_000
+MAX_STEPS = 100_000
 
 
 def parameter_kind(name: str) -> str:
@@ -310,8 +313,10 @@ def survey_from_dict(data: Mapping, *, base_dir: str | os.PathLike = ".", source
     if not isinstance(name, str):
         raise ConfigError(f"name: must be a string, got {name!r}")
     steps = data.get("steps")
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int) or steps < 8):
-        raise ConfigError(f"steps: must be an integer >= 8 (RK4 steps per membrane), got {steps!r}")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int)
+                              or not 8 <= steps <= MAX_STEPS):
+        raise ConfigError(f"steps: must be an integer in [8, {MAX_STEPS}] (RK4 steps per "
+                          f"membrane), got {steps!r}")
     parameters = _parameters(_table(data, "parameters"))
     sampling = _sampling(_table(data, "sampling"))
     if sampling.method == "grid":
@@ -320,6 +325,12 @@ def survey_from_dict(data: Mapping, *, base_dir: str | os.PathLike = ".", source
                 raise ConfigError(
                     f"[parameters] {p.name}: a grid needs points (or values); add points = N"
                 )
+    if sampling.method == "grid":
+        size = math.prod(len(p.values) for p in parameters)
+        if size > MAX_POINTS:
+            raise ConfigError(f"[parameters]: the grid has {size} points, more than "
+                              f"{MAX_POINTS}; use fewer points or a sampler")
+    _check_material_keys(design, parameters)
     metrics_table = _table(data, "metrics")
     if not metrics_table:
         raise ConfigError("[metrics]: no metric given; e.g. free_stroke = { voltage = \"3 kV\" }")
@@ -333,6 +344,20 @@ def survey_from_dict(data: Mapping, *, base_dir: str | os.PathLike = ".", source
 
         problem_from_survey(survey)
     return survey
+
+
+def _check_material_keys(design: ActuatorDesign, parameters) -> None:
+    """A material constant (jm, c2_fraction) must fit the base material when no material
+    is varied: otherwise every point would fail the same way."""
+    if any(p.kind == "text" for p in parameters):
+        return
+    for p in parameters:
+        if p.name.rpartition(".")[2] in ("jm", "c2_fraction"):
+            value = p.values[0] if p.values else p.low
+            try:
+                override(design, p.name, value)
+            except ConfigError as exc:
+                raise ConfigError(f"[parameters] {p.name}: {' '.join(str(exc).split())}") from exc
 
 
 def _table(data: Mapping, name: str) -> dict:
@@ -396,7 +421,7 @@ def _parameter(name: str, spec: Mapping) -> Parameter:
         if key not in PARAMETER_KEYS:
             raise ConfigError(f"{where}: unknown key {key!r}; allowed: {', '.join(PARAMETER_KEYS)}")
     spacing = spec.get("spacing", "linear")
-    if spacing not in ("linear", "log"):
+    if not isinstance(spacing, str) or spacing not in ("linear", "log"):
         raise ConfigError(f"{where}: spacing must be \"linear\" or \"log\", got {spacing!r}")
     if "values" in spec:
         extra = [k for k in ("from", "to", "points") if k in spec]
@@ -440,8 +465,9 @@ def _parameter(name: str, spec: Mapping) -> Parameter:
     values: tuple = ()
     if "points" in spec:
         points = spec["points"]
-        if isinstance(points, bool) or not isinstance(points, int) or points < 1:
-            raise ConfigError(f"{where}: points must be an integer >= 1, got {points!r}")
+        if isinstance(points, bool) or not isinstance(points, int) or not 1 <= points <= MAX_POINTS:
+            raise ConfigError(f"{where}: points must be an integer in [1, {MAX_POINTS}], got "
+                              f"{points!r}")
         if points == 1:
             values = (low,)
         elif spacing == "log":
@@ -459,7 +485,7 @@ def _sampling(table: Mapping) -> Sampling:
         if key not in SAMPLING_KEYS:
             raise ConfigError(f"[sampling] {key}: unknown key; allowed: {', '.join(SAMPLING_KEYS)}")
     method = table.get("method", "grid")
-    if method not in SAMPLING_METHODS:
+    if not isinstance(method, str) or method not in SAMPLING_METHODS:
         raise ConfigError(f"[sampling] method: must be one of {', '.join(SAMPLING_METHODS)}; "
                           f"got {method!r}")
     samples = table.get("samples")
@@ -470,7 +496,7 @@ def _sampling(table: Mapping) -> Sampling:
         if samples is not None:
             raise ConfigError("[sampling] samples: applies to latin-hypercube and random only")
         return Sampling("grid", None, seed)
-    if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
+    if isinstance(samples, bool) or not isinstance(samples, int) or not 1 <= samples <= MAX_POINTS:
         raise ConfigError(f"[sampling] samples: method {method} needs samples = N (an integer "
-                          f">= 1), got {samples!r}")
+                          f"in [1, {MAX_POINTS}]), got {samples!r}")
     return Sampling(method, samples, seed)
