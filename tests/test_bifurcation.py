@@ -5,6 +5,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import OVERFILLED
 
 from hcde.actuator import Actuator
 from hcde.bifurcation import (
@@ -25,21 +26,6 @@ from hcde.errors import ConfigError, NoEquilibrium
 from hcde.materials import Gent
 from hcde.membrane.model import Membrane
 from hcde.stability import Load, equilibria
-
-OVERFILLED = 300.0  # total fluid volume [A^3] of the bistable Table 1 actuator
-
-
-@pytest.fixture(scope="module")
-def act():
-    a = Actuator()
-    a.rest()
-    return a
-
-
-@pytest.fixture(scope="module")
-def bistable():
-    d = table1_design()
-    return Actuator(replace(d, apex_height=None, volume=OVERFILLED * d.top.volume_unit))
 
 
 @pytest.fixture(scope="module")

@@ -28,13 +28,6 @@ from hcde.materials import Gent
 
 
 @pytest.fixture(scope="module")
-def act():
-    a = Actuator()
-    a.rest()
-    return a
-
-
-@pytest.fixture(scope="module")
 def slack():
     """A Gent actuator whose active membrane wrinkles (s2 < 0) before any snap-through."""
     d = table1_design().with_membranes(prestretch=2.0, material=Gent(20.0))

@@ -2,14 +2,13 @@
 
 import math
 import time
-from dataclasses import replace
 
 import numpy as np
 import pytest
+from conftest import OVERFILLED
 
-from hcde.actuator import Actuator, PairProblem
+from hcde.actuator import PairProblem
 from hcde.bifurcation import voltage_family
-from hcde.design import table1_design
 from hcde.errors import ConfigError
 from hcde.stability import (
     Hermite,
@@ -22,22 +21,6 @@ from hcde.stability import (
     solve_report,
     trace_curve,
 )
-
-#: total fluid volume of the over-filled (bistable) Table 1 actuator [A^3]
-OVERFILLED = 300.0
-
-
-@pytest.fixture(scope="module")
-def act():
-    a = Actuator()
-    a.rest()
-    return a
-
-
-@pytest.fixture(scope="module")
-def bistable():
-    d = table1_design()
-    return Actuator(replace(d, apex_height=None, volume=OVERFILLED * d.top.volume_unit))
 
 
 def _volumes(s):

@@ -102,6 +102,16 @@ def _table1() -> ActuatorDesign:
 # --- reading -----------------------------------------------------------------------------
 
 
+def read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a configuration file; a one-line ConfigError naming it otherwise."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read {what}: {exc.strerror or exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: {what} is not UTF-8 text: {exc}") from exc
+
+
 def load_design(path: str | os.PathLike | None) -> ActuatorDesign:
     """Read a design file (TOML with units); ``None`` gives :func:`~hcde.design.table1_design`.
 
@@ -113,12 +123,7 @@ def load_design(path: str | os.PathLike | None) -> ActuatorDesign:
     if path is None:
         return table1_design()
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read design file: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: design file is not UTF-8 text: {exc}") from exc
+    text = read_text_file(path, "design file")
     data = _parse_toml(text, str(path))
     try:
         return design_from_dict(data, default_name=path.stem)

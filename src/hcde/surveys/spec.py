@@ -273,13 +273,10 @@ def apply_parameters(design: ActuatorDesign, values: Mapping) -> ActuatorDesign:
 
 def load_survey(path: str | os.PathLike) -> Survey:
     """Read a survey file (see the module docstring); errors name the table and key."""
+    from hcde.io.config import read_text_file
+
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read survey file: {exc.strerror or exc}") from exc
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: survey file is not UTF-8 text: {exc}") from exc
+    text = read_text_file(path, "survey file")
     try:
         return loads_survey(text, base_dir=path.parent, source=str(path), default_name=path.stem)
     except ConfigError as exc:
