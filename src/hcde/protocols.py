@@ -50,6 +50,16 @@ EXPERIMENT_COLUMNS = (
 )
 
 
+def _overall_status(rows: list[dict]) -> tuple[str, str]:
+    """("ok" | "partial" | "failed", message naming the failed voltages) of per-voltage rows."""
+    failed = [r for r in rows if r["status"] != "ok"]
+    if not failed:
+        return "ok", ""
+    status = "failed" if len(failed) == len(rows) else "partial"
+    listed = "; ".join(f"{r[si_label('voltage', 'V')]:.6g} V: {r['status']}" for r in failed)
+    return status, f"{len(failed)} of {len(rows)} voltages failed ({listed})"
+
+
 def si_label(key: str, unit: str) -> str:
     """``"stroke [m]"``."""
     return f"{key} [{unit}]"
@@ -283,14 +293,7 @@ def experiment(act_voltage, act_force=None, *, voltages, normalized: bool = Fals
         frees.append(free)
         blocks.append(blocked)
     frame = pd.DataFrame(rows)
-    failed = [r for r in rows if r["status"] != "ok"]
-    if not failed:
-        status, message = "ok", ""
-    else:
-        status = "failed" if len(failed) == len(rows) else "partial"
-        message = "; ".join(
-            f"{r[si_label('voltage', 'V')]:.6g} V: {r['status']}" for r in failed)
-        message = f"{len(failed)} of {len(rows)} voltages failed ({message})"
+    status, message = _overall_status(rows)
     return ExperimentResult(frame, status, message, act_voltage.design, act_force.design,
                             tuple(frees), tuple(blocks))
 
@@ -484,13 +487,7 @@ def force_stroke(act, voltages, *, to_displacement: float | None = None, points:
         })
         work_rows.append(row)
     work = pd.DataFrame(work_rows)
-    failed = [r for r in work_rows if r["status"] != "ok"]
-    if not failed:
-        status, message = "ok", ""
-    else:
-        status = "failed" if len(failed) == len(work_rows) else "partial"
-        message = f"{len(failed)} of {len(work_rows)} voltages failed (" + "; ".join(
-            f"{r['voltage [V]']:.6g} V: {r['status']}" for r in failed) + ")"
+    status, message = _overall_status(work_rows)
     return ForceStrokeResult(pd.DataFrame(curves), work, Dn * A, status, message, d)
 
 
