@@ -385,24 +385,14 @@ def _rhs_tl(mp, R, r, z, th, l1, p, e2, dy, A, fields):
     dy[3] = (s2 * c - s1 - s12 * (l1 * c - l2)) * (i_R * i_s11)
     dy[4] = math.pi * r * r * l1 * sn
     pr = math.pi * r
-    A[0, _DR] = 0.0
+    # the entries that are zero whatever the state are neither written nor read (_apply_tl)
     A[0, _DTH] = -l1 * sn
     A[0, _DL1] = c
-    A[0, _DP] = 0.0
-    A[0, _DE2] = 0.0
-    A[0, _DRR] = 0.0
-    A[1, _DR] = 0.0
     A[1, _DTH] = -l1 * c
     A[1, _DL1] = -sn
-    A[1, _DP] = 0.0
-    A[1, _DE2] = 0.0
-    A[1, _DRR] = 0.0
     A[4, _DR] = 2.0 * pr * l1 * sn
     A[4, _DTH] = pr * r * l1 * c
     A[4, _DL1] = pr * r * sn
-    A[4, _DP] = 0.0
-    A[4, _DE2] = 0.0
-    A[4, _DRR] = 0.0
     # theta' = t(l1, l2, theta, p, e2, R): l2 = r/R is first taken as independent, then
     # chained: d/dr = (1/R) d/dl2, and d/dR gains -(l2/R) d/dl2
     t = dy[2]
@@ -428,7 +418,6 @@ def _rhs_tl(mp, R, r, z, th, l1, p, e2, dy, A, fields):
     A[3, _DR] = u_l2 * i_R
     A[3, _DTH] = u_n * (s12 * l1 - s2) * sn
     A[3, _DL1] = u_n * n_l1 + u_s11 * s111
-    A[3, _DP] = 0.0
     A[3, _DE2] = u_n * n_e2 - u_s11 * l2 * l2
     A[3, _DRR] = -(u + u_l2 * l2) * i_R
     return OK
@@ -436,14 +425,23 @@ def _rhs_tl(mp, R, r, z, th, l1, p, e2, dy, A, fields):
 
 @njit(cache=True, error_model="numpy")
 def _apply_tl(A, Y, dp, de2, dR, Kt):
-    """Kt[:, c] = A (dr, dtheta, dl1, dp, de2, dR) for each tangent column c."""
+    """Kt[:, c] = A (dr, dtheta, dl1, dp, de2, dR) for each tangent column c.
+
+    Only the entries of A that can be nonzero enter (z and V enter no right-hand side,
+    r' and z' depend on theta and l1 alone, V' on r, theta, l1, l1' not on p): 18
+    products in place of 30, in the same order, so the sums are the same to the bit.
+    """
     for c in range(Y.shape[1]):
         a = Y[0, c]
         b = Y[2, c]
         d = Y[3, c]
-        for i in range(5):
-            Kt[i, c] = (A[i, 0] * a + A[i, 1] * b + A[i, 2] * d + A[i, 3] * dp[c]
-                        + A[i, 4] * de2[c] + A[i, 5] * dR[c])
+        Kt[0, c] = A[0, 1] * b + A[0, 2] * d
+        Kt[1, c] = A[1, 1] * b + A[1, 2] * d
+        Kt[2, c] = (A[2, 0] * a + A[2, 1] * b + A[2, 2] * d + A[2, 3] * dp[c]
+                    + A[2, 4] * de2[c] + A[2, 5] * dR[c])
+        Kt[3, c] = (A[3, 0] * a + A[3, 1] * b + A[3, 2] * d + A[3, 4] * de2[c]
+                    + A[3, 5] * dR[c])
+        Kt[4, c] = A[4, 0] * a + A[4, 1] * b + A[4, 2] * d
 
 
 @njit(cache=True, error_model="numpy")
