@@ -54,7 +54,7 @@ def test_no_fork_from_a_daemonic_process():
         assert pool.apply(_fork_helps_here) is False
 
 
-def _killed(names):
+def _killed(*args):
     os._exit(1)  # as a child killed by the system would end: no result, no exception
 
 
@@ -66,3 +66,30 @@ def test_a_plotting_child_that_dies_leaves_its_panels_to_the_parent(tmp_path, mo
     figures.reproduce(tmp_path, progress=False, points=8)
     assert sorted(p.name for p in tmp_path.glob("*.png")) == sorted(
         f"{name}.png" for name in figures.PANELS)
+
+
+def test_the_files_are_the_same_from_one_process_or_two(tmp_path, monkeypatch):
+    from hcde import figures
+
+    written = {}
+    for forked in (True, False):
+        monkeypatch.setattr(figures, "_fork_helps", lambda forked=forked: forked)
+        out = tmp_path / ("two" if forked else "one")
+        figures.reproduce(out, progress=False, points=8)
+        written[forked] = {p.name: p.read_bytes() for p in out.iterdir()
+                           if p.suffix in (".csv", ".png")}
+    assert sorted(written[True]) == sorted(f"{n}.{e}" for n in figures.PANELS for e in ("csv", "png"))
+    for name, content in written[False].items():
+        assert written[True][name] == content, name
+
+
+def test_an_actuator_pickles_with_its_branch_traced_and_traces_it_again():
+    import pickle
+
+    act = Actuator()
+    vmax = act.max_voltage().si
+    copy = pickle.loads(pickle.dumps(act))
+    assert copy.rest().pressure == act.rest().pressure
+    assert copy.max_voltage().si == pytest.approx(vmax, rel=1e-12)
+    assert copy.solve(voltage=2500.0).apical_displacement == pytest.approx(
+        act.solve(voltage=2500.0).apical_displacement, rel=1e-12)

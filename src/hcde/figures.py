@@ -631,14 +631,17 @@ def reproduce(out_dir="hcde-figures", *, progress=True, points: int = DEFAULT_PO
         bar, own_bar = progress_bar(total_steps(points), "hcde reproduce"), True
     elif progress is False:
         bar = None
+    child = _start_child()  # forked now: its imports overlap the compute
     try:
         data = compute(points=points, steps=steps, progress=bar, design=design,
                        force_design=force_design)
         tick = _Ticks(bar)
         t0 = time.perf_counter()
-        csv_seconds, beside = _write_files(data, out, dpi, tick)
+        csv_seconds, beside = _write_files(data, out, dpi, tick, child)
         files_seconds = time.perf_counter() - t0
     finally:
+        if child is not None:
+            child.shutdown(cancel_futures=True)
         if own_bar:
             bar.close()
     # csv: the tables' own time; plots: the panels' (the whole of writing the files where the
@@ -671,17 +674,25 @@ def _write_tables(data: Sec6, out) -> float:
     return time.perf_counter() - t
 
 
-#: what a forked process writes from: set just before the fork, read by the child
-_FORKED: tuple | None = None
-
-
-def _write_forked(names) -> tuple[int, float]:
+def _write_forked(data: Sec6, out, dpi: int, names) -> tuple[int, float]:
     """The child's share: the CSV tables, then the panels ``names``; (panels, CSV seconds)."""
-    data, out, dpi = _FORKED
     seconds = _write_tables(data, out)
     for name in names:
         _write_panel(name, data, out, dpi)
     return len(names), seconds
+
+
+def _prepare_child() -> None:
+    """The child's first task, run while the parent computes: the imports of the tables
+    and the panels, and matplotlib's first text (the font cache)."""
+    import pandas  # noqa: F401
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from hcde import plotting
+
+    fig, ax = plotting.new_axes(margins=_MARGINS)
+    ax.set_title("hcde")
+    FigureCanvasAgg(fig).draw()
 
 
 def _fork_helps() -> bool:
@@ -700,54 +711,58 @@ def _fork_helps() -> bool:
             and threading.active_count() == 1)
 
 
-#: the panels a forked child draws besides the CSV tables (their writing, pandas' import
-#: included, costs about three panels): fig5a, the slowest (the most text), stays here
-_CHILD_PANELS = ("fig5b", "fig6a", "fig6c", "fig6e")
-
-
-def _write_files(data: Sec6, out, dpi: int, tick) -> tuple[float, bool]:
-    """Every panel's CSV and PNG; returns the seconds the CSV tables took, and whether they
-    were written beside the panels (by a forked process).
-
-    Where :func:`_fork_helps`, a forked process (which inherits the data instead of
-    receiving it) writes the tables and a third of the panels while this one draws the
-    rest: rendering text is most of a reproduction's time (11 figures, ~0.15 s each). A
-    child that fails (killed, out of memory) leaves its files to this process.
-    """
-    global _FORKED
+def _start_child():
+    """A forked process (a one-worker pool) that imports what the files need while this
+    one computes, or None where :func:`_fork_helps` says no. It is forked before the
+    compute, so it receives the data (pickled, ~0.5 MB, 30 ms) instead of inheriting it."""
     if not _fork_helps():
-        seconds = _write_tables(data, out)
-        tick()
-        for name in PANELS:
-            _write_panel(name, data, out, dpi)
-            tick()
-        return seconds, False
+        return None
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
+
+    pool = ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork"))
+    pool.submit(_prepare_child)
+    return pool
+
+
+#: the panels the child draws besides the CSV tables, about half of the drawing: the
+#: parent imports matplotlib (~0.4 s) after its compute, while the child has it imported
+_CHILD_PANELS = ("fig5b", "fig5c", "fig6a", "fig6c", "fig6e", "fig6f", "fig7b")
+
+
+def _write_files(data: Sec6, out, dpi: int, tick, child=None) -> tuple[float, bool]:
+    """Every panel's CSV and PNG; returns the seconds the CSV tables took, and whether they
+    were written beside the panels (by the ``child`` of :func:`_start_child`).
+
+    With a child, it writes the tables and its share of the panels while this process
+    draws the rest: rendering text is most of a reproduction's time (11 figures, 0.1 to
+    0.25 s each). A child that fails (killed, out of memory) leaves its files to this
+    process.
+    """
     from concurrent.futures.process import BrokenProcessPool
 
-    mine = tuple(name for name in PANELS if name not in _CHILD_PANELS)
-    _FORKED = (data, out, dpi)
-    try:
-        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("fork")) as pool:
-            pending = pool.submit(_write_forked, _CHILD_PANELS)
-            for name in mine:
+    pending = None
+    if child is not None:
+        try:
+            pending = child.submit(_write_forked, data, out, dpi, _CHILD_PANELS)
+        except BrokenProcessPool:
+            pending = None
+    mine = PANELS if pending is None else tuple(n for n in PANELS if n not in _CHILD_PANELS)
+    for name in mine:
+        _write_panel(name, data, out, dpi)
+        tick()
+    if pending is not None:
+        try:
+            drawn, seconds = pending.result()
+            tick(drawn + 1)
+            return seconds, True
+        except BrokenProcessPool:
+            for name in _CHILD_PANELS:
                 _write_panel(name, data, out, dpi)
                 tick()
-            try:
-                drawn, seconds = pending.result()
-                tick(drawn + 1)
-                beside = True
-            except BrokenProcessPool:
-                seconds = _write_tables(data, out)
-                tick()
-                for name in _CHILD_PANELS:
-                    _write_panel(name, data, out, dpi)
-                    tick()
-                beside = False
-    finally:
-        _FORKED = None
-    return seconds, beside
+    seconds = _write_tables(data, out)
+    tick()
+    return seconds, False
 
 
 def _finite(value):

@@ -150,6 +150,13 @@ class Actuator:
         self._stable_branch = None  # the branch from rest up to its limit, cached
         self._punch_branches: dict[float, object] = {}  # by e2
 
+    def __getstate__(self) -> dict:
+        # a traced voltage branch holds its continuation engine's closures, which do not
+        # pickle: a pickled actuator (sent to another process) traces it again when needed
+        state = self.__dict__.copy()
+        state["_voltage_branch"] = state["_stable_branch"] = None
+        return state
+
     # --- units --------------------------------------------------------------------
     @property
     def a_ratio(self) -> float:
