@@ -93,3 +93,34 @@ def test_an_actuator_pickles_with_its_branch_traced_and_traces_it_again():
     assert copy.max_voltage().si == pytest.approx(vmax, rel=1e-12)
     assert copy.solve(voltage=2500.0).apical_displacement == pytest.approx(
         act.solve(voltage=2500.0).apical_displacement, rel=1e-12)
+
+
+def test_reproduce_as_a_command_ends_with_every_file_written(tmp_path):
+    # the command ends without the interpreter's teardown (hcde.cli.run): nothing may be lost
+    import json
+    import subprocess
+    import sys
+
+    from hcde import figures
+
+    done = subprocess.run([sys.executable, "-m", "hcde", "reproduce", "--out", str(tmp_path),
+                           "--points", "8"], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("wrote 24 files to ") and "maximum voltage" in done.stdout
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == sorted([f"{n}.{e}" for n in figures.PANELS for e in ("csv", "png")]
+                           + ["summary.json", "summary.txt"])
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["voltage_path"]["states"] >= 8
+    assert (tmp_path / "summary.txt").read_text().endswith("\n")
+    for name in figures.PANELS:
+        assert (tmp_path / f"{name}.png").read_bytes().endswith(b"IEND\xaeB`\x82")
+
+
+def test_the_command_line_exits_with_the_status_of_its_command(tmp_path):
+    import subprocess
+    import sys
+
+    bad = subprocess.run([sys.executable, "-m", "hcde", "reproduce", "--out", str(tmp_path),
+                          "--points", "1"], capture_output=True, text=True, timeout=600)
+    assert bad.returncode == 2 and "points" in bad.stderr and "Traceback" not in bad.stderr

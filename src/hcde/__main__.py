@@ -1,7 +1,5 @@
 """``python -m hcde`` runs the command line."""
 
-import sys
+from hcde.cli import run
 
-from hcde.cli import main
-
-sys.exit(main())
+run()

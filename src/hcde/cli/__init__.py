@@ -60,14 +60,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def run() -> None:
+    """The ``hcde`` console script and ``python -m hcde``: :func:`main`, then the exit.
+
+    A command that has ended its work cleanly (every file written and closed, no process
+    left to stop) may say so (:func:`hcde.cli.common.allow_quick_exit`): the process then
+    ends without Python's teardown of its modules, which with numba, matplotlib and pandas
+    loaded takes ~0.4 s after the last output. ``main`` itself never exits (it is called
+    in-process by tests and scripts).
+    """
+    from hcde.cli import common
+
+    code = main()
+    if code == 0 and common.quick_exit_allowed():
+        import os
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(0)
+    sys.exit(code)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    from hcde.cli.common import flush_notes
+    from hcde.cli.common import allow_quick_exit, flush_notes
 
+    allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
     try:
         result = args.func(args)
@@ -106,4 +128,4 @@ def _drop_stdout() -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

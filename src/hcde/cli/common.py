@@ -12,6 +12,20 @@ import numpy as np
 from hcde.errors import ConfigError, SolverError
 
 
+_QUICK_EXIT = [False]
+
+
+def allow_quick_exit(allowed: bool = True) -> None:
+    """Say that this command's work is complete and closed: every output written and
+    closed, no child process or cluster left running. :func:`hcde.cli.run` may then end
+    the process without the interpreter's teardown (see there)."""
+    _QUICK_EXIT[0] = allowed
+
+
+def quick_exit_allowed() -> bool:
+    return _QUICK_EXIT[0]
+
+
 def add_design_argument(parser, *, required: bool = False) -> None:
     """Positional DESIGN.toml (the built-in Table 1 actuator when omitted)."""
     parser.add_argument(

@@ -64,4 +64,6 @@ def run(args) -> int:
               f"normalised) at {dv * 1e3:.4f} mm "
               f"({summary['displacement_at_max_voltage_normalized']:.5f} A); "
               f"total {summary['timings']['total']:.1f} s")
+    # every file is closed and the drawing process has ended (figures.reproduce)
+    common.allow_quick_exit()
     return 0
