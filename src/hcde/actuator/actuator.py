@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from hcde.actuator.fastpair import RAMP_DONE, RAMP_STOP
 from hcde.actuator.pair import PairProblem, SolvedPoint, build_pair, pair_profiles
 from hcde.actuator.problems import bottom_at_pressure, free_problem, height_problem, punch_problem
 from hcde.bifurcation import pressure_maximum
@@ -56,6 +57,9 @@ B_RESOLVED = 1e-6
 DEGENERATE_S11 = 0.05
 #: |dp/dtau| or |dV/dtau| (unit tangent) below which a stability verdict is not trusted
 SLOPE_NOISE = 1e-7
+#: levels of a sweep solved per call of the compiled ramp (states a ramp that stops early
+#: may have solved in vain, against the call's overhead)
+RAMP_CHUNK = 32
 
 
 def _finite(name: str, value, *, low: float | None = None, low_open: bool = False) -> float:
@@ -823,7 +827,10 @@ class Actuator:
 
         Each state starts from the polynomial in e2 through the last three solutions
         (Newton only: no trace of the branch, one Jacobian and one residual check
-        per state from a close start) and is built with its verdict. The ramp stops
+        per state from a close start) and is built with its verdict. The Newton
+        iterations of a run of levels are compiled in one call
+        (:meth:`~hcde.actuator.pair.PairProblem.quick_ramp`, :data:`RAMP_CHUNK` levels);
+        a level it gives up on is solved by the damped Newton. The ramp stops
         at the first level whose state is not clearly on the stable branch from
         rest: Newton fails, the stroke stops growing, the answer lies far from the
         prediction (a jump to another branch), or the verdict is not "ok". The
@@ -851,14 +858,55 @@ class Actuator:
         h0 = rest.normalized("top_apex_height")
         done = [(0.0, np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch]))]
         d_last = 0.0
-        for i, level in enumerate(levels):
+        levels = [float(v) for v in levels]
+
+        def accept(i, level, prob, pt) -> bool:
+            # the checks a ramp's state passes besides its stroke and its prediction
+            nonlocal done, d_last
+            if not inside_branch_ends(self, [*pt.x, level], pt.top_out, pt.bottom_out):
+                return False
+            state = self._state(prob, pt, "voltage", before_first_fold=True)
+            if not self._clearly_stable(state):
+                return False
+            states.append(state)
+            done = done[-2:] + [(level, pt.x)]
+            d_last = h0 + float(pt.top_out[OUT.z_end])
+            if progress is not None:
+                progress(i + 1, len(levels))
+            return True
+
+        i = 0
+        while i < len(levels):
+            level = levels[i]
             if level <= done[-1][0]:
                 if level == 0.0 and not states:
                     states.append(rest)
                     if progress is not None:
                         progress(i + 1, len(levels))
+                    i += 1
                     continue
                 break
+            # the rising levels from here, a chunk at a time, by the compiled ramp
+            j = i + 1
+            while j < len(levels) and j - i < RAMP_CHUNK and levels[j] > levels[j - 1]:
+                j += 1
+            ramp = self._voltage_problem(level).quick_ramp(levels[i:j], done, h0, d_last)
+            if ramp is not None:
+                count, ended, rows = ramp
+                for k in range(count):
+                    prob = self._voltage_problem(levels[i + k])
+                    info = rows["info"][k]
+                    prob.adopt_jacobian(info[3:6], rows["top_jac"][k], rows["bottom_jac"][k])
+                    pt = SolvedPoint(rows["x"][k], rows["top_out"][k], rows["bottom_out"][k],
+                                     float(info[2]))
+                    if not accept(i + k, levels[i + k], prob, pt):
+                        return states
+                i += count
+                if ended == RAMP_STOP:
+                    break
+                if ended == RAMP_DONE:
+                    continue
+                level = levels[i]  # RAMP_HANDOVER: this level by the damped Newton
             guess = _predict(done, level)
             prob = self._voltage_problem(level)
             try:
@@ -871,17 +919,9 @@ class Actuator:
             # another branch (past the maximum voltage, the snapped state)
             far = len(done) >= 2 and (max_abs(pt.x - guess)
                                       > 0.5 * max_abs(pt.x - done[-1][1]) + 1e-9)
-            if d <= d_last or far or not inside_branch_ends(self, [*pt.x, level], pt.top_out,
-                                                             pt.bottom_out):
+            if d <= d_last or far or not accept(i, level, prob, pt):
                 break
-            state = self._state(prob, pt, "voltage", before_first_fold=True)
-            if not self._clearly_stable(state):
-                break
-            states.append(state)
-            done = done[-2:] + [(level, pt.x)]
-            d_last = d
-            if progress is not None:
-                progress(i + 1, len(levels))
+            i += 1
         return states
 
     def solve_voltage(self, e2: float, *, guess=None) -> State:

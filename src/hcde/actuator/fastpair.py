@@ -29,14 +29,15 @@ _KERNEL_STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.new
                              importlib.import_module("hcde.membrane.compiled").__file__)
 
 #: the membranes' kernels, bound per pair of laws in each compiled clone of the iteration
-TOP_TANGENT = TOP_INTEGRATE = BOTTOM_TANGENT = BOTTOM_INTEGRATE = None
+#: (and the iteration itself, in the ramp's clone)
+TOP_TANGENT = TOP_INTEGRATE = BOTTOM_TANGENT = BOTTOM_INTEGRATE = PAIR_NEWTON = None
 
 #: info slots: status, iterations, residual at x, x of the Jacobian (3)
 INFO_SIZE = 6
 
 
 def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2, same,
-                           x, tol, maxiter, out_t, out_b, jac_t, jac_b, info):
+                           field_column, x, tol, maxiter, out_t, out_b, jac_t, jac_b, info):
     """Undamped Newton on (st, p, sb) in place in ``x``; see the module docstring.
 
     The volume equation is divided by ``vscale`` (1, or the large volume's scale: see
@@ -46,12 +47,13 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
 
     On return ``out_t``, ``out_b`` hold the shots at x, ``jac_t`` the top's 5 x 2 Jacobian
     (columns s, p), ``jac_b`` the bottom's 5 x 3 (s, p, e2: the field's column gives the
-    branch's slope dx/de2 at no extra shot) at info[3:6], the point of the last Jacobian;
+    branch's slope dx/de2 at no extra shot; it is taken only with ``field_column``, ~10 %
+    of the bottom's tangent) at info[3:6], the point of the last Jacobian;
     info[0] is CONVERGED, GAVE_UP or a kernel status, info[1] the number of iterations,
     info[2] max |F| at x.
     """
     want = np.array([0, 1], dtype=np.int64)
-    want_b = np.array([0, 1, 2], dtype=np.int64)
+    want_b = np.array([0, 1, 2], dtype=np.int64) if field_column else want
     xt = np.zeros(4)
     xb = np.zeros(4)
     xt[0] = x[0]
@@ -151,6 +153,75 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
             fresh = True
 
 
+#: how a compiled ramp ended: every level solved; Newton gave up at a level (the damped
+#: Newton takes that level over); or the ramp's own stop at a level (the stroke stops
+#: growing, or the answer lies far from its prediction: another branch)
+RAMP_DONE, RAMP_HANDOVER, RAMP_STOP = 0, 1, 2
+
+
+def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same, levels,
+                    done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, outs_t, outs_b, jacs_t,
+                    jacs_b, infos, ended):
+    """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
+    from the polynomial in e2 through the last ``n_done`` (<= 3) solutions ``done_e``,
+    ``done_x`` (updated in place), as :meth:`hcde.Actuator.ramp_states` predicts them.
+
+    Row i of the outputs is level i's: x, the shots at x, the Jacobians and their point,
+    the info of the iteration. Returns the number of levels solved and sets ``ended[0]``
+    to RAMP_DONE, RAMP_HANDOVER or RAMP_STOP (at the level after them) with the ramp's
+    checks: the stroke (apex height h0 + z at the clamp) must grow past ``d_last``, and
+    from two solutions on the answer must lie closer to its prediction than half the step.
+    """
+    guess = np.empty(3)
+    x = np.empty(3)
+    for i in range(levels.size):
+        e2 = levels[i]
+        for k in range(3):
+            guess[k] = 0.0
+        for a in range(n_done):
+            w = 1.0
+            for b in range(n_done):
+                if b != a:
+                    w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
+            for k in range(3):
+                guess[k] += w * done_x[a, k]
+        for k in range(3):
+            x[k] = guess[k]
+        # the ramp predicts from its solutions alone: no field column
+        PAIR_NEWTON(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2, same, False, x,
+                    tol, maxiter, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i], infos[i])
+        if infos[i, 0] != CONVERGED:
+            ended[0] = RAMP_HANDOVER
+            return i
+        for k in range(3):
+            xs[i, k] = x[k]
+        d = h0 + outs_t[i, 1]
+        far = False
+        if n_done >= 2:
+            off = 0.0
+            step = 0.0
+            for k in range(3):
+                off = max(off, abs(x[k] - guess[k]))
+                step = max(step, abs(x[k] - done_x[n_done - 1, k]))
+            far = off > 0.5 * step + 1e-9
+        if d <= d_last or far:
+            ended[0] = RAMP_STOP
+            return i
+        d_last = d
+        if n_done == 3:
+            for a in range(2):
+                done_e[a] = done_e[a + 1]
+                for k in range(3):
+                    done_x[a, k] = done_x[a + 1, k]
+        else:
+            n_done += 1
+        done_e[n_done - 1] = e2
+        for k in range(3):
+            done_x[n_done - 1, k] = x[k]
+    ended[0] = RAMP_DONE
+    return levels.size
+
+
 def _pair_tangents(mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t, out_b, jac_t,
                    jac_b):
     """Both membranes' shots with their Jacobians at x (xt, xb hold its start values); an
@@ -177,9 +248,7 @@ def _solve3(J, F, dx):
 _COMPILED: dict = {}
 
 
-def free_pair_newton(top, bottom):
-    """The compiled iteration for the membranes ``top`` and ``bottom``, or None where
-    their shots have no compiled exact Jacobian on the RK4 grid (the generic path)."""
+def _compiled(top, bottom, what: str):
     # a membrane of another kind (a frozen viscous history) has no compiled exact shots
     if not (hasattr(top, "compiled_kernels") and hasattr(bottom, "compiled_kernels")):
         return None
@@ -187,18 +256,37 @@ def free_pair_newton(top, bottom):
     if kt is None or kb is None:
         return None
     key = (kt["tangent"], kb["tangent"])
-    fn = _COMPILED.get(key)
-    if fn is None:
+    fns = _COMPILED.get(key)
+    if fns is None:
         namespace = dict(globals())
         namespace.update(TOP_TANGENT=kt["tangent"], TOP_INTEGRATE=kt["integrate"],
                          BOTTOM_TANGENT=kb["tangent"], BOTTOM_INTEGRATE=kb["integrate"])
-        suffixes = (kt["suffix"], kb["suffix"])
-        namespace["_pair_tangents"] = compile_clone(_pair_tangents, namespace, "pair_tangents",
-                                                    suffixes, _KERNEL_STAMP)
-        fn = compile_clone(_free_pair_newton_impl, namespace, "free_pair_newton", suffixes,
-                           _KERNEL_STAMP)
-        _COMPILED[key] = fn
-    return fn
+        fns = _COMPILED[key] = {"namespace": namespace, "suffixes": (kt["suffix"], kb["suffix"])}
+    if what not in fns:
+        namespace, suffixes = fns["namespace"], fns["suffixes"]
+        if "newton" not in fns:
+            namespace["_pair_tangents"] = compile_clone(_pair_tangents, namespace,
+                                                        "pair_tangents", suffixes, _KERNEL_STAMP)
+            fns["newton"] = compile_clone(_free_pair_newton_impl, namespace, "free_pair_newton",
+                                          suffixes, _KERNEL_STAMP)
+        if what == "ramp":
+            namespace["PAIR_NEWTON"] = fns["newton"]
+            fns["ramp"] = compile_clone(_pair_ramp_impl, namespace, "pair_ramp", suffixes,
+                                        _KERNEL_STAMP)
+    return fns[what]
 
 
-__all__ = ["CONVERGED", "GAVE_UP", "INFO_SIZE", "free_pair_newton"]
+def free_pair_newton(top, bottom):
+    """The compiled iteration for the membranes ``top`` and ``bottom``, or None where
+    their shots have no compiled exact Jacobian on the RK4 grid (the generic path)."""
+    return _compiled(top, bottom, "newton")
+
+
+def free_pair_ramp(top, bottom):
+    """The compiled ramp (:func:`_pair_ramp_impl`) for ``top`` and ``bottom``, or None
+    as for :func:`free_pair_newton`."""
+    return _compiled(top, bottom, "ramp")
+
+
+__all__ = ["CONVERGED", "GAVE_UP", "INFO_SIZE", "RAMP_DONE", "RAMP_HANDOVER", "RAMP_STOP",
+           "free_pair_newton", "free_pair_ramp"]

@@ -40,7 +40,7 @@ import numpy as np
 
 from hcde.actuator.fastpair import CONVERGED as FAST_CONVERGED
 from hcde.actuator.fastpair import INFO_SIZE as FAST_INFO_SIZE
-from hcde.actuator.fastpair import free_pair_newton
+from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp
 from hcde.errors import ConfigError
 from hcde.membrane import kernel as K
 from hcde.membrane.compiled import COARSE_STEPS, coarse_start
@@ -447,10 +447,8 @@ class PairProblem:
         out_t, out_b = np.empty(K.N_OUT), np.empty(K.N_OUT)
         jac_t, jac_b = np.zeros((5, 2)), np.zeros((5, 3))  # the bottom's: s, p, e2
         info = np.empty(FAST_INFO_SIZE)
-        args = (pair.top.prestretch, pair.bottom.prestretch, pair.kp, pair.kv,
-                self.targets["volume"],
-                1.0 if self._volume_scale is None else self._volume_scale[1],
-                self._positions[4][1], pair.top is pair.bottom and pair.kp == 1.0)
+        lam_t, lam_b, kp, kv, total, vscale, same = self._compiled_constants()
+        args = (lam_t, lam_b, kp, kv, total, vscale, self._positions[4][1], same, True)
         mp_t, mp_b = pair.top.kernel_parameters, pair.bottom.kernel_parameters
         def run(coarse, x, tol):
             n_t, n_b = (COARSE_STEPS, COARSE_STEPS) if coarse else (pair.top.steps,
@@ -477,6 +475,54 @@ class PairProblem:
         self.last = (x.copy(), ev)
         self.last_jacobian = (x_j, jac_ev)
         return NewtonResult(x, True, float(info[2]), int(info[1]), "converged", J)
+
+    def _compiled_constants(self) -> tuple:
+        """(lam_t, lam_b, kp, kv, total volume, its scale, same) for the compiled iterations."""
+        pair = self.pair
+        return (pair.top.prestretch, pair.bottom.prestretch, pair.kp, pair.kv,
+                self.targets["volume"],
+                1.0 if self._volume_scale is None else self._volume_scale[1],
+                pair.top is pair.bottom and pair.kp == 1.0)
+
+    def quick_ramp(self, levels, done, h0: float, d_last: float, tol: float = 1e-10):
+        """The free pair at each squared field of ``levels`` in turn, compiled
+        (:func:`hcde.actuator.fastpair.free_pair_ramp`), or None where there is no compiled
+        iteration (another problem, membranes without compiled exact shots).
+
+        ``done`` holds the last (e2, x) solutions (up to three) the predictor starts from;
+        ``h0`` and ``d_last`` are the ramp's rest apex height and last stroke. Returns
+        (count, ended, arrays): the levels solved, how the ramp ended (RAMP_DONE,
+        RAMP_HANDOVER or RAMP_STOP at level ``count``) and a dict of per-level rows
+        ``x``, ``top_out``, ``bottom_out``, ``top_jac``, ``bottom_jac``, ``info``.
+        """
+        if self.unknowns != _FREE_UNKNOWNS or self.equations != _FREE_EQUATIONS or self._punched:
+            return None
+        pair = self.pair
+        fn = free_pair_ramp(pair.top, pair.bottom)
+        if fn is None:
+            return None
+        n = len(levels)
+        rows = {"x": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
+                "bottom_out": np.empty((n, K.N_OUT)), "top_jac": np.zeros((n, 5, 2)),
+                "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE))}
+        done_e, done_x = np.zeros(3), np.zeros((3, 3))
+        for i, (e, x) in enumerate(done[-3:]):
+            done_e[i], done_x[i] = e, x
+        ended = np.zeros(1, dtype=np.int64)
+        lam_t, lam_b, kp, kv, total, vscale, same = self._compiled_constants()
+        count = fn(pair.top.kernel_parameters, pair.bottom.kernel_parameters, pair.top.steps,
+                   pair.bottom.steps, lam_t, lam_b, kp, kv, total, vscale, same,
+                   np.asarray(levels, dtype=float), done_e, done_x, min(len(done), 3), tol,
+                   QUICK_ITERATIONS, h0, d_last, rows["x"], rows["top_out"], rows["bottom_out"],
+                   rows["top_jac"], rows["bottom_jac"], rows["info"], ended)
+        return int(count), int(ended[0]), rows
+
+    def adopt_jacobian(self, x_j: np.ndarray, top_jac: np.ndarray, bottom_jac: np.ndarray):
+        """Take the compiled iteration's last Jacobians (at ``x_j``) as this problem's
+        ``last_jacobian``, for the verdict of a state solved elsewhere (a compiled ramp)."""
+        self.last_jacobian = (x_j, Evaluation(
+            None, None, None, None, 0, "", {0: top_jac[:, 0], 1: top_jac[:, 1]},
+            {1: bottom_jac[:, 1], 0: bottom_jac[:, 0]}))  # the ramp takes no field column
 
     def jacobian(self, x: np.ndarray, *, central: bool = True) -> Evaluation:
         """Evaluation at x with (by default) central-difference Jacobians (error ~1e-10)."""

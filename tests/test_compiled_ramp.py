@@ -1,0 +1,118 @@
+"""The compiled ramp of a sweep (hcde.actuator.fastpair.free_pair_ramp) gives the states,
+verdicts and stops of the state-by-state ramp it stands in for, on designs of every kind,
+and hands a level it cannot solve to the damped Newton."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from hcde import Actuator, ActuatorDesign, Gent, MembraneDesign, MooneyRivlin, NeoHookean
+from hcde import table1_design
+from hcde.actuator import pair as P
+from hcde.actuator.fastpair import RAMP_DONE, RAMP_HANDOVER, RAMP_STOP
+from hcde.continuation import voltage_path
+
+
+def _mixed():
+    top = MembraneDesign(ring_radius=5e-3, prestretch=4.0, thickness=60e-6,
+                         material=NeoHookean(), shear_modulus=20e3)
+    bottom = MembraneDesign(ring_radius=5.5e-3, prestretch=3.5, thickness=45e-6,
+                            material=Gent(jm=60.0), shear_modulus=30e3)
+    return ActuatorDesign(top=top, bottom=bottom, apex_height=0.6e-3)
+
+
+def _large_volume():
+    # a small top ring over a wide, thick bottom: 6e3 top A^3 of fluid (its equation scaled)
+    t1 = table1_design()
+    return replace(t1, top=replace(t1.top, ring_radius=1e-3),
+                   bottom=replace(t1.bottom, ring_radius=6e-3, thickness=400e-6),
+                   apex_height=0.3e-3)
+
+
+def _mooney():
+    t1 = table1_design()
+    law = MooneyRivlin(c2_fraction=0.1)
+    return replace(t1, top=replace(t1.top, material=law), bottom=replace(t1.bottom, material=law))
+
+
+DESIGNS = {"table1": table1_design, "mixed": _mixed, "large-volume": _large_volume, "mooney": _mooney}
+
+
+def _sweep(design, fraction, points, monkeypatch, *, compiled):
+    if not compiled:
+        monkeypatch.setattr(P.PairProblem, "quick_ramp", lambda self, *a, **k: None)
+    vmax = Actuator(design).max_voltage().si
+    try:
+        return voltage_path(Actuator(design), points=points, to=fraction * vmax)
+    finally:
+        monkeypatch.undo()
+
+
+def _same_states(a, b, rtol):
+    assert len(a.states) == len(b.states)
+    for s, t in zip(a.states, b.states):
+        assert (s.verdict, s.status, s.stable, s.control) == (t.verdict, t.status, t.stable,
+                                                               t.control)
+        for name in ("top_stretch", "pressure_n", "bottom_stretch"):
+            assert getattr(s, name) == pytest.approx(getattr(t, name), rel=rtol, abs=1e-12)
+        assert s.stability == pytest.approx(t.stability, rel=1e-6, abs=1e-12)
+
+
+@pytest.mark.parametrize("name", list(DESIGNS))
+@pytest.mark.parametrize("fraction", [0.9, 1.0, 1.3])
+def test_a_sweep_has_the_states_of_the_state_by_state_ramp(name, fraction, monkeypatch):
+    # below the maximum voltage, at it (the ramp stops next to the fold, the branch decides)
+    # and beyond it (the ramp stops, the traced branch takes over)
+    design = DESIGNS[name]()
+    compiled = _sweep(design, fraction, 60, monkeypatch, compiled=True)
+    plain = _sweep(design, fraction, 60, monkeypatch, compiled=False)
+    assert compiled.status == plain.status
+    _same_states(compiled, plain, 1e-9)
+
+
+def test_a_level_the_compiled_newton_gives_up_is_solved_by_the_damped_one(monkeypatch):
+    # no iteration allowed: the compiled ramp hands over every level whose prediction is not
+    # already converged, and the damped Newton (QUICK_ITERATIONS = 0 there too) solves it
+    design = table1_design()
+    reference = _sweep(design, 0.9, 40, monkeypatch, compiled=True)
+    endings = []
+    original = P.PairProblem.quick_ramp
+
+    def recording(self, *args, **kwargs):
+        out = original(self, *args, **kwargs)
+        endings.append(out[1])
+        return out
+
+    monkeypatch.setattr(P, "QUICK_ITERATIONS", 0)
+    monkeypatch.setattr(P.PairProblem, "quick_ramp", recording)
+    act = Actuator(design)
+    act.rest()
+    handed = voltage_path(act, points=40, to=0.9 * Actuator(design).max_voltage().si)
+    monkeypatch.undo()
+    assert RAMP_HANDOVER in endings
+    _same_states(handed, reference, 1e-9)
+
+
+def test_the_compiled_ramp_reports_its_levels_and_how_it_ended():
+    act = Actuator()
+    rest = act.rest()
+    e2_max = act.max_voltage().state.e2
+    x_rest = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])
+    h0 = rest.normalized("top_apex_height")
+    levels = list(np.linspace(0.02, 0.9, 12) * e2_max)
+    prob = act._voltage_problem(levels[0])
+    count, ended, rows = prob.quick_ramp(levels, [(0.0, x_rest)], h0, 0.0)
+    assert (count, ended) == (12, RAMP_DONE)
+    for k, e2 in enumerate(levels):
+        state = act.solve_voltage(e2)
+        assert rows["x"][k] == pytest.approx([state.top_stretch, state.pressure_n,
+                                              state.bottom_stretch], rel=1e-9)
+        assert rows["info"][k, 2] < 1e-10  # the residual at x, below the tolerance
+    # the stroke must grow: a ramp told its last stroke is already beyond stops at once
+    count, ended, _ = prob.quick_ramp(levels, [(0.0, x_rest)], h0, 10.0)
+    assert (count, ended) == (0, RAMP_STOP)
+    # past the maximum voltage the iteration gives up: the level is handed over
+    beyond = [0.5 * e2_max, 1.5 * e2_max]
+    count, ended, _ = prob.quick_ramp(beyond, [(0.0, x_rest)], h0, 0.0)
+    assert (count, ended) in ((1, RAMP_HANDOVER), (1, RAMP_STOP))
