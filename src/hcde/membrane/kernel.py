@@ -105,6 +105,10 @@ def grid_node(kind, B, n, ngeo, i):
     return rg + (1.0 - rg) * u * u
 
 
+#: the rows of the state that enter the right-hand side (r, theta, l1): the only ones a
+#: stage of the schemes needs (z and V are integrated, never read)
+_STAGE_ROWS = (0, 2, 3)
+
 @njit(cache=True, error_model="numpy")
 def _rhs(mp, R, r, z, th, l1, p, e2, dy, fields):
     # reciprocals in place of divisions (the chain of stages is latency-bound); the same
@@ -230,17 +234,17 @@ def integrate_impl(mp, kind, s, p, e2, B, n, ngeo, out, prof):
             break
         Rn = grid_node(kind, B, n, ngeo, i + 1)
         h = Rn - R
-        for j in range(5):
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + 0.5 * h * k1[j]
         st = _rhs(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k2, fields)
         if st != OK:
             return st
-        for j in range(5):
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + 0.5 * h * k2[j]
         st = _rhs(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k3, fields)
         if st != OK:
             return st
-        for j in range(5):
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + h * k3[j]
         st = _rhs(mp, Rn, yt[0], yt[1], yt[2], yt[3], p, e2, k4, fields)
         if st != OK:
@@ -647,7 +651,8 @@ def tangent_impl(mp, kind, x, n, want, out, jac):
             dh[c] = dRn[c] - dR[c]
             dRm[c] = dR[c] + 0.5 * dh[c]
         _apply_tl(A, Y, dp, de2, dR, K1)
-        for j in range(5):
+        # only r, theta and l1 enter the right-hand side: z and V of a stage are never read
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + 0.5 * h * k1[j]
             for c in range(m):
                 Yt[j, c] = Y[j, c] + 0.5 * (dh[c] * k1[j] + h * K1[j, c])
@@ -655,7 +660,7 @@ def tangent_impl(mp, kind, x, n, want, out, jac):
         if st != OK:
             return st
         _apply_tl(A, Yt, dp, de2, dRm, K2)
-        for j in range(5):
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + 0.5 * h * k2[j]
             for c in range(m):
                 Yt[j, c] = Y[j, c] + 0.5 * (dh[c] * k2[j] + h * K2[j, c])
@@ -663,7 +668,7 @@ def tangent_impl(mp, kind, x, n, want, out, jac):
         if st != OK:
             return st
         _apply_tl(A, Yt, dp, de2, dRm, K3)
-        for j in range(5):
+        for j in _STAGE_ROWS:
             yt[j] = y[j] + h * k3[j]
             for c in range(m):
                 Yt[j, c] = Y[j, c] + dh[c] * k3[j] + h * K3[j, c]
