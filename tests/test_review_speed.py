@@ -124,3 +124,21 @@ def test_the_command_line_exits_with_the_status_of_its_command(tmp_path):
     bad = subprocess.run([sys.executable, "-m", "hcde", "reproduce", "--out", str(tmp_path),
                           "--points", "1"], capture_output=True, text=True, timeout=600)
     assert bad.returncode == 2 and "points" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_a_reader_that_closes_the_pipe_ends_the_command_quietly(tmp_path):
+    # buffered stdout (no PYTHONUNBUFFERED): the closed pipe shows at main's flush, after
+    # the command allowed the quick exit; the exit must not flush the dead streams again
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONUNBUFFERED"}
+    with subprocess.Popen([sys.executable, "-m", "hcde", "reproduce", "--points", "5",
+                           "--out", str(tmp_path), "--json"], stdout=subprocess.PIPE,
+                          stderr=subprocess.PIPE, env=env) as proc:
+        proc.stdout.close()
+        err = proc.stderr.read().decode()
+        code = proc.wait(timeout=600)
+    assert code == 0, err
+    assert "lost sys.stderr" not in err and "Traceback" not in err

@@ -75,8 +75,11 @@ def run() -> None:
     if code == 0 and common.quick_exit_allowed():
         import os
 
-        sys.stdout.flush()
-        sys.stderr.flush()
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except (OSError, ValueError):  # a closed or broken stream: the interpreter's own exit
+            sys.exit(code)
         os._exit(0)
     sys.exit(code)
 
@@ -91,10 +94,12 @@ def main(argv: list[str] | None = None) -> int:
 
     allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
+    ended = False
     try:
         result = args.func(args)
         sys.stdout.flush()  # a full disk behind stdout fails here, not silently at exit
         flush_notes(show=True)
+        ended = True
     except (HCDEError, ValueError) as exc:
         message = " ".join(str(exc).split())
         print(f"hcde: error: {message}", file=sys.stderr)
@@ -109,6 +114,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"hcde: error: {_os_message(exc)}", file=sys.stderr)
         _drop_stdout()
         return 2
+    finally:
+        if not ended:  # whatever the command said: its work did not end cleanly
+            allow_quick_exit(False)
     return int(result or 0)
 
 
