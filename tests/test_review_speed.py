@@ -142,3 +142,30 @@ def test_a_reader_that_closes_the_pipe_ends_the_command_quietly(tmp_path):
         code = proc.wait(timeout=600)
     assert code == 0, err
     assert "lost sys.stderr" not in err and "Traceback" not in err
+
+
+def test_a_design_with_a_law_of_four_values_is_reproduced_by_two_processes(tmp_path, monkeypatch):
+    # such a law has no compiled exact Jacobians: its rest problem keeps evaluations that do
+    # not pickle, and the drawing child receives the data pickled
+    import pickle
+
+    from numba import njit
+
+    from hcde import CustomMaterial, figures
+
+    @njit
+    def neo_hookean_four(l1, l2, mp):
+        d = 1.0 / (l1 * l1 * l2 * l2)
+        return l1 - d / l1, l2 - d / l2, 1.0 + 3.0 * d / (l1 * l1), 2.0 * d / (l1 * l2)
+
+    law = CustomMaterial("nh4", neo_hookean_four)
+    t1 = table1_design()
+    design = replace(t1, top=replace(t1.top, material=law), bottom=replace(t1.bottom, material=law))
+    act = Actuator(design)
+    act.solve(voltage=2000.0)
+    assert pickle.loads(pickle.dumps(act)).rest().pressure == act.rest().pressure
+    monkeypatch.setattr(figures, "_fork_helps", lambda: True)
+    figures.reproduce(tmp_path, progress=False, points=8, design=design)
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [f"{n}.{e}" for n in figures.PANELS for e in ("csv", "png")]
+        + ["summary.json", "summary.txt"])

@@ -736,16 +736,14 @@ def _write_files(data: Sec6, out, dpi: int, tick, child=None) -> tuple[float, bo
 
     With a child, it writes the tables and its share of the panels while this process
     draws the rest: rendering text is most of a reproduction's time (11 figures, 0.1 to
-    0.25 s each). A child that fails (killed, out of memory) leaves its files to this
-    process.
+    0.25 s each). A child that fails (killed, out of memory, data that does not pickle)
+    leaves its files to this process.
     """
-    from concurrent.futures.process import BrokenProcessPool
-
     pending = None
     if child is not None:
         try:
             pending = child.submit(_write_forked, data, out, dpi, _CHILD_PANELS)
-        except BrokenProcessPool:
+        except Exception:  # noqa: BLE001 - a broken pool: this process writes everything
             pending = None
     mine = PANELS if pending is None else tuple(n for n in PANELS if n not in _CHILD_PANELS)
     for name in mine:
@@ -756,7 +754,8 @@ def _write_files(data: Sec6, out, dpi: int, tick, child=None) -> tuple[float, bo
             drawn, seconds = pending.result()
             tick(drawn + 1)
             return seconds, True
-        except BrokenProcessPool:
+        except Exception:  # noqa: BLE001 - the child died, or its data did not pickle: its
+            # share is written here (an error of the writing itself then shows here)
             for name in _CHILD_PANELS:
                 _write_panel(name, data, out, dpi)
                 tick()

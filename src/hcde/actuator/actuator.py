@@ -155,10 +155,11 @@ class Actuator:
         self._punch_branches: dict[float, object] = {}  # by e2
 
     def __getstate__(self) -> dict:
-        # a traced voltage branch holds its continuation engine's closures, which do not
-        # pickle: a pickled actuator (sent to another process) traces it again when needed
+        # a traced voltage branch holds its continuation engine's closures, and a problem its
+        # last evaluation's: neither pickles. A pickled actuator (sent to another process)
+        # keeps its states and traces or sets up those again when needed
         state = self.__dict__.copy()
-        state["_voltage_branch"] = state["_stable_branch"] = None
+        state["_voltage_branch"] = state["_stable_branch"] = state["_rest_problem"] = None
         return state
 
     # --- units --------------------------------------------------------------------
