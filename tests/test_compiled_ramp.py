@@ -57,6 +57,7 @@ def _same_states(a, b, rtol):
         for name in ("top_stretch", "pressure_n", "bottom_stretch"):
             assert getattr(s, name) == pytest.approx(getattr(t, name), rel=rtol, abs=1e-12)
         assert s.stability == pytest.approx(t.stability, rel=1e-6, abs=1e-12)
+        assert s.residual == t.residual  # the same sums: the same residual to the bit
 
 
 @pytest.mark.parametrize("name", list(DESIGNS))

@@ -74,7 +74,8 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
     F = np.empty(3)
     F[0] = out_t[0] - lam_t
     F[1] = out_b[0] - lam_b
-    F[2] = (out_t[4] + kv * out_b[4] - total) / vscale
+    # the volume row summed in the order of PairProblem._linear_rows: the same residual
+    F[2] = ((out_t[4] - total) + kv * out_b[4]) / vscale
     norm = max(abs(F[0]), abs(F[1]), abs(F[2]))
     info[2] = norm
     J = np.zeros((3, 3))
@@ -122,7 +123,7 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
                 return
         Fn[0] = ot[0] - lam_t
         Fn[1] = ob[0] - lam_b
-        Fn[2] = (ot[4] + kv * ob[4] - total) / vscale
+        Fn[2] = ((ot[4] - total) + kv * ob[4]) / vscale
         nn = max(abs(Fn[0]), abs(Fn[1]), abs(Fn[2]))
         if not nn < norm:
             return

@@ -433,7 +433,8 @@ def _apply_tl(A, Y, dp, de2, dR, Kt):
 
     Only the entries of A that can be nonzero enter (z and V enter no right-hand side,
     r' and z' depend on theta and l1 alone, V' on r, theta, l1, l1' not on p): 18
-    products in place of 30, in the same order, so the sums are the same to the bit.
+    products in place of 30, in the same order, so the sums have the same values (a
+    structurally zero derivative may come out as -0.0 where the dropped +0 terms made it 0.0).
     """
     for c in range(Y.shape[1]):
         a = Y[0, c]
