@@ -117,3 +117,45 @@ def test_the_compiled_ramp_reports_its_levels_and_how_it_ended():
     beyond = [0.5 * e2_max, 1.5 * e2_max]
     count, ended, _ = prob.quick_ramp(beyond, [(0.0, x_rest)], h0, 0.0)
     assert (count, ended) in ((1, RAMP_HANDOVER), (1, RAMP_STOP))
+
+
+def test_the_ramp_predicts_with_the_polynomial_through_its_solutions():
+    from hcde.actuator.fastpair import ramp_prediction
+    from hcde.actuator.pair import ramp_arrays
+
+    def exact(e):  # a quadratic in e2 per unknown: the three-point polynomial is exact
+        return np.array([1.0 + 2.0 * e - 3.0 * e * e, 0.5 - e + e * e, 4.0 + 0.1 * e * e])
+
+    done = [(e, exact(e)) for e in (0.0, 0.01, 0.025, 0.04)]  # the last three are used
+    guess = np.empty(3)
+    ramp_prediction(*ramp_arrays(done), 0.07, guess)
+    assert guess == pytest.approx(exact(0.07), rel=1e-12)
+    ramp_prediction(*ramp_arrays(done[:1]), 0.07, guess)  # from rest alone: the rest state
+    assert guess.tolist() == exact(0.0).tolist()
+
+
+def test_a_ramp_goes_on_while_the_stroke_grows_near_its_prediction():
+    from hcde.actuator.fastpair import ramp_goes_on
+
+    last, guess = np.array([4.0, 0.5, 4.0]), np.array([4.1, 0.52, 4.1])
+    near, far = guess + 1e-6, guess + 0.3  # off its prediction by more than half its step
+    assert ramp_goes_on(near, guess, last, 2, 0.2, 0.1)
+    assert not ramp_goes_on(far, guess, last, 2, 0.2, 0.1)  # another branch
+    assert ramp_goes_on(far, guess, last, 1, 0.2, 0.1)  # one solution: no prediction to trust
+    assert not ramp_goes_on(near, guess, last, 2, 0.1, 0.1)  # the stroke stopped growing
+    assert not ramp_goes_on(near, guess, last, 2, float("nan"), 0.1)
+
+
+def test_the_slope_at_a_state_of_the_compiled_ramp_is_evaluated_anew():
+    # a ramp's problem carries the Jacobian's columns for the verdict, not F or J
+    act = Actuator()
+    rest = act.rest()
+    e2 = 0.5 * act.max_voltage().state.e2
+    x_rest = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])
+    prob = act._voltage_problem(e2)
+    count, _, rows = prob.quick_ramp([e2], [(0.0, x_rest)], rest.normalized("top_apex_height"), 0.0)
+    assert count == 1
+    prob.adopt_jacobian(rows["info"][0, 3:6], rows["top_jac"][0], rows["bottom_jac"][0])
+    slope = act._field_slope(prob, rows["x"][0])
+    reference = act._field_slope(act._voltage_problem(e2), rows["x"][0])
+    assert slope == pytest.approx(reference, rel=1e-9)

@@ -17,8 +17,8 @@ from dataclasses import replace
 
 import numpy as np
 
-from hcde.actuator.fastpair import RAMP_DONE, RAMP_STOP
-from hcde.actuator.pair import PairProblem, SolvedPoint, build_pair, pair_profiles
+from hcde.actuator.fastpair import RAMP_DONE, RAMP_STOP, ramp_goes_on, ramp_prediction
+from hcde.actuator.pair import PairProblem, SolvedPoint, build_pair, pair_profiles, ramp_arrays
 from hcde.actuator.problems import bottom_at_pressure, free_problem, height_problem, punch_problem
 from hcde.bifurcation import pressure_maximum
 from hcde.continuation import (
@@ -81,19 +81,6 @@ def _close(a: np.ndarray, b: np.ndarray) -> bool:
         if abs(u - v) > 1e-8 + 1e-4 * abs(v):
             return False
     return True
-
-
-def _predict(done, level: float) -> np.ndarray:
-    """The polynomial in e2 through the solutions ``done`` [(e2, x)], at ``level``."""
-    x = [0.0] * len(done[-1][1])
-    for i, (ei, xi) in enumerate(done):
-        w = 1.0
-        for j, (ej, _) in enumerate(done):
-            if j != i:
-                w *= (level - ej) / (ei - ej)
-        for k, v in enumerate(xi.tolist()):
-            x[k] += w * v
-    return np.array(x)
 
 
 class Actuator:
@@ -811,7 +798,8 @@ class Actuator:
         left one, else one shot of the bottom membrane.
         """
         last = problem.last_jacobian
-        ev = last[1] if last is not None and _close(last[0], x) else problem.evaluate(x)
+        ev = (last[1] if last is not None and last[1].J is not None and _close(last[0], x)
+              else problem.evaluate(x))
         if ev.status != 0:
             return None
         column = ev.bottom_jac.get(2) if ev.bottom_jac else None
@@ -892,6 +880,7 @@ class Actuator:
             while j < len(levels) and j - i < RAMP_CHUNK and levels[j] > levels[j - 1]:
                 j += 1
             ramp = self._voltage_problem(level).quick_ramp(levels[i:j], done, h0, d_last)
+            guess = None
             if ramp is not None:
                 count, ended, rows = ramp
                 for k in range(count):
@@ -907,20 +896,22 @@ class Actuator:
                     break
                 if ended == RAMP_DONE:
                     continue
-                level = levels[i]  # RAMP_HANDOVER: this level by the damped Newton
-            guess = _predict(done, level)
+                # RAMP_HANDOVER: this level by the damped Newton alone (the compiled one
+                # gave up on it from this very guess)
+                level, guess = levels[i], rows["guess"][count]
+            done_e, done_x, n_done = ramp_arrays(done)
+            if guess is None:
+                guess = np.empty(3)
+                ramp_prediction(done_e, done_x, n_done, level, guess)
             prob = self._voltage_problem(level)
             try:
                 pt = self._solve(prob, guess, f"voltage state (e2 = {level:.6g})", maxiter=8,
-                                 slow_after=5, max_halvings=3)
+                                 slow_after=5, max_halvings=3, quick=ramp is None)
             except HCDEError:
                 break
             d = h0 + float(pt.top_out[OUT.z_end])
-            # from two solutions on, the prediction is close; an answer far from it is on
-            # another branch (past the maximum voltage, the snapped state)
-            far = len(done) >= 2 and (max_abs(pt.x - guess)
-                                      > 0.5 * max_abs(pt.x - done[-1][1]) + 1e-9)
-            if d <= d_last or far or not accept(i, level, prob, pt):
+            if not (ramp_goes_on(pt.x, guess, done_x[n_done - 1], n_done, d, d_last)
+                    and accept(i, level, prob, pt)):
                 break
             i += 1
         return states

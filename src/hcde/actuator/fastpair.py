@@ -160,34 +160,57 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
 RAMP_DONE, RAMP_HANDOVER, RAMP_STOP = 0, 1, 2
 
 
-def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same, levels,
-                    done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, outs_t, outs_b, jacs_t,
-                    jacs_b, infos, ended):
-    """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
-    from the polynomial in e2 through the last ``n_done`` (<= 3) solutions ``done_e``,
-    ``done_x`` (updated in place), as :meth:`hcde.Actuator.ramp_states` predicts them.
+@njit(cache=True)
+def ramp_prediction(done_e, done_x, n_done, e2, guess):
+    """The polynomial in e2 through the first ``n_done`` solutions (done_e[k], done_x[k])
+    of a ramp, at ``e2``, into ``guess``: the one predictor of a ramp's next state."""
+    for k in range(3):
+        guess[k] = 0.0
+    for a in range(n_done):
+        w = 1.0
+        for b in range(n_done):
+            if b != a:
+                w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
+        for k in range(3):
+            guess[k] += w * done_x[a, k]
 
-    Row i of the outputs is level i's: x, the shots at x, the Jacobians and their point,
-    the info of the iteration. Returns the number of levels solved and sets ``ended[0]``
-    to RAMP_DONE, RAMP_HANDOVER or RAMP_STOP (at the level after them) with the ramp's
-    checks: the stroke (apex height h0 + z at the clamp) must grow past ``d_last``, and
-    from two solutions on the answer must lie closer to its prediction than half the step.
+
+@njit(cache=True)
+def ramp_goes_on(x, guess, last_x, n_done, d, d_last):
+    """Whether a ramp's new solution x continues it: the stroke d grows past ``d_last``,
+    and from two solutions on (the prediction is close) x lies nearer its prediction than
+    half the step from the last solution (an answer far from it is on another branch:
+    past the maximum voltage, the snapped state)."""
+    if not d > d_last:
+        return False
+    if n_done < 2:
+        return True
+    off = 0.0
+    step = 0.0
+    for k in range(3):
+        off = max(off, abs(x[k] - guess[k]))
+        step = max(step, abs(x[k] - last_x[k]))
+    return not off > 0.5 * step + 1e-9
+
+
+def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same, levels,
+                    done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, guesses, outs_t, outs_b,
+                    jacs_t, jacs_b, infos, ended):
+    """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
+    from :func:`ramp_prediction` through the last ``n_done`` (<= 3) solutions ``done_e``,
+    ``done_x`` (updated in place).
+
+    Row i of the outputs is level i's: x, its prediction, the shots at x, the Jacobians and
+    their point, the info of the iteration. Returns the number of levels solved and sets
+    ``ended[0]`` to RAMP_DONE, RAMP_HANDOVER or RAMP_STOP (at the level after them) with
+    :func:`ramp_goes_on` (the stroke: apex height h0 + z at the clamp).
     """
-    guess = np.empty(3)
     x = np.empty(3)
     for i in range(levels.size):
         e2 = levels[i]
+        ramp_prediction(done_e, done_x, n_done, e2, guesses[i])
         for k in range(3):
-            guess[k] = 0.0
-        for a in range(n_done):
-            w = 1.0
-            for b in range(n_done):
-                if b != a:
-                    w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
-            for k in range(3):
-                guess[k] += w * done_x[a, k]
-        for k in range(3):
-            x[k] = guess[k]
+            x[k] = guesses[i, k]
         # the ramp predicts from its solutions alone: no field column
         PAIR_NEWTON(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2, same, False, x,
                     tol, maxiter, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i], infos[i])
@@ -197,15 +220,7 @@ def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, s
         for k in range(3):
             xs[i, k] = x[k]
         d = h0 + outs_t[i, 1]
-        far = False
-        if n_done >= 2:
-            off = 0.0
-            step = 0.0
-            for k in range(3):
-                off = max(off, abs(x[k] - guess[k]))
-                step = max(step, abs(x[k] - done_x[n_done - 1, k]))
-            far = off > 0.5 * step + 1e-9
-        if d <= d_last or far:
+        if not ramp_goes_on(x, guesses[i], done_x[max(n_done - 1, 0)], n_done, d, d_last):
             ended[0] = RAMP_STOP
             return i
         d_last = d
@@ -290,4 +305,4 @@ def free_pair_ramp(top, bottom):
 
 
 __all__ = ["CONVERGED", "GAVE_UP", "INFO_SIZE", "RAMP_DONE", "RAMP_HANDOVER", "RAMP_STOP",
-           "free_pair_newton", "free_pair_ramp"]
+           "free_pair_newton", "free_pair_ramp", "ramp_goes_on", "ramp_prediction"]

@@ -414,15 +414,16 @@ class PairProblem:
         return np.array([lo[u] for u in self.unknowns])
 
     def solve(self, x0, *, tol: float = 1e-10, maxiter: int = 30, far: bool = False,
-              **options) -> NewtonResult:
+              quick: bool = True, **options) -> NewtonResult:
         """Newton from x0; ``options`` go to :func:`hcde.numerics.newton`. ``far``: x0 is a
         rough prediction (a ramp's one step from rest), which the compiled Newton first
-        brings close on the coarse grid."""
+        brings close on the coarse grid. ``quick=False``: the damped Newton alone (the
+        compiled one already gave up from x0)."""
         if len(self.unknowns) != len(self.equations):
             raise ConfigError("a curve (one unknown more than equations) is traced, not solved")
-        quick = self._quick_solve(x0, tol, far)
-        if quick is not None:
-            return quick
+        result = self._quick_solve(x0, tol, far) if quick else None
+        if result is not None:
+            return result
         max_step = np.array([{"st": 0.5, "sb": 0.5, "B": 0.1, "p": np.inf, "e2": 0.05,
                               "total": np.inf}[u]
                              for u in self.unknowns])
@@ -469,8 +470,7 @@ class PairProblem:
         at_x = x_j.tolist() == x.tolist()
         jac_ev = Evaluation(F if at_x else np.full(3, np.nan), J, out_t if at_x else None,
                             out_b if at_x else None, 0, "",
-                            {0: jac_t[:, 0], 1: jac_t[:, 1]},
-                            {1: jac_b[:, 1], 0: jac_b[:, 0], 2: jac_b[:, 2]})
+                            *_compiled_columns(jac_t, jac_b, field_column=True))
         ev = Evaluation(F, np.zeros((3, 3)), out_t, out_b, 0, "")
         self.last = (x.copy(), ev)
         self.last_jacobian = (x_j, jac_ev)
@@ -493,7 +493,8 @@ class PairProblem:
         ``h0`` and ``d_last`` are the ramp's rest apex height and last stroke. Returns
         (count, ended, arrays): the levels solved, how the ramp ended (RAMP_DONE,
         RAMP_HANDOVER or RAMP_STOP at level ``count``) and a dict of per-level rows
-        ``x``, ``top_out``, ``bottom_out``, ``top_jac``, ``bottom_jac``, ``info``.
+        ``x``, ``guess`` (the prediction), ``top_out``, ``bottom_out``, ``top_jac``,
+        ``bottom_jac``, ``info``.
         """
         if self.unknowns != _FREE_UNKNOWNS or self.equations != _FREE_EQUATIONS or self._punched:
             return None
@@ -502,27 +503,25 @@ class PairProblem:
         if fn is None:
             return None
         n = len(levels)
-        rows = {"x": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
+        rows = {"x": np.empty((n, 3)), "guess": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
                 "bottom_out": np.empty((n, K.N_OUT)), "top_jac": np.zeros((n, 5, 2)),
                 "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE))}
-        done_e, done_x = np.zeros(3), np.zeros((3, 3))
-        for i, (e, x) in enumerate(done[-3:]):
-            done_e[i], done_x[i] = e, x
+        done_e, done_x, n_done = ramp_arrays(done)
         ended = np.zeros(1, dtype=np.int64)
         lam_t, lam_b, kp, kv, total, vscale, same = self._compiled_constants()
         count = fn(pair.top.kernel_parameters, pair.bottom.kernel_parameters, pair.top.steps,
                    pair.bottom.steps, lam_t, lam_b, kp, kv, total, vscale, same,
-                   np.asarray(levels, dtype=float), done_e, done_x, min(len(done), 3), tol,
-                   QUICK_ITERATIONS, h0, d_last, rows["x"], rows["top_out"], rows["bottom_out"],
-                   rows["top_jac"], rows["bottom_jac"], rows["info"], ended)
+                   np.asarray(levels, dtype=float), done_e, done_x, n_done, tol,
+                   QUICK_ITERATIONS, h0, d_last, rows["x"], rows["guess"], rows["top_out"],
+                   rows["bottom_out"], rows["top_jac"], rows["bottom_jac"], rows["info"], ended)
         return int(count), int(ended[0]), rows
 
     def adopt_jacobian(self, x_j: np.ndarray, top_jac: np.ndarray, bottom_jac: np.ndarray):
         """Take the compiled iteration's last Jacobians (at ``x_j``) as this problem's
         ``last_jacobian``, for the verdict of a state solved elsewhere (a compiled ramp)."""
+        # the ramp takes no field column; no F, J (what needs them evaluates anew)
         self.last_jacobian = (x_j, Evaluation(
-            None, None, None, None, 0, "", {0: top_jac[:, 0], 1: top_jac[:, 1]},
-            {1: bottom_jac[:, 1], 0: bottom_jac[:, 0]}))  # the ramp takes no field column
+            None, None, None, None, 0, "", *_compiled_columns(top_jac, bottom_jac, False)))
 
     def jacobian(self, x: np.ndarray, *, central: bool = True) -> Evaluation:
         """Evaluation at x with (by default) central-difference Jacobians (error ~1e-10)."""
@@ -531,6 +530,24 @@ class PairProblem:
             return self.evaluate(x)
         finally:
             self._central = False
+
+
+def _compiled_columns(jac_t, jac_b, field_column: bool):
+    """The compiled iteration's Jacobians as an Evaluation's maps, kernel parameter ->
+    column: the top's (s, p), the bottom's (p, s, and e2 with ``field_column``)."""
+    bottom = {1: jac_b[:, 1], 0: jac_b[:, 0]}
+    if field_column:
+        bottom[2] = jac_b[:, 2]
+    return {0: jac_t[:, 0], 1: jac_t[:, 1]}, bottom
+
+
+def ramp_arrays(done):
+    """(e2s, xs, count) of a ramp's last solutions ``done`` [(e2, x)] (up to three), as
+    :func:`hcde.actuator.fastpair.ramp_prediction` takes them."""
+    done_e, done_x = np.zeros(3), np.zeros((3, 3))
+    for i, (e, x) in enumerate(done[-3:]):
+        done_e[i], done_x[i] = e, x
+    return done_e, done_x, min(len(done), 3)
 
 
 def build_pair(design, steps: int) -> Pair:
