@@ -159,3 +159,14 @@ def test_the_slope_at_a_state_of_the_compiled_ramp_is_evaluated_anew():
     slope = act._field_slope(prob, rows["x"][0])
     reference = act._field_slope(act._voltage_problem(e2), rows["x"][0])
     assert slope == pytest.approx(reference, rel=1e-9)
+
+
+@pytest.mark.parametrize("fraction", [0.9, 1.3])
+def test_a_sweeps_progress_counts_up_once_to_its_points(fraction):
+    calls = []
+    vmax = Actuator().max_voltage().si
+    path = voltage_path(Actuator(), points=30, to=fraction * vmax,
+                        progress=lambda done, total: calls.append((done, total)))
+    done = [d for d, _ in calls]
+    assert done == sorted(set(done)) and done[-1] == 30 and {t for _, t in calls} == {30}
+    assert len(path.states) == 30 + (fraction > 1.0)  # past the maximum: the fold inserted

@@ -239,3 +239,23 @@ def test_reproduce_runs_on_any_design(tmp_path):
     for name in ("fig5a", "fig5b", "fig6a", "fig7b"):
         assert (out / f"{name}.png").stat().st_size > 0
         assert len(pd.read_csv(out / f"{name}.csv")) >= 2
+
+
+def test_reproduce_runs_on_a_design_given_by_its_fluid_volume(tmp_path):
+    """The summary gives the apex height the rest state reaches, and says how the fluid was given."""
+    import json
+
+    from hcde import Actuator, table1_design
+    from hcde.cli import main
+
+    t1_rest = Actuator(table1_design()).rest()
+    volume_mm3 = Actuator(table1_design()).total_volume * table1_design().top.volume_unit * 1e9
+    design = tmp_path / "by_volume.toml"
+    design.write_text(f'based_on = "table1"\n[fluid]\nvolume = "{volume_mm3:.9g} mm^3"\n')
+    out = tmp_path / "figs"
+    assert main(["reproduce", str(design), "--out", str(out), "--points", "12"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["design"]["fluid_given_by"] == "volume"
+    assert summary["design"]["apex_height"] == pytest.approx(t1_rest.si("top_apex_height"),
+                                                             rel=1e-6)
+    assert "rest apex height h0" in (out / "summary.txt").read_text()

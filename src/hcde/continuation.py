@@ -518,7 +518,9 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
     normalized : bool, default False
         ``to`` is normalised instead of SI.
     progress : callable, optional
-        Called as ``progress(done, total)`` after each state.
+        Called as ``progress(done, total)`` after each state, ``done`` rising (a sweep
+        past the maximum, whose ramp stops there and whose states then come from the
+        traced branch, counts on from where its ramp stopped).
 
     Returns
     -------
@@ -551,12 +553,19 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
     if not isinstance(points, int) or points < 2:
         raise ConfigError(f"points must be an integer >= 2, got {points!r}")
     status, message = "ok", ""
+    reported = [0]  # the count a progress bar was given: it never goes back
+
+    def tick(done, total):
+        if progress is not None and done > reported[0]:
+            reported[0] = done
+            progress(done, total)
+
     if to is not None:
         e2_to = act.e2_of(to, normalized=normalized)
         e_values = np.linspace(0.0, math.sqrt(e2_to), points)
         # a sweep costs its states: the ramp from rest needs no trace of the branch while
         # every state is clearly on its stable part; the branch takes over where one is not
-        states = act.ramp_states([e * e for e in e_values], progress=progress)
+        states = act.ramp_states([e * e for e in e_values], progress=tick)
         if len(states) < points:
             fold = act.max_voltage()
             if fold is None:
@@ -565,8 +574,7 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
             if e2_to <= fold.state.e2 * (1 + 1e-12):  # the maximum itself, to round-off, too
                 for i in range(len(states), points):
                     states.append(act.solve_voltage(e_values[i] ** 2))
-                    if progress is not None:
-                        progress(i + 1, points)
+                    tick(i + 1, points)
         if len(states) == points:
             return Path(states, "voltage", [], "ok", "")
     branch = act.voltage_branch()
@@ -595,8 +603,7 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
                                          before_first_fold=before,
                                          status="end" if last else "ok",
                                          message=branch.end_message if last else ""))
-        if progress is not None:
-            progress(i + 1, points)
+        tick(i + 1, points)
     folds = [fold]
     if fold.kind != "branch_end":  # the end of the branch is already the last state
         # insert the limit between the states that bracket it in arclength

@@ -498,6 +498,8 @@ def summary(data: Sec6) -> dict:
         key = key or name
         return {name: state.si(key), f"{name}_normalized": state.normalized(key)}
 
+    rest_height = d.apex_height if d.apex_height is not None else rest.si("top_apex_height")
+
     return {
         "design": {
             "name": d.name,
@@ -512,8 +514,10 @@ def summary(data: Sec6) -> dict:
             "shear_modulus": top.shear_modulus,
             "field_unit": top.field_unit,
             "force_shear_modulus": data.act_force.design.top.shear_modulus,
-            "apex_height": d.apex_height,
-            "apex_height_normalized": d.apex_height / top.length_unit,
+            # a design given by its fluid volume: the apex height its rest state reaches
+            "apex_height": rest_height,
+            "apex_height_normalized": rest_height / top.length_unit,
+            "fluid_given_by": "apex_height" if d.apex_height is not None else "volume",
         },
         **both("max_voltage", fs, "voltage"),
         **both("displacement_at_max_voltage", fs, "apical_displacement"),
