@@ -5,7 +5,7 @@
 
 * one equilibrium state after compilation, median        [< 1 ms]
 * a 200-point voltage sweep through the maximum           [< 0.3 s]
-* ``hcde reproduce`` whole, from a cold start (new process) [< 20 s]
+* ``hcde reproduce`` whole, in a new process (compiled code cached)  [< 3 s]
 
 Timings are wall-clock on the machine that runs them; the kernels are
 compiled (or loaded from numba's cache) before any timing starts.
