@@ -436,12 +436,10 @@ class PairProblem:
         does not converge quickly and monotonically (the damped Newton then starts over).
         From a ``far`` start it runs on the coarse grid first (:data:`COARSE_STEPS` steps),
         whose answer starts the default grid's: one iteration there instead of three."""
-        if self.unknowns != _FREE_UNKNOWNS or self.equations != _FREE_EQUATIONS or self._punched:
-            return None
-        pair = self.pair
-        fn = free_pair_newton(pair.top, pair.bottom)
+        fn = self._free_compiled(free_pair_newton)
         if fn is None:
             return None
+        pair = self.pair
         x = np.array(x0, dtype=float)
         if x.shape != (3,) or not all(map(math.isfinite, x.tolist())):
             return None
@@ -476,6 +474,13 @@ class PairProblem:
         self.last_jacobian = (x_j, jac_ev)
         return NewtonResult(x, True, float(info[2]), int(info[1]), "converged", J)
 
+    def _free_compiled(self, lookup):
+        """``lookup(top, bottom)``, a compiled iteration of the free pair for this problem's
+        membranes, or None: another problem, or membranes without compiled exact shots."""
+        if self.unknowns != _FREE_UNKNOWNS or self.equations != _FREE_EQUATIONS or self._punched:
+            return None
+        return lookup(self.pair.top, self.pair.bottom)
+
     def _compiled_constants(self) -> tuple:
         """(lam_t, lam_b, kp, kv, total volume, its scale, same) for the compiled iterations."""
         pair = self.pair
@@ -496,12 +501,10 @@ class PairProblem:
         ``x``, ``guess`` (the prediction), ``top_out``, ``bottom_out``, ``top_jac``,
         ``bottom_jac``, ``info``.
         """
-        if self.unknowns != _FREE_UNKNOWNS or self.equations != _FREE_EQUATIONS or self._punched:
-            return None
-        pair = self.pair
-        fn = free_pair_ramp(pair.top, pair.bottom)
+        fn = self._free_compiled(free_pair_ramp)
         if fn is None:
             return None
+        pair = self.pair
         n = len(levels)
         rows = {"x": np.empty((n, 3)), "guess": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
                 "bottom_out": np.empty((n, K.N_OUT)), "top_jac": np.zeros((n, 5, 2)),
