@@ -7,8 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from hcde import Actuator, ActuatorDesign, Gent, MembraneDesign, MooneyRivlin, NeoHookean
-from hcde import table1_design
+from hcde import Actuator, ActuatorDesign, Gent, MembraneDesign, MooneyRivlin, NeoHookean, table1_design
 from hcde.actuator import pair as P
 from hcde.actuator.fastpair import RAMP_DONE, RAMP_HANDOVER, RAMP_STOP
 from hcde.continuation import voltage_path

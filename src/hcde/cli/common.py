@@ -11,7 +11,6 @@ import numpy as np
 
 from hcde.errors import ConfigError, SolverError
 
-
 _QUICK_EXIT = [False]
 
 
