@@ -258,4 +258,4 @@ def test_reproduce_runs_on_a_design_given_by_its_fluid_volume(tmp_path):
     assert summary["design"]["fluid_given_by"] == "volume"
     assert summary["design"]["apex_height"] == pytest.approx(t1_rest.si("top_apex_height"),
                                                              rel=1e-6)
-    assert "rest apex height h0" in (out / "summary.txt").read_text()
+    assert "(reached by the fluid volume given)" in (out / "summary.txt").read_text()

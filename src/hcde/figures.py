@@ -569,7 +569,8 @@ def summary_text(s: dict) -> str:
         f"V/m) for the voltage curves, mu = {d['force_shear_modulus'] / 1e3:.4g} kPa for the "
         "force",
         f"  rest apex height h0 = {d['apex_height'] * 1e3:g} mm = "
-        f"{d['apex_height_normalized']:.4g} A",
+        f"{d['apex_height_normalized']:.4g} A"
+        + (" (reached by the fluid volume given)" if d.get("fluid_given_by") == "volume" else ""),
         "",
         f"maximum voltage        {s['max_voltage_normalized']:.6f} H sqrt(mu/eps) = "
         f"{s['max_voltage'] / 1e3:.4f} kV",
