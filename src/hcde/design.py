@@ -191,6 +191,11 @@ class ActuatorDesign:
         not what they are, so it takes no part in ``==``.
     fluid_density : float, default 1000.0
         Density of the fluid [kg/m^3], >= 0 (0: no fluid inertia).
+    fluid_viscosity : float, default 1e-3
+        Dynamic viscosity of the fluid [Pa s], >= 0 (0: no viscous damping).
+    fluid : str or None, default None
+        The named fluid (:data:`hcde.materials.fluids.FLUIDS`) the density and viscosity
+        were taken from, for reports; None when they were given as numbers.
     prestretched : float or None, default None
         History before t = 0 of the time-dependent commands: how long the flat
         prestretch was held [s], >= 0; None: the branches are relaxed at the rest
@@ -214,6 +219,8 @@ class ActuatorDesign:
     #: where the values came from, not what they are, so it takes no part in ==.
     inherited: tuple[tuple[str, str], ...] = field(default=(), compare=False, repr=False)
     fluid_density: float = 1000.0  #: [kg/m^3], >= 0 (0: no fluid inertia)
+    fluid_viscosity: float = 1e-3  #: [Pa s], >= 0 (0: no viscous damping)
+    fluid: str | None = None  #: the named fluid its density and viscosity came from
     #: history before t = 0 of the time-dependent commands [s]: the flat prestretch held
     #: for ``prestretched``, then the fill held for ``filled``; None: the branches are
     #: relaxed at the rest state (the default initial condition)
@@ -222,6 +229,7 @@ class ActuatorDesign:
 
     def __post_init__(self):
         _require("fluid_density", self.fluid_density, 0.0, low_open=False, unit="kg/m^3")
+        _require("fluid_viscosity", self.fluid_viscosity, 0.0, low_open=False, unit="Pa s")
         for key in ("prestretched", "filled"):
             value = getattr(self, key)
             if value is not None:

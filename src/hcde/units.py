@@ -41,6 +41,8 @@ SI_UNITS: dict[str, str] = {
     "dimensionless": "1",
     "time": "s",
     "density": "kg/m^3",
+    "viscosity": "Pa*s",
+    "resistance": "ohm",
 }
 
 #: unit used by :func:`format_quantity` when none is asked for
@@ -55,6 +57,8 @@ DISPLAY_UNITS: dict[str, str] = {
     "dimensionless": "1",
     "time": "s",
     "density": "kg/m^3",
+    "viscosity": "Pa*s",
+    "resistance": "MOhm",
 }
 
 # how a kind is named in messages ("expected a length", "got ... (an area)")
@@ -69,6 +73,8 @@ _KIND_WORDS: dict[str, str] = {
     "dimensionless": "a pure number",
     "time": "a time",
     "density": "a mass density",
+    "viscosity": "a (dynamic) viscosity",
+    "resistance": "an electrical resistance",
 }
 
 # a leading number (decimal, exponent, or nan/inf) followed by an optional unit expression
@@ -92,7 +98,10 @@ def unit_registry() -> pint.UnitRegistry:
     # lazy: pint costs ~0.2 s at import, and only text with units needs it
     import pint
 
-    return pint.UnitRegistry()
+    ureg = pint.UnitRegistry()
+    # "1 MOhm", "10 kOhm": the capitalised symbol, with pint's prefixes (pint knows "ohm")
+    ureg.define("Ohm = ohm")
+    return ureg
 
 
 def _is_quantity(value) -> bool:

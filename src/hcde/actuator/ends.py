@@ -17,6 +17,7 @@ import math
 from hcde.materials import Material
 from hcde.materials.kernels import builtin_derivs
 from hcde.membrane.characteristics import STRETCH_MARGIN
+from hcde.membrane.history import start_branch_terms
 from hcde.membrane.outputs import OUT
 from hcde.solvers.arclength import Monitor
 
@@ -66,18 +67,22 @@ _SCALAR_LAWS: dict = {}
 
 def _start_values(points):
     """(least s1 or s2, least ds1/dl1) at the membranes' start points (apex, contact disc),
-    given as (material, stretch, e2) each.
+    given as (membrane, stretch, e2) each.
 
     The kernel's extremes are taken at its grid nodes, the first of which lies a
     little off the apex; where the extreme sits at the apex itself (the active
     membrane's field is largest there) its value at the apex makes the monitor
-    independent of the grid.
+    independent of the grid. A membrane with a frozen viscous history counts its
+    branches' stress and stiffness there too (:func:`start_branch_terms`), as its kernel
+    does: without them a glassy membrane, several times stiffer than its equilibrium
+    branch, would end at the equilibrium branch's electromechanical limit.
     """
     s_min, k_min = math.inf, math.inf
-    for material, stretch, e2 in points:
-        w1, _, w11, _ = _scalar_law(material)(stretch, stretch)
-        s_min = min(s_min, w1 - e2 * stretch**3)  # s1 = s2 at an equi-biaxial start
-        k_min = min(k_min, w11 - e2 * stretch**2)
+    for membrane, stretch, e2 in points:
+        w1, _, w11, _ = _scalar_law(membrane.material)(stretch, stretch)
+        bs, bk = start_branch_terms(membrane, stretch)
+        s_min = min(s_min, w1 - e2 * stretch**3 + bs)  # s1 = s2 at an equi-biaxial start
+        k_min = min(k_min, w11 - e2 * stretch**2 + bk)
     return s_min, k_min
 
 
@@ -87,7 +92,7 @@ def end_monitors(act, where, starts=None) -> list[Monitor]:
     ``where(node)`` places a node in the user's terms for the messages. The
     nodes' extra is (top_out, bottom_out), the raw kernel outputs; their aux
     the pair's outputs (:data:`hcde.actuator.pair.AUX`). ``starts(node)``, when
-    given, lists (material, stretch, e2) of the membranes' equi-biaxial start
+    given, lists (membrane, stretch, e2) of the membranes' equi-biaxial start
     points, whose values join the kernel's extremes.
     """
     top_mat, bot_mat = act.pair.top.material, act.pair.bottom.material
@@ -151,32 +156,45 @@ def _touch_end(top_apex_height, bottom_depth) -> float:
 
 def voltage_starts(act):
     """The start points of the free pair in x = (st, p, sb, e2): both apexes."""
+    top, bottom = act.pair.top, act.pair.bottom
+    return lambda n: _voltage_start_points(top, bottom, n.x)
+
+
+def _voltage_start_points(top, bottom, x):
+    """(membrane, stretch, e2) of both apexes of a free state x = (st, p, sb, e2)."""
+    return ((top, float(x[0]), 0.0), (bottom, float(x[2]), max(float(x[3]), 0.0)))
+
+
+def crossed_branch_end(act, x, top_out, bottom_out) -> str | None:
+    """The named end of the voltage branch (:data:`VOLTAGE_ENDS`) that a free state
+    x = (st, p, sb, e2) lies beyond, or None when it lies inside every one of them
+    (:func:`end_monitors`: tension, the material margin, the stretch margin, the membranes
+    apart), as the traced branch would see it there. A state within 1e-9 of an end counts
+    as at it (only the traced branch, which located the end, can tell its end state from a
+    neighbour)."""
     top_mat, bot_mat = act.pair.top.material, act.pair.bottom.material
-    return lambda n: _voltage_start_points(top_mat, bot_mat, n.x)
-
-
-def _voltage_start_points(top_mat, bot_mat, x):
-    """(material, stretch, e2) of both apexes of a free state x = (st, p, sb, e2)."""
-    return ((top_mat, float(x[0]), 0.0), (bot_mat, float(x[2]), max(float(x[3]), 0.0)))
+    start_s, start_k = _start_values(_voltage_start_points(act.pair.top, act.pair.bottom, x))
+    if not _tension_end(top_out, bottom_out, start_s) > 1e-9:
+        return "loss_of_tension"
+    if not _material_end(top_out, bottom_out, start_k) > 1e-9:
+        return "material_instability"
+    if not _stretch_end(top_mat, bot_mat, top_out, bottom_out) > 1e-9:
+        return "stretch_limit"
+    if not _touch_end(-float(top_out[OUT.z_end]),
+                      -act.pair.ar * float(bottom_out[OUT.z_end])) > 1e-9:
+        return "membranes_touch"
+    return None
 
 
 def inside_branch_ends(act, x, top_out, bottom_out) -> bool:
     """Whether a free state x = (st, p, sb, e2) lies inside every named end of the voltage
-    branch (:func:`end_monitors`: tension, the material margin, the stretch margin, the
-    membranes apart), as the traced branch would see it there.
+    branch (:func:`crossed_branch_end`).
 
     The quick ramps accept only such states: past an end the equations may still be solved
     (the margins end the branch before the kernel fails), but the branch from rest does
-    not go there. A state within 1e-9 of an end counts as at it (only the traced branch,
-    which located the end, can tell its end state from a neighbour).
+    not go there.
     """
-    top_mat, bot_mat = act.pair.top.material, act.pair.bottom.material
-    start_s, start_k = _start_values(_voltage_start_points(top_mat, bot_mat, x))
-    return (_tension_end(top_out, bottom_out, start_s) > 1e-9
-            and _material_end(top_out, bottom_out, start_k) > 1e-9
-            and _stretch_end(top_mat, bot_mat, top_out, bottom_out) > 1e-9
-            and _touch_end(-float(top_out[OUT.z_end]),
-                           -act.pair.ar * float(bottom_out[OUT.z_end])) > 1e-9)
+    return crossed_branch_end(act, x, top_out, bottom_out) is None
 
 
 def voltage_monitors(act, h0: float) -> list[Monitor]:
@@ -200,6 +218,7 @@ def voltage_monitors(act, h0: float) -> list[Monitor]:
 __all__ = [
     "MATERIAL_MARGIN",
     "VOLTAGE_ENDS",
+    "crossed_branch_end",
     "end_monitors",
     "inside_branch_ends",
     "voltage_monitors",

@@ -18,7 +18,10 @@ The format (key names are a contract shared with the CLI, fitting and surveys)::
     relaxation_time = "0.82 s"
     [fluid]
     apex_height = "1.78 mm"       # rest apex height h0; or volume = "563.53 mm^3", not both
+    fluid = "silicone-grease"     # optional: a named fluid (hcde.materials.fluids.FLUIDS)
+                                  # gives density and viscosity; keys given beside it win
     density = "1000 kg/m^3"       # optional (default 1000 kg/m^3; 0: no fluid inertia)
+    viscosity = "100 Pa s"        # optional (default 1 mPa s; 0: no viscous damping)
     [history]                     # optional: before t = 0 of the time-dependent commands
     prestretched = "3 days"       # the flat prestretch held this long, then
     filled = "1 h"                # the fill held this long (default: relaxed at rest)
@@ -57,6 +60,7 @@ from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design,
 from hcde.errors import ConfigError
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
+from hcde.materials.fluids import fluid as named_fluid
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
 from hcde.materials.viscous_sets import PARAMETER_SETS
 from hcde.units import SI_UNITS, format_quantity, parse_quantity
@@ -124,7 +128,12 @@ MEMBRANE_KEYS: tuple[str, ...] = (
 )
 FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
 #: keys of [fluid] beyond the fluid's amount, and of [history]
-FLUID_EXTRA_KEYS: tuple[str, ...] = ("density",)
+FLUID_EXTRA_KEYS: tuple[str, ...] = ("density", "viscosity", "fluid")
+#: physically meaningful ranges of the fluid's properties [low, high] (SI)
+FLUID_RANGES: dict[str, tuple[float, float, str]] = {
+    "density": (0.0, 3e4, "kg/m^3"),
+    "viscosity": (0.0, 1e7, "Pa s"),
+}
 HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
 TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
@@ -149,6 +158,7 @@ _EXAMPLE_UNITS = {"thickness": "um"}
 # densities not written by dump_design when they are the defaults (a design without them)
 _DEFAULT_MEMBRANE_DENSITY = MembraneDesign.__dataclass_fields__["density"].default
 _DEFAULT_FLUID_DENSITY = ActuatorDesign.__dataclass_fields__["fluid_density"].default
+_DEFAULT_FLUID_VISCOSITY = ActuatorDesign.__dataclass_fields__["fluid_viscosity"].default
 # units written by dump_design (format_quantity's display units otherwise)
 _DUMP_UNITS = {"thickness": "um"}
 
@@ -283,6 +293,10 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
                 "[top], [bottom], [fluid], [history]"
             )
     tables = {}
+    if isinstance(data.get("fluid"), str):
+        # fluid = "silicone-grease" at the top level (no [fluid] table: based_on gives the
+        # fluid's amount) names the fluid, as [fluid] fluid = "..." does
+        data = {**data, "fluid": {"fluid": data["fluid"]}}
     for table in ("membrane", "top", "bottom", "fluid", "history"):
         if table in data:
             if not isinstance(data[table], Mapping):
@@ -385,12 +399,25 @@ def _branches(value, origin: str) -> tuple:
 
 
 def _time_fields(fluid: dict, history) -> dict:
-    """ActuatorDesign keywords of [fluid] density and of the [history] table."""
+    """ActuatorDesign keywords of [fluid] fluid, density and viscosity, and of the
+    [history] table."""
     out = {}
-    if "density" in fluid:
-        out["fluid_density"] = parse_quantity(fluid["density"], "density", "[fluid] density")
-        if not out["fluid_density"] >= 0:
-            raise ConfigError(f"[fluid] density: must be >= 0, got {fluid['density']!r}")
+    if "fluid" in fluid:
+        try:
+            named = named_fluid(fluid["fluid"])
+        except ConfigError as exc:
+            raise ConfigError(f"[fluid] {exc}") from None
+        out.update(fluid=named.name, fluid_density=named.density,
+                   fluid_viscosity=named.viscosity)
+    for key, kind in (("density", "density"), ("viscosity", "viscosity")):
+        if key not in fluid:
+            continue
+        value = parse_quantity(fluid[key], kind, f"[fluid] {key}")
+        low, high, unit = FLUID_RANGES[key]
+        if not low <= value <= high:
+            raise ConfigError(f"[fluid] {key}: must be in [{low:g}, {high:g}] {unit}, got "
+                              f"{fluid[key]!r}")
+        out[f"fluid_{key}"] = value
     if not isinstance(history, Mapping):
         raise ConfigError(f"[history]: must be a table, got {history!r}")
     for key in HISTORY_KEYS:
@@ -762,8 +789,12 @@ def design_to_dict(design: ActuatorDesign) -> dict:
         out["fluid"] = {"volume": _exact_text(design.volume, "volume")}
     else:
         out["fluid"] = {"apex_height": _exact_text(design.apex_height, "length")}
-    if design.fluid_density != _DEFAULT_FLUID_DENSITY:
+    if design.fluid is not None:
+        out["fluid"]["fluid"] = design.fluid
+    if design.fluid_density != _DEFAULT_FLUID_DENSITY or design.fluid is not None:
         out["fluid"]["density"] = _exact_text(design.fluid_density, "density")
+    if design.fluid_viscosity != _DEFAULT_FLUID_VISCOSITY or design.fluid is not None:
+        out["fluid"]["viscosity"] = _exact_text(design.fluid_viscosity, "viscosity")
     history = {k: _exact_text(getattr(design, k), "time") for k in HISTORY_KEYS
                if getattr(design, k) is not None}
     if history:

@@ -32,6 +32,18 @@ def _kind(kind: int, uniform: bool) -> int:
     return HK.CONTACT if kind == K.PUNCH and not uniform else kind
 
 
+def start_branch_terms(membrane, stretch: float) -> tuple[float, float]:
+    """(s1, ds1/dl1) [mu] that a membrane's frozen branches add at an equi-biaxial start of
+    ``stretch`` (the apex, or the centre of a contact disc integrated from R = 0); (0, 0)
+    for a membrane without a viscous history. With the field (a, a, a3) there,
+    s1 = a l - a3 l^-5 and ds1/dl1 = a + 3 a3 l^-6 (:mod:`hcde.membrane.history_kernel`)."""
+    if not isinstance(membrane, HistoryMembrane) or membrane.g.size == 0:
+        return 0.0, 0.0
+    a, a3 = membrane.apex_field
+    lam = float(stretch)
+    return a * lam - a3 * lam ** -5, a + 3.0 * a3 * lam ** -6
+
+
 def history_grid(steps: int) -> np.ndarray:
     """The default material grid of the history: the apex shot's nodes and the midpoints
     of its steps (2 steps - 1 radii / A), where an apex shot reads the law."""
@@ -205,6 +217,18 @@ class HistoryMembrane:
             raise status_error(sh.status, "stiffness")
         (r_s, r_p), (v_s, v_p) = sh.jac[K.R_END], sh.jac[K.V_END]
         return r_s / (v_p * r_s - v_s * r_p)
+
+    @property
+    def apex_field(self) -> tuple[float, float]:
+        """(A_1 = A_2, A_3) of the modulus-weighted field sum_i g_i A_i at R = 0, as the
+        kernel's apex series reads it (A = A0 + A2 R^2 through the first two grid points,
+        the mean of A_1 and A_2): what the branches add at an equi-biaxial start."""
+        Y = self._Y
+        if Y.shape[1] < 2:
+            return 0.0, 0.0
+        r0, r1 = self.radii[0] ** 2, self.radii[1] ** 2
+        a0 = (Y[:, 0] * r1 - Y[:, 1] * r0) / (r1 - r0)
+        return float(0.5 * (a0[0] + a0[1])), float(a0[2])
 
     # the free membrane's solvers of Membrane work unchanged on these shots (they use only
     # shot, prestretch and material); the all-equilibria analysis of a state calls them

@@ -34,8 +34,14 @@ END_CAUSES = {LossOfTension: "loss_of_tension", MaterialInstability: "material_i
 
 
 def end_cause(exc: BaseException) -> str:
-    """The cause of a failed step: a membrane that cannot be integrated (the kernel's
-    typed error behind the NoEquilibrium) or, by default, the fold (snap-through)."""
+    """The cause of a failed step: a named end of the branch that the step's equilibrium
+    lies beyond (the exception's ``end``, see
+    :meth:`hcde.time.creep.FrozenActuator.step_state`), a membrane that cannot be
+    integrated (the kernel's typed error behind the NoEquilibrium) or, by default, the
+    fold (snap-through)."""
+    end = getattr(exc, "end", None)
+    if end:
+        return str(end)
     inner = exc.__cause__ if exc.__cause__ is not None else exc
     for cls, name in END_CAUSES.items():
         if isinstance(inner, cls):

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hcde.actuator.actuator import Actuator
+from hcde.actuator.ends import VOLTAGE_ENDS, crossed_branch_end
 from hcde.actuator.pair import Pair
 from hcde.actuator.states import solve_point
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
@@ -64,12 +65,21 @@ class FrozenActuator(Actuator):
 
     def step_state(self, e2: float, guess, *, stability: bool = True) -> State:
         """The free state at e2 from ``guess`` (st, p, sb); NoEquilibrium when Newton finds
-        none or only an unstable one (past the fold of the step problem)."""
+        none or only an unstable one (past the fold of the step problem), or when the
+        state lies beyond a named end of the voltage branch (the same ends that bound the
+        glassy and relaxed branches, :func:`hcde.actuator.ends.crossed_branch_end`; the
+        exception's ``end`` names it)."""
         prob = self.voltage_problem(e2)
         try:
             pt = solve_point(prob, guess, f"time step (e2 = {e2:.6g})", maxiter=25)
         except HCDEError as exc:
             raise NoEquilibrium(f"no equilibrium of the time step: {exc}") from exc
+        end = crossed_branch_end(self, [*pt.x, e2], pt.top_out, pt.bottom_out)
+        if end is not None:
+            exc = NoEquilibrium(f"the time step's equilibrium lies beyond the branch's end: "
+                                f"{VOLTAGE_ENDS[end]}")
+            exc.end = end
+            raise exc
         state = self.build_state(prob, pt, "voltage", stability=stability)
         if state.stable is False:
             raise NoEquilibrium("the time step's equilibrium is unstable: past the fold")
