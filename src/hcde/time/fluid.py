@@ -48,84 +48,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from hcde.errors import ConfigError, SolverError
+from hcde.time.lens import Lens, segments, uniform_rate
+
+__all__ = ["DEFAULT_MESH", "Lens", "LensMesh", "PotentialFlow", "lens_mesh", "potential_flow",
+           "uniform_rate"]
 
 #: columns and layers of the default lens mesh (P2; added mass within ~2e-4, see the tests)
 DEFAULT_MESH = (32, 8)
-
-
-@dataclass(frozen=True)
-class Lens:
-    """The fluid's domain: two axisymmetric surfaces meeting the plane z = 0 at their rings (SI).
-
-    top_r, top_z : arrays [m]
-        The top surface z = Z_top(r) >= 0, r increasing from 0 to its ring radius.
-    bottom_r, bottom_z : arrays [m]
-        The bottom surface z = Z_bottom(r) <= 0, r increasing from 0 to its ring radius.
-    """
-
-    top_r: np.ndarray
-    top_z: np.ndarray
-    bottom_r: np.ndarray
-    bottom_z: np.ndarray
-
-    def __post_init__(self):
-        for name in ("top", "bottom"):
-            r = np.asarray(getattr(self, name + "_r"), float)
-            z = np.asarray(getattr(self, name + "_z"), float)
-            if r.shape != z.shape or r.ndim != 1 or r.size < 4:
-                raise ConfigError(f"{name} surface: r and z must be 1-D arrays of equal length >= 4")
-            if not (np.all(np.isfinite(r)) and np.all(np.isfinite(z))):
-                raise ConfigError(f"{name} surface: non-finite coordinates")
-            if abs(r[0]) > 1e-12 * r[-1] or np.any(np.diff(r) <= 0.0):
-                raise SolverError(
-                    f"{name} membrane: its profile is not a graph z(r) from the axis to the ring "
-                    "(it overhangs its ring, beyond a hemisphere): the lens mesh of columns in r "
-                    "does not cover it")
-            object.__setattr__(self, name + "_r", r)
-            object.__setattr__(self, name + "_z", z)
-
-    @property
-    def top_radius(self) -> float:
-        return float(self.top_r[-1])
-
-    @property
-    def bottom_radius(self) -> float:
-        return float(self.bottom_r[-1])
-
-    def surfaces(self):
-        """Splines Z_top(r), Z_bottom(r), each 0 beyond its ring."""
-        # lazy: scipy's submodules cost at import, and only this path needs it
-        from scipy.interpolate import CubicSpline
-
-        # z is even in r about the axis: the clamped-slope end condition there
-        top = CubicSpline(self.top_r, self.top_z, bc_type=((1, 0.0), "not-a-knot"))
-        bot = CubicSpline(self.bottom_r, self.bottom_z, bc_type=((1, 0.0), "not-a-knot"))
-        at, ab = self.top_radius, self.bottom_radius
-
-        def z_top(r):
-            r = np.asarray(r, float)
-            return np.where(r < at, top(np.minimum(r, at)), 0.0)
-
-        def z_bottom(r):
-            r = np.asarray(r, float)
-            return np.where(r < ab, bot(np.minimum(r, ab)), 0.0)
-
-        return z_top, z_bottom
-
-    def volume(self, n: int = 400) -> float:
-        """Volume of the lens [m^3] (Gauss-Legendre on the splines, for checks)."""
-        z_top, z_bottom = self.surfaces()
-        total = 0.0
-        for lo, hi in _segments(self.top_radius, self.bottom_radius):
-            x, w = np.polynomial.legendre.leggauss(n)
-            r = lo + (hi - lo) * 0.5 * (x + 1.0)
-            total += float(np.sum(0.5 * (hi - lo) * w * 2 * math.pi * r * (z_top(r) - z_bottom(r))))
-        return total
-
-
-def _segments(at: float, ab: float):
-    lo, hi = min(at, ab), max(at, ab)
-    return [(0.0, lo)] + ([(lo, hi)] if hi > lo * (1 + 1e-12) else [])
 
 
 def _radii(at: float, ab: float, columns: int) -> np.ndarray:
@@ -135,7 +64,7 @@ def _radii(at: float, ab: float, columns: int) -> np.ndarray:
     thin wedge at the ring of a shallow lens. With two rings the inner one is
     a node.
     """
-    segs = _segments(at, ab)
+    segs = segments(at, ab)
     hi = segs[-1][1]
     out = [np.array([0.0])]
     for lo, up in segs:
@@ -358,6 +287,4 @@ def _hessian(basis, phi):
     return hess, field.grad[0], r_q, basis.dx
 
 
-def uniform_rate(value: float = 1.0):
-    """w(r) = value: a rigid vertical translation of a surface (for checks)."""
-    return lambda r: np.full_like(np.asarray(r, float), value)
+
