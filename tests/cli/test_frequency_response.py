@@ -42,14 +42,15 @@ def test_grid_files_and_no_inertia(capsys, tmp_path):
     assert table.shape == (20, 5)
 
 
-def test_viscoelastic_set_gives_a_glassy_gain(capsys):
+def test_viscoelastic_set_replaces_the_designs_branches(capsys):
     out = run_json(capsys, ["frequency-response", "--bias", "2.5 kV", "--frequencies", "1",
                             "--viscoelastic", "hossain2012", "--json"])
-    k_glassy = out["stiffness"] + sum(out["glassy_stiffness"])
-    assert out["glassy_gain"] == pytest.approx(out["drive"] / k_glassy, rel=1e-12)
-    assert out["glassy_gain"] < out["static_gain"]
-    assert out["bandwidth_3db"] is not None and out["bandwidth_3db"] < 1.0
-    assert len(out["glassy_stiffness"]) == 3
+    assert out["glassy_gain"] < out["stroke_gain"][0] < out["static_gain"]
+    assert out["branches"]["source"] == "--viscoelastic hossain2012"
+    assert [b["relaxation_time"] for b in out["branches"]["bottom"]] == [0.82, 10.7, 500.0]
+    assert out["relaxation_times"] == [0.82, 10.7, 500.0]
+    # the built-in Table 1 design has none: the note says what the set replaced
+    assert "in place of the design's (top: none; bottom: none)" in out["messages"][0]
 
 
 @pytest.mark.parametrize("argv", [

@@ -19,7 +19,6 @@ from hcde.time import (
     complex_stiffness,
     frequency_response,
     quasi_static_mode,
-    ritz_branches,
     static_gain_fd,
 )
 from hcde.time.fluid import Lens, potential_flow, uniform_rate
@@ -90,7 +89,7 @@ def test_densities_zero_turn_inertia_off(table1):
     resp = frequency_response(act, BIAS, f, membrane_density=0.0, fluid_density=0.0,
                               finite_differences=False)
     static = resp.oscillator.static_gain
-    assert resp.oscillator.mass == 0.0
+    assert resp.oscillator.total_mass == 0.0
     np.testing.assert_allclose(resp.stroke_gain, static, rtol=1e-14)
     np.testing.assert_allclose(resp.phase, 0.0, atol=1e-12)
     s = resp.summary()
@@ -108,7 +107,7 @@ def test_flat_membrane_without_fluid_vibrates_as_bessel_within_the_ritz_error():
     m = design.top
     sigma = m.shear_modulus * (m.prestretch ** 2 - m.prestretch ** -4)  # true prestress
     exact = bessel_frequency(m.ring_radius, sigma, 960.0)
-    ritz_error = osc.natural_frequency / exact - 1.0
+    ritz_error = osc.natural_frequency() / exact - 1.0
     print(f"Ritz error of the quasi-static mode against Bessel: {100 * ritz_error:.3f} %")
     assert ritz_error == pytest.approx(math.sqrt(6.0) / J01 - 1.0, abs=3e-4)
     assert 0.0180 < ritz_error < 0.0190
@@ -201,25 +200,18 @@ def test_undamped_and_lightly_damped_oscillators():
 
 
 def test_table1_model_is_damped_by_the_fluid(table1):
+    # water, no viscous branches: a light damping, so the quality factor is the mode's
+    # w m / c at the resonance, from the fluid's own impedance there
     act, _ = table1
     resp = frequency_response(act, BIAS, [10.0, 100.0], finite_differences=False)
     s = resp.summary()
-    assert s["quality_factor"] is not None and 5 < s["quality_factor"] < 200
-    assert s["resonance_frequency"] == pytest.approx(s["natural_frequency"], rel=0.05)
+    wr = 2 * math.pi * s["resonance_frequency"]
+    assert s["quality_factor"] == pytest.approx(wr * s["effective_mass"] / s["damping"], rel=0.02)
+    assert s["quality_factor"] > 50  # water damps this lens little (Q ~ 99 at 3 kV)
+    assert s["resonance_frequency"] == pytest.approx(s["natural_frequency"], rel=0.01)
     assert s["bandwidth_3db"] > s["resonance_frequency"]
     assert s["glassy_gain"] == s["static_gain"]  # elastic: no branches
     assert resp.phase[1] < -90.0  # past the resonance the stroke lags
-
-
-def test_ritz_branches_stiffen_the_glassy_response(table1):
-    act, _ = table1
-    resp = frequency_response(act, BIAS, [1e-6, 1e4], branches=ritz_branches([(50e3, 1.0)]),
-                              membrane_density=0.0, fluid_density=0.0, finite_differences=False)
-    osc = resp.oscillator
-    assert osc.branches[0][0] > 0.0 and osc.glassy_gain < osc.static_gain
-    assert resp.stroke_gain[0] == pytest.approx(osc.static_gain, rel=1e-5)
-    assert resp.stroke_gain[1] == pytest.approx(osc.glassy_gain, rel=1e-4)
-    assert resp.phase[0] < 0.0  # a viscous branch: the stroke lags
 
 
 def test_bad_inputs_are_config_errors(table1):
@@ -281,33 +273,6 @@ def test_slip_of_a_rigid_translation():
     assert still.slip_integral == pytest.approx(exact, rel=1e-3)
 
 
-def test_ritz_branch_stiffness_is_the_second_difference_of_the_branch_energy(table1, table1_mode):
-    # a branch relaxed at the bias stores G/2 (l1^2/L1^2 + l2^2/L2^2 + L1^2 L2^2/(l1 l2)^2 - 3)
-    # per reference volume; along the branch of equilibria its second derivative in the stroke
-    # is the fixed-mode glassy stiffness (its first derivative vanishes: relaxed)
-    from scipy.integrate import simpson
-
-    act, state = table1
-    G = 50e3
-    ref = act.raw_profiles(state)
-    xs, energies = [], []
-    for dv in (-8.0, -4.0, 0.0, 4.0, 8.0):
-        s = act.solve(voltage=BIAS + dv)
-        total = 0.0
-        for prof, prof0, m in zip(act.raw_profiles(s), ref, (act.design.top, act.design.bottom)):
-            q = (prof.l1 / prof0.l1) ** 2 + (prof.l2 / prof0.l2) ** 2
-            q = q + (prof0.l1 * prof0.l2 / (prof.l1 * prof.l2)) ** 2 - 3.0
-            A = m.length_unit
-            total += 0.5 * G * m.undeformed_thickness * A * A * float(
-                simpson(q * 2 * np.pi * prof.R, x=prof.R))
-        xs.append(s.apical_displacement)
-        energies.append(total)
-    c = np.polyfit(np.array(xs) - xs[2], energies, 4)
-    k_mode = table1_mode.top.branch_stiffness(G) + table1_mode.bottom.branch_stiffness(G)
-    assert 2 * c[2] == pytest.approx(k_mode, rel=1e-4)
-
-
-@pytest.mark.slow
 def test_rings_of_different_radii_end_to_end():
     # a bottom ring of 8 mm under the 10 mm top: the lens is closed by a flat annulus
     d = table1_design()
@@ -318,7 +283,7 @@ def test_rings_of_different_radii_end_to_end():
     mode = quasi_static_mode(act, act.solve(voltage=1500.0))
     lens = Lens(mode.top.r, mode.top.z, mode.bottom.r, mode.bottom.z)
     assert lens.volume() == pytest.approx(volume, rel=1e-7)  # the lens holds the design's fluid
-    assert abs(resp.details["fluid_flux_imbalance"]) < 1e-6
+    assert abs(resp.details["fluid"]["flux_imbalance"]) < 1e-6
     assert resp.oscillator.static_gain == pytest.approx(resp.static_gain_fd, rel=1e-6)
     assert resp.stroke_gain[0] == pytest.approx(resp.static_gain_fd, rel=1e-6)
     # per unit stroke the smaller bottom membrane moves further than the top apex, so the

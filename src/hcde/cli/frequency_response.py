@@ -9,19 +9,26 @@ import numpy as np
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory
+from hcde.materials.fluids import fluid as named_fluid
 from hcde.plotting.frequency import plot_bode
 from hcde.plotting.paths import save
-from hcde.time import frequency_response, parameter_set, ritz_branches
-from hcde.time.fluid import DEFAULT_MESH
+from hcde.time import frequency_response, parameter_set
+from hcde.time.oscillator import branches_message
+from hcde.time.stokes import DEFAULT_MESH
 from hcde.units import unit_registry
 
 
 def register(sub) -> None:
     p = sub.add_parser(
         "frequency-response", help=COMMANDS["frequency_response"],
-        description="Linearise the actuator about the free state at --bias and give the "
-                    "stroke per volt, magnitude and phase, with the membranes' and the fluid's "
-                    "inertia (a Rayleigh-Ritz model on the quasi-static mode).",
+        description="Linearise the actuator about the free state at --bias, its viscous "
+                    "branches relaxed there, and give the stroke per volt, magnitude and "
+                    "phase: the history membranes linearised with each branch's complex "
+                    "stiffness (the design's own branches, from its material set or "
+                    "[[membrane.branches]]), the membranes' and the fluid's inertia and the "
+                    "fluid's damping from its unsteady Stokes flow in the deformed lens (a "
+                    "Rayleigh-Ritz degree of freedom: the fluid volume moved), and the "
+                    "source's resistance.",
         usage="hcde frequency-response [DESIGN.toml] --bias V (--frequencies F1 F2 ... | "
               "--from F --to F --points N) [--json] [--out DIR]")
     common.add_design_argument(p)
@@ -33,15 +40,22 @@ def register(sub) -> None:
     p.add_argument("--points", type=int, default=200, help="points of the log grid (default 200)")
     p.add_argument("--membrane-density", default=None,
                    help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
+    p.add_argument("--fluid", default=None, metavar="NAME",
+                   help="a named fluid for the density and viscosity (silicone-grease, water, "
+                        "silicone-oil-100cst, ...; hcde materials lists them)")
     p.add_argument("--fluid-density", default=None,
                    help="fluid's density (kg/m^3 if no unit; default: the design's, else 1000)")
     p.add_argument("--fluid-viscosity", default=None,
-                   help="fluid's viscosity (Pa s if no unit; default: the design's, else 1e-3)")
+                   help="fluid's viscosity (Pa s if no unit, e.g. '100 Pa s'; default: the "
+                        "design's, else 1e-3)")
     p.add_argument("--viscoelastic", default=None, metavar="SET",
-                   help="viscous branches of a published set on both membranes (e.g. "
-                        "hossain2012), their glassy stiffness estimated on the fixed mode")
+                   help="the viscous branches of a published set (e.g. hossain2012) on both "
+                        "membranes in place of the design's own (the output says what it "
+                        "replaced)")
+    p.add_argument("--source-resistance", default="0 ohm",
+                   help="the voltage source's series resistance (e.g. '1 MOhm'; default 0)")
     p.add_argument("--mesh", type=int, nargs=2, default=None, metavar=("COLUMNS", "LAYERS"),
-                   help="lens mesh of the fluid (default 32 8)")
+                   help="lens mesh of the fluid before its wall grading (default 64 8)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for frequency_response.png and frequency_response.csv")
@@ -88,21 +102,40 @@ def frequencies_from_args(args):
     return np.logspace(math.log10(lo), math.log10(hi), args.points)
 
 
+def fluid_options(args, design) -> dict:
+    """fluid_density and fluid_viscosity from --fluid, --fluid-density, --fluid-viscosity
+    (None: the design's)."""
+    density = _si(args.fluid_density, "kg/m^3", "--fluid-density")
+    viscosity = _si(args.fluid_viscosity, "Pa*s", "--fluid-viscosity")
+    if args.fluid is not None:
+        named = named_fluid(args.fluid)
+        density = named.density if density is None else density
+        viscosity = named.viscosity if viscosity is None else viscosity
+    return {"fluid_density": density, "fluid_viscosity": viscosity}
+
+
 def run(args) -> int:
     freqs = frequencies_from_args(args)
     bias = common.quantity(args.bias, "voltage", "--bias")
-    branches = None
-    if args.viscoelastic is not None:
-
-        branches = ritz_branches(parameter_set(args.viscoelastic).branches)
     mesh = tuple(args.mesh) if args.mesh is not None else DEFAULT_MESH
+    if args.mesh is not None and not (mesh[0] >= 2 and mesh[1] >= 1):
+        raise ConfigError(f"--mesh: COLUMNS >= 2 and LAYERS >= 1, got {mesh[0]} {mesh[1]}")
+    resistance = common.quantity(args.source_resistance, "resistance", "--source-resistance")
+    if not resistance >= 0.0:
+        raise ConfigError(f"--source-resistance: must be >= 0 ohm, got {args.source_resistance!r}")
     act = common.make_actuator(args)
+    branches, replaced = None, None
+    if args.viscoelastic is not None:
+        branches = parameter_set(args.viscoelastic).branches
+        replaced = branches_message(act.design, branches, args.viscoelastic)
     resp = frequency_response(
         act, bias, freqs, membrane_density=_si(args.membrane_density, "kg/m^3", "--membrane-density"),
-        fluid_density=_si(args.fluid_density, "kg/m^3", "--fluid-density"),
-        fluid_viscosity=_si(args.fluid_viscosity, "Pa*s", "--fluid-viscosity"),
-        branches=branches, mesh=mesh)
+        branches=branches, mesh=mesh, source_resistance=resistance,
+        **fluid_options(args, act.design))
+    if replaced is not None:
+        resp.messages.insert(0, replaced)
     out = {"design": act.design.name, **resp.to_dict()}
+    out["branches"] = branch_report(resp, args.viscoelastic)
     if args.viscoelastic is not None:
         out["viscoelastic"] = args.viscoelastic
     if args.out is not None:
@@ -115,7 +148,8 @@ def run(args) -> int:
                       ("resonance_frequency", "Hz"), ("natural_frequency", "Hz"),
                       ("bandwidth_3db", "Hz"),
                       ("quality_factor", ""), ("effective_mass", "kg"), ("fluid_mass", "kg"),
-                      ("membrane_mass", "kg"), ("stiffness", "N/m"), ("drive", "N/V")):
+                      ("membrane_mass", "kg"), ("stiffness", "N/m"), ("glassy_stiffness", "N/m"),
+                      ("damping", "N s/m"), ("drive", "N/V")):
         v = out[key]
         text = "null" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.6g}"
         print(f"  {key:22s} {text} {unit}")
@@ -124,6 +158,17 @@ def run(args) -> int:
     if "files" in out:
         print(f"  wrote {out['files']['csv']} and {out['files']['png']}")
     return 0
+
+
+def branch_report(resp, override) -> dict:
+    """The branches each membrane carried, and where they came from."""
+    s = resp.oscillator.signal
+    out = {"source": "design" if override is None else f"--viscoelastic {override}"}
+    for side, m in (("top", s.top), ("bottom", s.bottom)):
+        mu = m.design.shear_modulus
+        out[side] = [{"shear_modulus": float(g * mu), "relaxation_time": float(t)}
+                     for g, t in zip(m.g, m.tau)]
+    return out
 
 
 def _write(resp, directory) -> dict:

@@ -306,15 +306,23 @@ def tangent_profile(membrane, l0: float, p: float, e2: float, C: complex, start)
     u : ndarray, complex, shape (n, 5)
         (dr, dz, dtheta, ds1, dV) at the nodes.
     """
+    bias, u = tangent_profiles(membrane, l0, p, e2, [C], [start])
+    return bias, u[0]
+
+
+def tangent_profiles(membrane, l0: float, p: float, e2: float, C, starts):
+    """The perturbations along R for each C[j] and its start starts[j] = (dl0, dp, de2):
+    (bias (n, 6), u (len(C), n, 5) complex), as :func:`tangent_profile`."""
     n = int(membrane.steps)
-    starts = np.asarray(start, complex).reshape(1, 1, 3)
-    out = np.empty((1, 1, 5), dtype=np.complex128)
-    prof = np.empty((1, 1, n, 5), dtype=np.complex128)
+    Cs = np.atleast_1d(np.asarray(C, complex)).ravel()
+    st_ = np.asarray(starts, complex).reshape(Cs.size, 1, 3)
+    out = np.empty((Cs.size, 1, 5), dtype=np.complex128)
+    prof = np.empty((Cs.size, 1, n, 5), dtype=np.complex128)
     bias = np.empty((n, 6))
-    st = _integrate(_law(membrane), float(l0), float(p), float(e2), n,
-                    np.array([complex(C)]), starts, out, np.empty(5), prof, bias)
+    st = _integrate(_law(membrane), float(l0), float(p), float(e2), n, Cs, st_, out,
+                    np.empty(5), prof, bias)
     _checked(st, "tangent profile")
-    return bias, prof[0, 0]
+    return bias, prof[:, 0]
 
 
 def clamped(J: np.ndarray) -> dict:
@@ -337,4 +345,5 @@ def clamped(J: np.ndarray) -> dict:
     return out
 
 
-__all__ = ["DR", "DS1", "DTHETA", "DV", "DZ", "clamped", "tangent_profile", "tangent_shot"]
+__all__ = ["DR", "DS1", "DTHETA", "DV", "DZ", "clamped", "tangent_profile", "tangent_profiles",
+           "tangent_shot"]

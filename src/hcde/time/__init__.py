@@ -12,9 +12,12 @@ Modules, from the bottom up:
   cycle, the map of t* over voltage.
 * :mod:`~hcde.time.force`: a punch held at a force.
 * :mod:`~hcde.time.vibration`: complex modulus factor, Ritz vibration of a flat membrane.
-* :mod:`~hcde.time.smallsignal`: the branch's tangent at a bias, the static gain, the
-  mode per unit stroke, the stiffness and the electrical drive.
-* :mod:`~hcde.time.fluid`: the flow in the deformed lens (scikit-fem).
+* :mod:`~hcde.time.smallsignal`: the small signal of the history membranes at a relaxed
+  bias (each branch with its complex stiffness), condensed on the fluid volume moved;
+  the branch's tangent, the static gain.
+* :mod:`~hcde.time.lens`, :mod:`~hcde.time.fluid`, :mod:`~hcde.time.stokes`,
+  :mod:`~hcde.time.impedance`: the deformed lens, its potential flow, its unsteady Stokes
+  flow (scikit-fem) and the fluid's impedance at any frequency and viscosity.
 * :mod:`~hcde.time.response`: the 1-DOF oscillator, resonance, bandwidth, quality factor.
 * :mod:`~hcde.time.oscillator`: :func:`frequency_response` from a design and a bias.
 
@@ -39,11 +42,13 @@ _EXPORTS = {
     **dict.fromkeys(("WAVEFORMS", "Ramp", "Sine", "Table"), "hcde.time.loads"),
     **dict.fromkeys(("STATUS_MESSAGES", "Frozen", "TimeResult", "integrate"), "hcde.time.stepper"),
     **dict.fromkeys(("DEFAULT_FLUID_DENSITY", "DEFAULT_FLUID_VISCOSITY", "DEFAULT_MEMBRANE_DENSITY",
-                     "build_oscillator", "frequency_response", "material_constants",
-                     "ritz_branches"), "hcde.time.oscillator"),
+                     "ResponseModel", "build_model", "build_oscillator", "frequency_response",
+                     "material_constants"), "hcde.time.oscillator"),
     **dict.fromkeys(("FrequencyResponse", "Oscillator", "complex_stiffness"), "hcde.time.response"),
-    **dict.fromkeys(("QuasiStaticMode", "quasi_static_mode", "static_gain_fd"),
+    **dict.fromkeys(("MembraneSignal", "PairSignal", "QuasiStaticMode", "branch_factor",
+                     "pair_signal", "quasi_static_mode", "static_gain_fd"),
                     "hcde.time.smallsignal"),
+    **dict.fromkeys(("FluidImpedance", "Realization", "fluid_impedance"), "hcde.time.impedance"),
 }
 
 __all__ = sorted(_EXPORTS)

@@ -314,13 +314,19 @@ class ViscoelasticActuator:
                                     state.e2, 0.0)
         return np.concatenate([top, bot], axis=1)
 
-    def _elastic_rest_history(self) -> np.ndarray:
-        rest = self.elastic.rest()
+    def relaxed_history(self, state: State | None = None) -> np.ndarray:
+        """The internal variables of every branch relaxed at a free ``state`` of the
+        equilibrium branch (default its rest), shape (n_branches, 3, 2 m): the branches then
+        carry no stress there (the bias of a small signal)."""
+        state = self.elastic.rest() if state is None else state
         zero = np.zeros((self.n_branches, 3, 2 * self.m))
         pair = self.frozen_pair(zero)
-        lq = self.stretches(pair, rest)
+        lq = self.stretches(pair, state)
         u = relaxed_target(lq[0], lq[1])
         return np.repeat(u[None], self.n_branches, axis=0)
+
+    def _elastic_rest_history(self) -> np.ndarray:
+        return self.relaxed_history()
 
     def initial_history(self) -> np.ndarray:
         """a(0-), shape (n_branches, 3, 2 m): relaxed at rest, or the design's history.

@@ -1,43 +1,56 @@
-"""From a design and a bias voltage to the 1-DOF model and its frequency response.
+r"""From a design and a bias voltage to the linear model and its frequency response.
 
-:func:`build_oscillator` computes, once per bias, the quasi-static mode, the
-membranes' and the fluid's mass moving with it, the stiffness and drive, the
-fluid's viscous damping and the viscous branches' glassy stiffnesses;
-:func:`frequency_response` then evaluates the gain at any frequencies (one
-complex division each).
+The model (:class:`ResponseModel`) is the pair linearised about the free, relaxed bias
+(:func:`hcde.time.smallsignal.pair_signal`: each membrane's history with its complex
+tangent, the pair condensed on the fluid volume q moved from the top bulge into the
+bottom one), with the inertia of the membranes and of the fluid and the fluid's
+impedance, in one Rayleigh-Ritz degree of freedom:
 
-Densities and the fluid's viscosity come from the arguments, else from the
-design (``density`` of each membrane, ``fluid_density``, ``fluid_viscosity``,
-where a design carries them), else from the defaults below. A density of 0
-turns that inertia off; with the fluid's density 0 its flow, and the viscous
-damping computed from it, are not modelled.
+    D(w) q = B Phi,     D = k_top(w) + k_bottom(w) - w^2 M + i w Z(w),
+
+M the membranes' mass moving with the mode (areal density rho H per reference area) and
+Z the fluid's impedance (:func:`hcde.time.impedance.fluid_impedance`: damping and added
+mass, from the unsteady Stokes flow in the deformed lens). The stroke is X = X_q q, and
+with a source of resistance R_s in series, Phi_source = Phi + i w R_s Q with
+Q = C_Phi Phi + B q (B is also dQ/dq at a held voltage: the linear system is symmetric),
+
+    X / Phi_source = X_q B / D / (1 + i w R_s (C_Phi + B^2 / D)).
+
+The mode (the membranes' motion per unit q, for M and Z) is the membranes' quasi-static
+response at a held voltage with the tangent of their glassy branches (or of the
+equilibrium branch alone, without branches): inertia and the fluid matter at tens to
+hundreds of hertz, where w tau >> 1 for the published VHB branches. Without inertia
+(densities 0) the gain is the quasi-static linearisation itself, at every frequency.
+
+Densities and the viscosity come from the arguments, else from the design
+(``density`` of each membrane, ``fluid_density``, ``fluid_viscosity``). A density of 0
+turns that inertia off; with the fluid's density 0 its flow, and so its damping, are not
+modelled.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from hcde.errors import ConfigError
-from hcde.time.fluid import DEFAULT_MESH, Lens, potential_flow
-from hcde.time.response import FrequencyResponse, Oscillator
-from hcde.time.smallsignal import QuasiStaticMode, quasi_static_mode, static_gain_fd
+from hcde.time.impedance import THIN_LAYER, FluidImpedance, fluid_impedance
+from hcde.time.lens import Lens, tangential_from_material
+from hcde.time.response import FrequencyResponse, crossing, half_power_width, peak, scan
+from hcde.time.smallsignal import PairSignal, pair_signal, static_gain_fd
+from hcde.time.stokes import DEFAULT_MESH
 from hcde.units import as_si
 
-#: [kg/m^3], VHB 4910 (the issue's default for ``[membrane] density``)
+#: [kg/m^3], VHB 4910 (the default of ``[membrane] density``)
 DEFAULT_MEMBRANE_DENSITY = 960.0
-#: [kg/m^3], water-like (``[fluid] density``)
+#: [kg/m^3], water-like (the default of ``[fluid] density``)
 DEFAULT_FLUID_DENSITY = 1000.0
-#: [Pa s], water at room temperature (``[fluid] viscosity``)
+#: [Pa s], water at room temperature (the default of ``[fluid] viscosity``)
 DEFAULT_FLUID_VISCOSITY = 1e-3
-#: Stokes-layer thickness / lens thickness above which the layer estimate is flagged
-THIN_LAYER = 0.1
-
-#: a hook for the viscous branches: pairs (k_glassy [N/m], tau [s]), or a callable of the
-#: :class:`QuasiStaticMode` that returns them (for example :func:`ritz_branches`)
-Branches = Sequence[tuple[float, float]] | Callable[[QuasiStaticMode], Sequence[tuple[float, float]]]
+HALF_POWER = 1.0 / math.sqrt(2.0)
 
 
 def _nonnegative(name: str, value) -> float:
@@ -68,8 +81,7 @@ def material_constants(design, *, membrane_density=None, fluid_density=None,
         m = getattr(design, where)
         out[where + "_density"] = _nonnegative(
             f"{where} membrane density",
-            pick(membrane_density, (m, "density"), (design, "membrane_density"),
-                 default=DEFAULT_MEMBRANE_DENSITY))
+            pick(membrane_density, (m, "density"), default=DEFAULT_MEMBRANE_DENSITY))
     out["fluid_density"] = _nonnegative("fluid density", pick(
         fluid_density, (design, "fluid_density"), default=DEFAULT_FLUID_DENSITY))
     out["fluid_viscosity"] = _nonnegative("fluid viscosity", pick(
@@ -77,107 +89,298 @@ def material_constants(design, *, membrane_density=None, fluid_density=None,
     return out
 
 
-def ritz_branches(viscous_branches) -> Callable[[QuasiStaticMode], list[tuple[float, float]]]:
-    """The branches hook for viscous branches (G_i [Pa], tau_i [s]) on both membranes.
+@dataclass
+class ResponseModel:
+    """The linear model of :mod:`hcde.time.oscillator` at one bias (SI).
 
-    Each branch, relaxed at the bias, stiffens the fixed mode by
-    k_glassy,i = sum over the membranes of 4 G_i H int (e1^2 + e2^2 + e1 e2) dA_ref
-    (:meth:`~hcde.time.smallsignal.MembraneMode.branch_stiffness`): an upper
-    bound of the glassy stiffness, since the mode does not adapt to the
-    branches. ``viscous_branches`` holds :class:`~hcde.time.ViscousBranch`
-    objects or (G, tau) pairs.
-    """
-    pairs = []
-    for b in viscous_branches:
-        g, tau = (b.shear_modulus, b.relaxation_time) if hasattr(b, "shear_modulus") else b
-        pairs.append((float(g), float(tau)))
-
-    def hook(mode: QuasiStaticMode):
-        return [(mode.top.branch_stiffness(g) + mode.bottom.branch_stiffness(g), tau)
-                for g, tau in pairs]
-
-    return hook
-
-
-def build_oscillator(actuator, bias, *, membrane_density=None, fluid_density=None,
-                     fluid_viscosity=None, branches: Branches | None = None,
-                     mesh: tuple[int, int] = DEFAULT_MESH, state=None):
-    """(Oscillator, details, messages) of the actuator biased at ``bias`` [V, or "2 kV"].
-
-    ``branches``: the viscous branches' (k_glassy [N/m], tau [s]) pairs, or a callable of
-    the :class:`~hcde.time.smallsignal.QuasiStaticMode` that gives them; None or empty
-    for the elastic actuator. ``mesh``: (columns, layers) of the lens mesh.
+    The generalised coordinate is q [m^3]: masses in kg/m^6 x m^2 = kg/m^4, stiffnesses in
+    Pa/m^3, the fluid's impedance in Pa s/m^3; :meth:`summary` gives them per unit stroke.
     """
 
+    signal: PairSignal
+    membrane_mass: float  #: M of both membranes [kg/m^4]
+    fluid: FluidImpedance | None  #: Z(w) [Pa s/m^3], None: the fluid's flow not modelled
+    resistance: float = 0.0  #: R_s, the source's series resistance [ohm]
+    mode_factors: tuple = (0.0, 0.0)  #: the tangent factors C of the mode (top, bottom)
+    mode_stroke: float = math.nan  #: X_q of the mode, dX/dq [m/m^3]
+    scan_band: tuple = (1e-3, 1e3)  #: the angular frequencies searched for the peak [rad/s]
+    details: dict = field(default_factory=dict)
+
+    # --- the model ----------------------------------------------------------------------
+    def _parts(self, omega, *, inertia: bool = True):
+        w = np.atleast_1d(np.asarray(omega, float))
+        c = self.signal.characteristics(w)
+        D = c["k_top"] + c["k_bottom"]
+        if inertia:
+            D = D - w * w * self.membrane_mass
+        if self.fluid is not None:
+            Z = self.fluid(w)
+            D = D + 1j * w * (Z if inertia else Z.real)
+        num = c["stroke"] * c["drive"]
+        den = np.ones(w.size, complex)
+        if self.resistance > 0.0:
+            cq = self.signal.charge_per_volt(w)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                den = 1.0 + 1j * w * self.resistance * (cq + c["drive"] ** 2 / D)
+        return num, D, den
+
+    def gain(self, omega) -> np.ndarray:
+        """X / Phi_source [m/V], complex (inf at an undamped resonance)."""
+        num, D, den = self._parts(omega)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return num / D / den
+
+    def gain_without_inertia(self, omega) -> np.ndarray:
+        """The same without the membranes' and the fluid's mass (the fluid's damping kept)."""
+        num, D, den = self._parts(omega, inertia=False)
+        return num / D / den
+
+    def quasi_static_gain(self, omega) -> np.ndarray:
+        """The linearised history membranes alone: no inertia, no fluid, no source [m/V]."""
+        return self.signal.quasi_static_gain(omega)
+
+    def dynamic_stiffness(self, omega) -> np.ndarray:
+        """D(w) [Pa/m^3], complex."""
+        return self._parts(omega)[1]
+
+    def phase(self, omega) -> np.ndarray:
+        """[deg], continuous, negative when the stroke lags (past an undamped resonance
+        -180, not +180: D's imaginary part is taken as +0 there)."""
+        num, D, den = self._parts(omega)
+        D = np.where(D.imag == 0.0, D.real + 0j, D)
+        ph = np.angle(num + 0j) - np.angle(D) - np.angle(den)
+        return np.degrees(np.unwrap(ph))
+
+    # --- what follows from the gain -----------------------------------------------------
+    @property
+    def static_gain(self) -> float:
+        """G(0) [m/V] (the relaxed quasi-static gain)."""
+        return float(self.quasi_static_gain([0.0])[0].real)
+
+    @property
+    def glassy_gain(self) -> float:
+        """The quasi-static gain of the glassy membranes (every branch frozen) [m/V]."""
+        s = self.signal
+        t = s.top.response(np.array([s.top.glassy_factor]))
+        b = s.bottom.response(np.array([s.bottom.glassy_factor]))
+        k = 1.0 / t["dV_dp"] + 1.0 / b["dV_dp"]
+        drive = (b["dV_de2"] / b["dV_dp"]) * 2.0 * s.voltage / s.voltage_unit ** 2
+        return float((t["dh_dp"] / t["dV_dp"] * drive / k)[0].real)
+
+    @property
+    def total_mass(self) -> float:
+        """M + the fluid's high-frequency added mass [kg/m^4] (0 without inertia)."""
+        if self.fluid is None:
+            return self.membrane_mass
+        return self.membrane_mass + self.fluid.high_frequency_mass(self.scan_band[1])
+
+    @property
+    def undamped(self) -> bool:
+        no_fluid = self.fluid is None or self.fluid.viscosity == 0.0
+        s = self.signal
+        return no_fluid and s.top.g.size == 0 and s.bottom.g.size == 0 and self.resistance == 0
+
+    def natural_frequency(self) -> float | None:
+        """sqrt(Re k(mode) / total mass) [rad/s] with the mode's tangent; None without mass."""
+        m = self.total_mass
+        if not m > 0.0:
+            return None
+        s = self.signal
+        k = (s.top.stiffness(np.array([self.mode_factors[0]]))
+             + s.bottom.stiffness(np.array([self.mode_factors[1]])))[0].real
+        return math.sqrt(k / m) if k > 0 else None
+
+    def _scan(self):
+        if "scan" not in self.__dict__:
+            self.__dict__["scan"] = scan(self.gain, *self.scan_band)
+        return self.__dict__["scan"]
+
+    def _memo(self, name, compute):
+        if name not in self.__dict__:
+            self.__dict__[name] = compute()
+        return self.__dict__[name]
+
+    def resonance(self) -> float | None:
+        """The peak of |G| where the inertia amplifies it [rad/s]; None for an overdamped
+        response (or without inertia). Undamped: the natural frequency."""
+        return self._memo("_resonance", self._find_resonance)
+
+    def _find_resonance(self):
+        if self.total_mass == 0.0 or self.signal.voltage == 0.0:
+            return None
+        if self.undamped:
+            return self.natural_frequency()
+        w, g = self._scan()
+        return peak(self.gain, w, g, without_inertia=self.gain_without_inertia)
+
+    def bandwidth(self) -> float | None:
+        """The lowest angular frequency where |G| falls to G(0) / sqrt(2) [rad/s], or None."""
+        if self.signal.voltage == 0.0:
+            return None
+        w, g = self._scan()
+        return self._memo("_bandwidth", lambda: crossing(
+            self.gain, w, g, HALF_POWER * abs(self.static_gain), w[0], 1, False))
+
+    def quality_factor(self) -> float | None:
+        """w_r / (w_2 - w_1) at |G(w_r)| / sqrt(2), from the model's own damping (the
+        fluid's, the branches', the source's); None without a resolved peak."""
+        wr = self.resonance()
+        if wr is None or self.undamped:
+            return None
+        w, g = self._scan()
+        return self._memo("_quality", lambda: half_power_width(self.gain, w, g, wr))
+
+    def summary(self) -> dict:
+        """The scalar results, SI (the mass, stiffness and damping per unit stroke)."""
+        wr, wb, q = self.resonance(), self.bandwidth(), self.quality_factor()
+        wn = self.natural_frequency()
+        s = self.signal
+        c0 = s.characteristics([0.0])
+        xq0 = float(c0["stroke"][0].real)  # dX/dq, relaxed [m/m^3]
+        xq = self.mode_stroke
+        k_rel = float((c0["k_top"] + c0["k_bottom"])[0].real)
+        w_ref = wr if wr is not None else wn
+        fluid_mass = damping = creeping = 0.0
+        if self.fluid is not None:
+            fluid_mass = float(self.fluid.added_mass([w_ref or 0.0])[0]) / xq ** 2
+            damping = float(self.fluid.damping([w_ref or 0.0])[0]) / xq ** 2
+            creeping = self.fluid.creeping_damping / xq ** 2
+        U, A = s.voltage_unit, s.top.design.length_unit
+        glassy = self.glassy_gain
+        out = {
+            "static_gain": self.static_gain,
+            "static_gain_normalized": self.static_gain * U / A,
+            "glassy_gain": glassy,
+            "glassy_gain_normalized": glassy * U / A,
+            "resonance_frequency": None if wr is None else wr / (2 * math.pi),
+            "natural_frequency": None if wn is None else wn / (2 * math.pi),
+            "bandwidth_3db": None if wb is None else wb / (2 * math.pi),
+            "quality_factor": q,
+            "effective_mass": self.total_mass / xq ** 2,
+            "membrane_mass": self.membrane_mass / xq ** 2,
+            "fluid_mass": fluid_mass,
+            "stiffness": k_rel / xq0 ** 2,
+            "glassy_stiffness": float(np.real(
+                s.top.stiffness(np.array([s.top.glassy_factor]))[0]
+                + s.bottom.stiffness(np.array([s.bottom.glassy_factor]))[0])) / xq ** 2,
+            "drive": float(c0["drive"][0].real) / xq0,
+            "damping": damping,
+            "creeping_damping": creeping,
+            "source_resistance": self.resistance,
+            "electrical_time_constant": self.resistance * s.capacitance,
+            "capacitance": s.capacitance,
+            "relaxation_times": sorted({float(t) for m in (s.top, s.bottom) for t in m.tau}),
+        }
+        return out
+
+
+def _fluid_model(signal: PairSignal, modes, consts, omega_max, mesh, thin_layer):
+    top, bottom = modes
+    lens = Lens(top.r, top.z, bottom.r, bottom.z)
+    tv = tangential_from_material(top.r, top.z, top.v_r, top.v_z)
+    bv = tangential_from_material(bottom.r, bottom.z, bottom.v_r, bottom.v_z)
+    return fluid_impedance(lens, top.eulerian_rate(), bottom.eulerian_rate(),
+                           density=consts["fluid_density"], viscosity=consts["fluid_viscosity"],
+                           omega_max=omega_max, top_tangential=tv, bottom_tangential=bv,
+                           mesh=mesh, thin_layer=thin_layer)
+
+
+def build_model(actuator, bias, *, membrane_density=None, fluid_density=None,
+                fluid_viscosity=None, branches: Sequence | None = None,
+                mesh: tuple[int, int] = DEFAULT_MESH, source_resistance: float = 0.0,
+                omega_max: float | None = None, thin_layer: float = THIN_LAYER, state=None
+                ) -> tuple[ResponseModel, list]:
+    """(ResponseModel, messages) of the actuator biased at ``bias`` [V, or "2 kV"].
+
+    ``branches``: viscous branches (:class:`~hcde.materials.branches.ViscousBranch`) for
+    both membranes in place of the design's own. ``omega_max`` [rad/s]: the highest
+    frequency of interest (the fluid's exact solves reach it; default from the mode's
+    natural frequency). ``source_resistance`` [ohm]: in series with the voltage source.
+    """
     voltage = as_si(bias, "voltage", "bias")
+    R_s = _nonnegative("source resistance", source_resistance)
     consts = material_constants(actuator.design, membrane_density=membrane_density,
                                 fluid_density=fluid_density, fluid_viscosity=fluid_viscosity)
     if state is None:
         state = actuator.solve(voltage=voltage)
-    mode = quasi_static_mode(actuator, state)
-    m_top = mode.top.mass(consts["top_density"])
-    m_bot = mode.bottom.mass(consts["bottom_density"])
+    signal = pair_signal(actuator, state, branches=branches)
     messages = []
-    details = {"constants": consts, "membrane_mass_top": m_top, "membrane_mass_bottom": m_bot,
-               "static_gain_tangent": mode.static_gain}
-    rho, mu = consts["fluid_density"], consts["fluid_viscosity"]
-    m_f = c_bulk = s_bl = 0.0
-    flow = None
+    k0 = signal.characteristics([0.0])
+    k_rel = float((k0["k_top"] + k0["k_bottom"])[0].real)
+    if not k_rel > 0.0:
+        raise ConfigError(f"frequency response: the bias {voltage:g} V is not a stable state "
+                          f"(stiffness {k_rel:.4g} Pa/m^3)")
+    factors = (signal.top.glassy_factor, signal.bottom.glassy_factor)
+    modes = signal.modes(*factors)
+    m_top = modes[0].mass(consts["top_density"])
+    m_bot = modes[1].mass(consts["bottom_density"])
+    xq = -float(modes[0].v_z[0])  # the top apex falls by X_q per unit q
+    details = {"constants": consts, "membrane_mass_top": m_top / xq ** 2,
+               "membrane_mass_bottom": m_bot / xq ** 2, "mode_stroke": xq,
+               "mode_tangent_factors": list(factors)}
+    rho = consts["fluid_density"]
+    fluid = None
+    k_mode = float((signal.top.stiffness(np.array([factors[0]]))
+                    + signal.bottom.stiffness(np.array([factors[1]])))[0].real)
     if rho > 0.0:
-        lens = Lens(mode.top.r, mode.top.z, mode.bottom.r, mode.bottom.z)
-        _, v_top = mode.top.splines()
-        _, v_bot = mode.bottom.splines()
-        flow = potential_flow(lens, mode.top.eulerian_rate(), mode.bottom.eulerian_rate(),
-                              density=rho, viscosity=mu, top_velocity=v_top,
-                              bottom_velocity=v_bot, columns=mesh[0], layers=mesh[1])
-        m_f, c_bulk = flow.added_mass, flow.bulk_damping
-        s_bl = math.sqrt(0.5 * rho * mu) * flow.slip_integral
-        details.update(fluid_volume_meshed=flow.volume, fluid_flux_imbalance=flow.flux_imbalance,
-                       fluid_mesh=list(mesh), fluid_dofs=flow.dofs, fluid_bulk_damping=c_bulk,
-                       fluid_slip_integral=flow.slip_integral)
-    elif mu > 0.0:
+        m_guess = m_top + m_bot + rho * actuator.total_volume * actuator.design.top.volume_unit \
+            * xq ** 2
+        wn_guess = math.sqrt(k_mode / m_guess)
+        top = max(omega_max or 0.0, 100.0 * wn_guess)
+        fluid = _fluid_model(signal, modes, consts, top, mesh, thin_layer)
+        details["fluid"] = {"density": rho, "viscosity": consts["fluid_viscosity"],
+                            "name": getattr(actuator.design, "fluid", None),
+                            "creeping_damping": fluid.creeping_damping / xq ** 2,
+                            "creeping_added_mass": fluid.creeping_mass / xq ** 2,
+                            "thin_layer_from": None if not math.isfinite(fluid.switch)
+                            else fluid.switch / (2 * math.pi),
+                            **fluid.details}
+    elif consts["fluid_viscosity"] > 0.0:
         messages.append("fluid density 0: the fluid's flow, and its viscous damping, are not "
                         "modelled")
-    if branches is None:
-        pairs = ()
-    elif callable(branches):
-        pairs = tuple(branches(mode))
-    else:
-        pairs = tuple(branches)
-    if mode.stiffness <= 0.0:
-        raise ConfigError(f"frequency response: the bias {voltage:g} V is not a stable state "
-                          f"(stiffness {mode.stiffness:.4g} N/m)")
-    osc = Oscillator(mass=m_top + m_bot + m_f, stiffness=mode.stiffness, drive=mode.drive,
-                     damping=c_bulk, boundary_layer=s_bl, branches=pairs)
-    details.update(fluid_added_mass=m_f)
+    m_total = m_top + m_bot + (0.0 if fluid is None else fluid.high_frequency_mass(1.0))
+    wn = math.sqrt(k_mode / m_total) if m_total > 0 else None
+    taus = [float(t) for m in (signal.top, signal.bottom) for t in m.tau]
+    lows = [1e-3] + ([1e-4 * wn] if wn else []) + [1e-3 / t for t in taus]
+    highs = [1e3] + ([100.0 * wn] if wn else []) + [1e3 / t for t in taus]
+    if omega_max:
+        highs.append(10.0 * omega_max)
+    if fluid is not None and not math.isfinite(fluid.switch):
+        highs = [min(h, top) for h in highs]  # the exact solves' reach
+    model = ResponseModel(signal, m_top + m_bot, fluid, R_s, factors, xq,
+                          (min(lows), max(highs)), details)
     if voltage == 0.0:
         messages.append("zero bias: the stroke goes with the square of the voltage, so the "
                         "small-signal gain is 0 at every frequency")
-    if osc.undamped and osc.mass > 0.0:
-        messages.append("undamped model (no fluid viscosity, no viscous branches): |gain| is "
-                        "infinite at the resonance sqrt(k/m) and the quality factor is not "
-                        "defined")
-    wr = osc.resonance()
-    if flow is not None and mu > 0.0 and wr is not None:
-        delta = math.sqrt(2.0 * mu / rho / wr)
-        thickness = float(mode.top.z[0] - mode.bottom.z[0])
-        details["stokes_layer_at_resonance"] = delta
-        if delta > THIN_LAYER * thickness:
-            messages.append(f"the Stokes layer at the resonance ({delta:.3g} m) is not thin "
-                            f"against the lens ({thickness:.3g} m): the viscous damping estimate "
-                            "is outside its range")
-    return osc, details, messages, mode
+    if model.undamped and model.total_mass > 0.0:
+        messages.append("undamped model (no fluid viscosity, no viscous branches, no source "
+                        "resistance): |gain| is infinite at the resonance and the quality "
+                        "factor is not defined")
+    return model, messages
+
+
+def branches_message(design, branches, name: str) -> str:
+    """What ``--viscoelastic NAME`` replaced: the design's own branches, per membrane."""
+    def listed(m):
+        if not m.branches:
+            return "none"
+        return ", ".join(f"({b.shear_modulus:g} Pa, {b.relaxation_time:g} s)" for b in m.branches)
+
+    return (f"--viscoelastic {name}: {len(branches)} branches on both membranes in place of "
+            f"the design's (top: {listed(design.top)}; bottom: {listed(design.bottom)})")
 
 
 def frequency_response(actuator, bias, frequencies, *, membrane_density=None, fluid_density=None,
-                       fluid_viscosity=None, branches: Branches | None = None,
-                       mesh: tuple[int, int] = DEFAULT_MESH, finite_differences: bool = True
+                       fluid_viscosity=None, branches: Sequence | None = None,
+                       mesh: tuple[int, int] = DEFAULT_MESH, finite_differences: bool = True,
+                       source_resistance: float = 0.0, thin_layer: float = THIN_LAYER
                        ) -> FrequencyResponse:
-    """The small-signal stroke per volt about the free state at ``bias`` [V].
+    """The small-signal stroke per volt about the free, relaxed state at ``bias`` [V].
 
     Parameters
     ----------
     actuator : Actuator
+        Its design's viscous branches are those of the membranes (relaxed at the bias).
     bias : float or str
         Bias voltage [V] (or text with a unit).
     frequencies : array_like
@@ -185,23 +388,43 @@ def frequency_response(actuator, bias, frequencies, *, membrane_density=None, fl
     membrane_density, fluid_density : float, optional
         [kg/m^3]; see :func:`material_constants`. 0 turns that inertia off.
     fluid_viscosity : float, optional
-        [Pa s]; 0 turns the fluid's damping off.
-    branches : optional
-        The viscous branches hook (:data:`Branches`, e.g. :func:`ritz_branches`).
+        [Pa s]; 0: no damping by the fluid.
+    branches : sequence of ViscousBranch, optional
+        Branches for both membranes in place of the design's.
     mesh : (int, int)
-        Columns and layers of the lens mesh.
+        Columns and layers of the lens mesh (before its wall grading).
     finite_differences : bool
         Also compute the static gain by finite differences of the elastic solution.
+    source_resistance : float
+        [ohm], the voltage source's series resistance (0: an ideal source).
+    thin_layer : float
+        delta / H below which the fluid's thin-layer form replaces the exact solves.
     """
-
     f = np.atleast_1d(np.asarray(frequencies, float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0.0):
         raise ConfigError("frequencies must be finite numbers >= 0 Hz")
-    osc, details, messages, mode = build_oscillator(
+    model, messages = build_model(
         actuator, bias, membrane_density=membrane_density, fluid_density=fluid_density,
-        fluid_viscosity=fluid_viscosity, branches=branches, mesh=mesh)
-    fd = static_gain_fd(actuator, mode.voltage) if finite_differences and mode.voltage > 0 else None
+        fluid_viscosity=fluid_viscosity, branches=branches, mesh=mesh,
+        source_resistance=source_resistance,
+        omega_max=2 * math.pi * float(f.max()) if f.size else None, thin_layer=thin_layer)
+    v = model.signal.voltage
+    fd = static_gain_fd(actuator, v) if finite_differences and v > 0 else None
+    d = model.details
     return FrequencyResponse(
-        bias=mode.voltage, frequency=f, gain=osc.gain(2 * math.pi * f), oscillator=osc,
-        static_gain_fd=fd, membrane_mass=details["membrane_mass_top"] + details["membrane_mass_bottom"],
-        fluid_mass=details["fluid_added_mass"], details=details, messages=messages)
+        bias=v, frequency=f, gain=model.gain(2 * math.pi * f), oscillator=model,
+        static_gain_fd=fd, membrane_mass=d["membrane_mass_top"] + d["membrane_mass_bottom"],
+        fluid_mass=model.summary()["fluid_mass"], details=d, messages=messages)
+
+
+#: the former name of :func:`build_model` (returns the model, its details, the messages and
+#: the pair's small signal)
+def build_oscillator(actuator, bias, **options):
+    """(model, details, messages, pair signal) of :func:`build_model`."""
+    model, messages = build_model(actuator, bias, **options)
+    return model, model.details, messages, model.signal
+
+
+__all__ = ["DEFAULT_FLUID_DENSITY", "DEFAULT_FLUID_VISCOSITY", "DEFAULT_MEMBRANE_DENSITY",
+           "ResponseModel", "branches_message", "build_model", "build_oscillator",
+           "frequency_response", "material_constants"]

@@ -78,6 +78,75 @@ def _check_branches(branches) -> tuple[tuple[float, float], ...]:
     return tuple(out)
 
 
+#: a peak of |G| is a resonance only where the inertia raises |G| by at least this fraction
+#: over the same model without inertia (a peak of a viscoelastic stiffness alone is none)
+RESONANCE_AMPLIFICATION = 1e-3
+
+
+def scan(gain, low: float, high: float) -> tuple[np.ndarray, np.ndarray]:
+    """(w, |G(w)|) on a log grid of :data:`SCAN_DENSITY` points per decade [rad/s]."""
+    lo, hi = math.log10(low), math.log10(high)
+    w = np.logspace(lo, hi, max(int((hi - lo) * SCAN_DENSITY), 50))
+    return w, np.abs(gain(w))
+
+
+def peak(gain, w, g, *, without_inertia=None) -> float | None:
+    """The angular frequency of the largest interior peak of |G| on the scan (w, g),
+    refined by a bounded maximisation in log w [rad/s]; None without one. With
+    ``without_inertia`` (the gain of the same model without its mass), a peak counts only
+    where the inertia amplifies |G| by :data:`RESONANCE_AMPLIFICATION` or more."""
+    interior = np.nonzero((g[1:-1] > g[:-2]) & (g[1:-1] >= g[2:]))[0] + 1
+    best = None
+    for i in interior[np.argsort(g[interior])[::-1]]:
+        res = minimize_scalar(lambda lw: -abs(_scalar(gain, math.exp(lw))),
+                              bounds=(math.log(w[i - 1]), math.log(w[i + 1])), method="bounded",
+                              options={"xatol": 1e-10})
+        wr = float(math.exp(res.x))
+        if without_inertia is not None:
+            ratio = abs(_scalar(gain, wr)) / abs(_scalar(without_inertia, wr))
+            if not ratio >= 1.0 + RESONANCE_AMPLIFICATION:
+                continue
+        best = wr
+        break
+    return best
+
+
+def _scalar(fn, w: float) -> complex:
+    return complex(np.asarray(fn(np.array([w]))).ravel()[0])
+
+
+def crossing(gain, w, g, level: float, w0: float, direction: int,
+             stop_at_minimum: bool) -> float | None:
+    """First w from w0 (up: direction 1, down: -1) where |G| = level on the scan (w, g),
+    located by Brent's method in log w; None if none (or, with ``stop_at_minimum``, if |G|
+    rises again first)."""
+    if direction > 0:
+        idx = np.nonzero(w > w0)[0]
+    else:
+        idx = np.nonzero(w < w0)[0][::-1]
+    prev_w, prev_g = w0, abs(_scalar(gain, w0))
+    for j in idx:
+        if g[j] <= level:
+            a, b = sorted((math.log(prev_w), math.log(w[j])))
+            f = lambda lw: abs(_scalar(gain, math.exp(lw))) - level  # noqa: E731
+            return float(math.exp(brentq(f, a, b, xtol=1e-12, rtol=1e-12)))
+        if stop_at_minimum and g[j] > prev_g:
+            return None
+        prev_w, prev_g = w[j], g[j]
+    return None
+
+
+def half_power_width(gain, w, g, wr: float) -> float | None:
+    """w_r / (w_2 - w_1) at |G(w_r)| / sqrt(2) around the peak w_r; None if the peak is too
+    flat to reach that level on both sides."""
+    level = HALF_POWER * abs(_scalar(gain, wr))
+    w1 = crossing(gain, w, g, level, wr, -1, True)
+    w2 = crossing(gain, w, g, level, wr, 1, True)
+    if w1 is None or w2 is None:
+        return None
+    return wr / (w2 - w1)
+
+
 @dataclass(frozen=True)
 class Oscillator:
     """m x'' + (damping) + k(w) x = b v: the actuator's 1-DOF small-signal model (SI)."""
@@ -157,51 +226,22 @@ class Oscillator:
         if self.undamped:
             return self.natural_frequency
         w, g = self._scan()
-        interior = np.nonzero((g[1:-1] > g[:-2]) & (g[1:-1] >= g[2:]))[0] + 1
-        if interior.size == 0:
-            return None
-        i = interior[np.argmax(g[interior])]
-        res = minimize_scalar(lambda lw: -abs(self.gain(math.exp(lw))),
-                              bounds=(math.log(w[i - 1]), math.log(w[i + 1])), method="bounded",
-                              options={"xatol": 1e-10})
-        return float(math.exp(res.x))
-
-    def _crossing(self, level: float, w0: float, direction: int, stop_at_minimum: bool):
-        """First w from w0 (up: direction 1, down: -1) where |G| = level; None if none."""
-        w, g = self._scan()
-        if direction > 0:
-            idx = np.nonzero(w > w0)[0]
-        else:
-            idx = np.nonzero(w < w0)[0][::-1]
-        prev_w, prev_g = w0, abs(self.gain(w0))
-        for j in idx:
-            if g[j] <= level:
-                a, b = sorted((math.log(prev_w), math.log(w[j])))
-                f = lambda lw: abs(self.gain(math.exp(lw))) - level  # noqa: E731
-                return float(math.exp(brentq(f, a, b, xtol=1e-12, rtol=1e-12)))
-            if stop_at_minimum and g[j] > prev_g:
-                return None  # |G| rises again before it reaches the level
-            prev_w, prev_g = w[j], g[j]
-        return None
+        return peak(self.gain, w, g)
 
     def bandwidth(self) -> float | None:
         """The lowest angular frequency where |G| falls to G(0)/sqrt(2) [rad/s], or None."""
         if self.drive == 0.0:
             return None
-        w, _ = self._scan()
-        return self._crossing(HALF_POWER * abs(self.static_gain), w[0], 1, False)
+        w, g = self._scan()
+        return crossing(self.gain, w, g, HALF_POWER * abs(self.static_gain), w[0], 1, False)
 
     def quality_factor(self) -> float | None:
         """w_r / (w_2 - w_1) at |G|_peak/sqrt(2); None undamped or without a resolved peak."""
         wr = self.resonance()
         if wr is None or self.undamped or self.drive == 0.0:
             return None
-        level = HALF_POWER * abs(self.gain(wr))
-        w1 = self._crossing(level, wr, -1, True)
-        w2 = self._crossing(level, wr, 1, True)
-        if w1 is None or w2 is None:
-            return None
-        return wr / (w2 - w1)
+        w, g = self._scan()
+        return half_power_width(self.gain, w, g, wr)
 
 
 @dataclass
@@ -227,6 +267,8 @@ class FrequencyResponse:
         """[deg], continuous, negative when the stroke lags."""
         if self.frequency.size == 0:
             return np.zeros(0)
+        if hasattr(self.oscillator, "phase"):
+            return self.oscillator.phase(2 * math.pi * np.asarray(self.frequency, float))
         # from D (its imaginary part >= 0 with damping, +0 without): past an undamped
         # resonance the phase is -180, not +180
         D = self.oscillator.dynamic_stiffness(2 * math.pi * np.asarray(self.frequency, float))
@@ -235,6 +277,8 @@ class FrequencyResponse:
 
     def summary(self) -> dict:
         osc = self.oscillator
+        if hasattr(osc, "summary"):
+            return {**osc.summary(), "static_gain_fd": self.static_gain_fd}
         wr, wb, q = osc.resonance(), osc.bandwidth(), osc.quality_factor()
         wn = osc.natural_frequency
         return {

@@ -55,6 +55,7 @@ from hcde.actuator.pair import AUX
 from hcde.actuator.problems import free_problem
 from hcde.errors import ConfigError, SolverError
 from hcde.membrane import kernel as K
+from hcde.membrane.linear import DR, DS1, DZ, clamped, tangent_profile, tangent_profiles, tangent_shot
 
 #: relative step of the profiles' central differences along the tangent
 PROFILE_STEP = 1e-5
@@ -238,3 +239,238 @@ def potential_energy(actuator, state, voltage: float) -> float:
     C = b.permittivity / b.undeformed_thickness * b.length_unit ** 2 * float(
         simpson((bottom.l1 * bottom.l2) ** 2 * 2 * math.pi * bottom.R, x=bottom.R))
     return total - 0.5 * C * float(voltage) ** 2
+
+
+# --- the exact small signal of the viscoelastic pair ------------------------------------
+#
+# About a free state at which every viscous branch has relaxed, each membrane answers a
+# perturbation exp(i w t) with the complex tangent T_eq + C(w) T_b of
+# :mod:`hcde.membrane.linear` (C = sum_i g_i i w tau_i / (1 + i w tau_i) of its own
+# branches). The pair is condensed on one generalised coordinate, the fluid volume q
+# moved from the top bulge into the bottom one (dV_top = -dq, dV_bottom = dq): at a fixed
+# q and voltage each membrane is in equilibrium under its own pressure, so the generalised
+# force on q is p_top - p_bottom, and the linearised pair is
+#
+#     D(w) dq = B dPhi,   D = k_top + k_bottom (- w^2 M + i w Z(w) with inertia),
+#
+# k_j = dp_j/dV_j of each clamped membrane [Pa/m^3], B = -(dp_b/de2)|_V (2 Phi0 / U^2)
+# [Pa/V], which is also dQ/dq at fixed voltage (the linearised system is symmetric:
+# reciprocity). The stroke is dX = (dh_top/dV_top) dq. The quasi-static gain b / D with
+# M = Z = 0 is the linearisation of the history membranes themselves (no fixed mode): the
+# same pair equations as the stability slopes, with the complex tangent.
+
+
+def branch_factor(omega, g, tau) -> np.ndarray:
+    """C(w) = sum_i g_i i w tau_i / (1 + i w tau_i) [-] (0 without branches)."""
+    w = np.atleast_1d(np.asarray(omega, float))
+    g, tau = np.asarray(g, float).ravel(), np.asarray(tau, float).ravel()
+    if g.size == 0:
+        return np.zeros(w.shape, complex)
+    x = 1j * w[:, None] * tau[None, :]
+    return (g[None, :] * x / (1.0 + x)).sum(axis=1)
+
+
+@dataclass(frozen=True)
+class MembraneSignal:
+    """One clamped membrane's small signal about the bias (SI out, its own units inside).
+
+    ``g`` and ``tau`` are its viscous branches (G_i / mu [-], tau_i [s]), relaxed at the
+    bias; ``sign`` is +1 for the top membrane (above its ring plane), -1 for the bottom.
+    """
+
+    membrane: object  #: the equilibrium branch (:class:`~hcde.membrane.model.Membrane`)
+    design: object  #: its :class:`~hcde.design.MembraneDesign`
+    stretch: float  #: apex stretch l0 of the bias [-]
+    pressure: float  #: p / (mu H / A) of the bias, its own units [-]
+    e2: float  #: squared nominal field of the bias [-]
+    g: np.ndarray
+    tau: np.ndarray
+    sign: float
+
+    def factor(self, omega) -> np.ndarray:
+        """C(w) of the membrane's branches [-]."""
+        return branch_factor(omega, self.g, self.tau)
+
+    @property
+    def glassy_factor(self) -> float:
+        """C(infinity) = sum_i g_i [-]."""
+        return float(np.sum(self.g))
+
+    def clamped(self, C) -> dict:
+        """The clamped membrane's slopes at each C, normalised (:func:`hcde.membrane.linear.clamped`)."""
+        J, _ = tangent_shot(self.membrane, self.stretch, self.pressure, self.e2, C)
+        return clamped(J)
+
+    def response(self, C) -> dict:
+        """The clamped membrane's slopes at each C (SI, complex arrays):
+
+        ``dV_dp`` [m^3/Pa], ``dV_de2`` [m^3], ``dh_dp`` [m/Pa], ``dh_de2`` [m] (the apex
+        height above the ring plane for the top, its depth below it for the bottom).
+        """
+        c = self.clamped(C)
+        d = self.design
+        P, A = d.pressure_unit, d.length_unit
+        return {"dV_dp": c["dV_dp"] * A ** 3 / P, "dV_de2": c["dV_de2"] * A ** 3,
+                "dh_dp": c["dh_dp"] * A / P, "dh_de2": c["dh_de2"] * A}
+
+    def stiffness(self, C) -> np.ndarray:
+        """k = dp/dV of the clamped membrane at a held field [Pa/m^3], complex."""
+        return 1.0 / self.response(C)["dV_dp"]
+
+    def profile(self, C: complex, start) -> tuple[np.ndarray, np.ndarray]:
+        """(bias fields (R, r, z, theta, l1, V) at the nodes, perturbation (dr, dz, dtheta,
+        ds1, dV) there) for a start (dl0, dp, de2), normalised."""
+        return tangent_profile(self.membrane, self.stretch, self.pressure, self.e2, C, start)
+
+    def start(self, C, volume: float = 0.0, e2: float = 0.0) -> np.ndarray:
+        """The normalised start (dl0, dp, de2) that changes the volume by ``volume`` [m^3]
+        and the squared field by ``e2`` [-], the clamp held: shape (3,) for one C, (n, 3)
+        for an array of them."""
+        one = np.ndim(C) == 0
+        c = self.clamped(np.atleast_1d(np.asarray(C, complex)))
+        dp = (volume / self.design.volume_unit - c["dV_de2"] * e2) / c["dV_dp"]
+        out = np.stack([c["dl0_dp"] * dp + c["dl0_de2"] * e2, dp,
+                        np.full(dp.shape, e2, complex)], axis=-1)
+        return out[0] if one else out
+
+    def stretch_rates(self, bias, u, de2: float, C):
+        """(dl1, dl2) at the nodes of a perturbation u (..., n, 5) for the factor(s) C
+        (stress form: dl1 from ds1)."""
+        R, r, _, _, l1, _ = bias.T
+        l2 = r / R
+        w = self.membrane.material.derivatives(l1, l2)
+        C = np.asarray(C, complex)[..., None]
+        T11 = w[2] - self.e2 * l2 ** 2 + C * 4.0 / l1 ** 2
+        T12 = w[3] - 2.0 * self.e2 * l1 * l2 + C * 2.0 / (l1 * l2)
+        dl2 = u[..., DR] / R
+        return (u[..., DS1] - T12 * dl2 + l1 * l2 ** 2 * de2) / T11, dl2
+
+    def mode(self, C: float, volume: float) -> MembraneMode:
+        """The membrane's motion per unit q [m^3] (the volume changed by ``volume`` = +-1
+        m^3 at a held field), at a real tangent factor C (0: relaxed, sum g_i: glassy)."""
+        bias, u = self.profile(C, self.start(C, volume))
+        u = u.real
+        R, r, z, _, l1, _ = bias.T
+        dl1, dl2 = self.stretch_rates(bias, u, 0.0, C)
+        dl1, dl2 = np.real(dl1).ravel(), np.real(dl2).ravel()
+        A, s = self.design.length_unit, self.sign
+        l2 = r / R
+
+        def apex(first, values):
+            return np.concatenate([[first], values])
+
+        return MembraneMode(
+            R=apex(0.0, R * A), r=apex(0.0, r * A), z=apex(-s * z[-1] * A, s * (z - z[-1]) * A),
+            l1=apex(self.stretch, l1), l2=apex(self.stretch, l2),
+            v_r=apex(0.0, u[:, DR] * A), v_z=apex(-s * u[-1, DZ] * A, s * (u[:, DZ] - u[-1, DZ]) * A),
+            dln_l1=apex(dl1[0] / l1[0], dl1 / l1), dln_l2=apex(dl1[0] / l1[0], dl2 / l2),
+            thickness=self.design.undeformed_thickness)
+
+
+def _nodes_integral(R, values) -> complex:
+    """int values 2 pi R dR over the nodes R (Simpson), the disc inside the first node at
+    its value there [R^2 x values]."""
+    v = np.asarray(values)
+    disc = math.pi * R[0] ** 2 * v[0]
+    if np.iscomplexobj(v):
+        return complex(simpson(v.real * 2 * math.pi * R, x=R) + 1j * simpson(
+            v.imag * 2 * math.pi * R, x=R) + disc)
+    return float(simpson(v * 2 * math.pi * R, x=R) + disc)
+
+
+@dataclass(frozen=True)
+class PairSignal:
+    """The linearised pair at a free, relaxed bias, condensed on the fluid volume q moved
+    from the top bulge into the bottom one (SI; see the comment above :func:`branch_factor`)."""
+
+    state: object  #: the biased :class:`~hcde.results.State`
+    voltage: float  #: bias Phi0 [V]
+    voltage_unit: float  #: U = H sqrt(mu/eps) of the bottom membrane [V]
+    top: MembraneSignal
+    bottom: MembraneSignal
+
+    @property
+    def capacitance(self) -> float:
+        """C of the bottom membrane at the bias, (eps / H) int (l1 l2)^2 dA_ref [F]."""
+        bias, _ = self.bottom.profile(0.0, (0.0, 0.0, 0.0))
+        R, r, _, _, l1, _ = bias.T
+        d = self.bottom.design
+        return d.permittivity / d.undeformed_thickness * d.length_unit ** 2 * _nodes_integral(
+            R, (l1 * r / R) ** 2)
+
+    def characteristics(self, omega) -> dict:
+        """:meth:`characteristics_at` the branch factors of the angular frequencies [rad/s]."""
+        w = np.atleast_1d(np.asarray(omega, float))
+        return self.characteristics_at(self.top.factor(w), self.bottom.factor(w))
+
+    def characteristics_at(self, C_top, C_bottom) -> dict:
+        """Per pair of branch factors (C_top, C_bottom) (for a frequency w, or any complex
+        values, such as a time integrator's own), complex arrays (SI):
+
+        ``k_top``, ``k_bottom`` [Pa/m^3]: dp/dV of each clamped membrane at a held field;
+        ``drive`` B [Pa/V]: the force on q per volt, -(dp_b/de2)|_V 2 Phi0 / U^2 (and dQ/dq
+        at a held voltage, by reciprocity); ``stroke`` [m/m^3]: dX/dq, the top apex's fall
+        per volume moved; ``C_top``, ``C_bottom``: the branches' factors.
+        """
+        Ct = np.atleast_1d(np.asarray(C_top, complex))
+        Cb = np.atleast_1d(np.asarray(C_bottom, complex))
+        t, b = self.top.response(Ct), self.bottom.response(Cb)
+        force_e2 = -b["dV_de2"] / b["dV_dp"]  # dp_b/de2 at a held volume [Pa]
+        return {"k_top": 1.0 / t["dV_dp"], "k_bottom": 1.0 / b["dV_dp"],
+                "drive": -force_e2 * 2.0 * self.voltage / self.voltage_unit ** 2,
+                "stroke": t["dh_dp"] / t["dV_dp"], "C_top": Ct, "C_bottom": Cb}
+
+    def quasi_static_gain(self, omega) -> np.ndarray:
+        """dX/dPhi [m/V] without inertia or fluid: stroke B / (k_top + k_bottom), complex."""
+        w = np.atleast_1d(np.asarray(omega, float))
+        return self.quasi_static_gain_at(self.top.factor(w), self.bottom.factor(w))
+
+    def quasi_static_gain_at(self, C_top, C_bottom) -> np.ndarray:
+        """The quasi-static gain [m/V] at given branch factors (see :meth:`characteristics_at`)."""
+        c = self.characteristics_at(C_top, C_bottom)
+        return c["stroke"] * c["drive"] / (c["k_top"] + c["k_bottom"])
+
+    def charge_per_volt(self, omega) -> np.ndarray:
+        """dQ/dPhi at a held q [F]: C + Phi0 dC/dPhi, the bottom membrane's shape changing
+        under the field at a held volume (complex with branches)."""
+        w = np.atleast_1d(np.asarray(omega, float))
+        Cb = self.bottom.factor(w)
+        d = self.bottom.design
+        bias, u = tangent_profiles(self.bottom.membrane, self.bottom.stretch,
+                                   self.bottom.pressure, self.bottom.e2, Cb,
+                                   self.bottom.start(Cb, 0.0, 1.0))
+        dl1, dl2 = self.bottom.stretch_rates(bias, u, 1.0, Cb)
+        R, r, _, _, l1, _ = bias.T
+        l2 = r / R
+        unit = d.permittivity / d.undeformed_thickness * d.length_unit ** 2
+        dC = np.array([unit * _nodes_integral(R, 2.0 * (l1 * l2) ** 2 * (a / l1 + b / l2))
+                       for a, b in zip(dl1, dl2)])
+        return self.capacitance + 2.0 * self.voltage ** 2 / self.voltage_unit ** 2 * dC
+
+    def modes(self, C_top: float, C_bottom: float) -> tuple[MembraneMode, MembraneMode]:
+        """Both membranes' motion per unit q [m^3/s] at real tangent factors (SI)."""
+        return self.top.mode(C_top, -1.0), self.bottom.mode(C_bottom, 1.0)
+
+
+def pair_signal(actuator, state, *, branches=None) -> PairSignal:
+    """The :class:`PairSignal` of ``actuator`` about the free ``state``.
+
+    Each membrane carries its design's viscous branches, relaxed at the bias; ``branches``
+    (a sequence of :class:`~hcde.materials.branches.ViscousBranch`) puts those on both
+    membranes instead.
+    """
+    if state.reference_contact_radius_n > 0.0:
+        raise ConfigError("frequency response: the bias must be a free state (no punch)")
+    design, pair = actuator.design, actuator.pair
+    sides = []
+    for which, mem, stretch, p, e2, sign in (
+            ("top", pair.top, state.top_stretch, state.pressure_n, 0.0, 1.0),
+            ("bottom", pair.bottom, state.bottom_stretch, pair.kp * state.pressure_n,
+             state.e2, -1.0)):
+        d = getattr(design, which)
+        own = d.branches if branches is None else tuple(branches)
+        g = np.array([b.shear_modulus / d.shear_modulus for b in own], float)
+        tau = np.array([b.relaxation_time for b in own], float)
+        sides.append(MembraneSignal(mem, d, float(stretch), float(p), float(e2), g, tau, sign))
+    return PairSignal(state=state, voltage=float(state.voltage),
+                      voltage_unit=design.bottom.voltage_unit, top=sides[0], bottom=sides[1])

@@ -633,8 +633,10 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
         flux of the interpolated data, before balancing); "mesh_size" [m]; "wall_cell" [m];
         "elements"; "velocity_dofs"; "pressure_dofs"; "layers_used"; "columns_used";
         "sweep"; "solves" (sparse LU factorisations); "sweep_error" (largest relative
-        miss of the last rational check, 0 for exact); "time_assembly" [s] (mesh, matrices,
-        data); "time_solves" [s]; "time_per_omega" [s] (time_solves / number of omegas).
+        miss of the last rational check, 0 for exact); "model" (rational sweep only: the
+        interpolant, a callable Z(omega) for 0 <= omega <= the largest omega);
+        "time_assembly" [s] (mesh, matrices, data); "time_solves" [s]; "time_per_omega" [s]
+        (time_solves / number of omegas).
     """
     if not viscosity > 0.0:
         raise ConfigError(f"lens_impedance: viscosity must be > 0 Pa s (potential_flow for eta = 0), "
@@ -688,7 +690,16 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
             if return_fields:
                 fields.append((U, P * viscosity))  # [-], [Pa s/m] per unit x'
     else:
-        ek, em, solves, err = _rational_sweep(system, values, betas, sweep_tol)
+        ek, em, solves, err, energies = _rational_sweep(system, values, betas, sweep_tol)
+        beta_max = float(betas.max())
+
+        def model(omega):
+            """Z(omega) [N s/m per unit data^2] of the interpolant, 0 <= omega <= the sweep's."""
+            w = np.atleast_1d(np.asarray(omega, float))
+            if np.any(w * density / viscosity > beta_max * (1 + 1e-9)):
+                raise ConfigError("lens impedance: a frequency above the rational sweep's")
+            e_k, e_m = energies(w * density / viscosity)
+            return 2 * math.pi * (viscosity * e_k + 1j * w * density * e_m)
     c = 2 * math.pi * viscosity * ek
     m = 2 * math.pi * density * em
     t2 = time.perf_counter()
@@ -701,18 +712,23 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
                time_assembly=t1 - t0, time_solves=t2 - t1, time_per_omega=(t2 - t1) / om.size)
     if traction:
         out["impedance_traction"] = Zt
+    if sweep == "rational":
+        out["model"] = model
     if return_fields:
         out.update(system=system, lens_mesh=lm, fields=fields)
     return out
 
 
-def _rational_sweep(system, values, betas, tol, n0: int = 9, max_solves: int = 80):
-    """(U^H K U, U^H M U) per radian at every beta from a rational interpolant.
+def _rational_sweep(system, values, betas, tol, n0: int = 5, max_solves: int = 80):
+    """(U^H K U, U^H M U) per radian at every beta from a rational interpolant, the solves,
+    the last relative check error and the interpolant itself.
 
     G(s) = (e_K(beta) - e_K(0)) / s + e_M(beta), s = i beta, is a Stieltjes function of s
     (G = e_M(0) - sum_k g_k^2 s / (lambda_k + s) over the discrete Stokes eigenmodes), so
-    AAA interpolation through a few exact solves converges fast. Returns (e_K, e_M,
-    solves, last relative check error).
+    AAA interpolation through a few exact solves converges fast; G(0) = e_M(0) (the
+    creeping flow's, since e_K - e_K(0) = O(beta^2)) is a node, so the interpolant holds
+    from beta = 0 up to the largest beta. The interpolant returned maps beta >= 0 to
+    (e_K, e_M).
     """
     from scipy.interpolate import AAA  # lazy: scipy's submodules cost at import
 
@@ -736,8 +752,12 @@ def _rational_sweep(system, values, betas, tol, n0: int = 9, max_solves: int = 8
     G = np.array([exact(b) for b in sample])
     solves = 1 + sample.size
     err = 0.0
+
+    def fitted(sample, G):
+        return aaa(1j * np.concatenate([[0.0], sample]) / ref, np.concatenate([[em0], G]))
+
     while sample.size > 1:
-        fit = aaa(1j * sample / ref, G)
+        fit = fitted(sample, G)
         mids = np.sqrt(sample[1:] * sample[:-1])
         Gm = np.array([exact(b) for b in mids])
         solves += mids.size
@@ -747,14 +767,17 @@ def _rational_sweep(system, values, betas, tol, n0: int = 9, max_solves: int = 8
         G = np.concatenate([G, Gm])[order]
         if err < tol or solves + 2 * sample.size > max_solves:
             break
-    fit = aaa(1j * sample / ref, G) if sample.size > 1 else None
-    ek = np.full(betas.size, ek0)
-    em = np.full(betas.size, em0)
-    sel = betas > 0
-    Gb = fit(1j * betas[sel] / ref) if fit is not None else np.full(sel.sum(), G[0])
-    em[sel] = np.real(Gb)
-    ek[sel] = ek0 - betas[sel] * np.imag(Gb)
-    return ek, em, solves, err
+    fit = fitted(sample, G)
+
+    def energies(beta):
+        beta = np.atleast_1d(np.asarray(beta, float))
+        Gb = fit(1j * beta / ref)
+        return ek0 - beta * np.imag(Gb), np.real(Gb)
+
+    ek, em = energies(betas)
+    ek[betas == 0] = ek0
+    em[betas == 0] = em0
+    return ek, em, solves, err, energies
 
 
 def inviscid_limit(lens: Lens, top_rate, bottom_rate, *, density: float, mesh=DEFAULT_MESH,
