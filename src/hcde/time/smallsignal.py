@@ -35,12 +35,11 @@ against the second difference of Pi along the branch. The kinetic energy is
 m x'^2 / 2 with m the membranes' mass moving with the mode (areal density
 rho H per reference area) plus the fluid's added mass (:mod:`hcde.time.fluid`).
 
-A viscous branch i relaxed at the bias, frozen over a fast increment, stores
-G_i/2 (l1^2 a1 + l2^2 a2 + l3^2 a3 - 3) with a_k = L_k^-2 at the bias stretches
-L_k: to second order in eps_k = dl_k / L_k, 2 G_i (eps1^2 + eps2^2 + eps1 eps2)
-per unit reference volume. Along the fixed mode its stiffness is
-k_glassy,i = 4 G_i H int (e1^2 + e2^2 + e1 e2) dA_ref, e_k = d ln l_k / dX
-(:func:`ritz_branch_stiffness`, an upper bound: the mode does not adapt).
+**The viscoelastic small signal** (:class:`PairSignal`, below) linearises the history
+membranes themselves about a relaxed bias: each membrane with the complex tangent of its
+branches (:mod:`hcde.membrane.linear`), the pair condensed on the fluid volume moved. It
+is what :func:`hcde.time.oscillator.frequency_response` uses; the mode along the branch
+above remains for the checks of the elastic case (its stiffness against the potential).
 """
 
 from __future__ import annotations
@@ -87,11 +86,6 @@ class MembraneMode:
     def mass(self, density: float) -> float:
         """The membrane's mass moving with the mode, rho H int |v|^2 dA_ref [kg]."""
         return density * self.thickness * self.integral(self.v_r ** 2 + self.v_z ** 2)
-
-    def branch_stiffness(self, shear_modulus: float) -> float:
-        """4 G H int (e1^2 + e2^2 + e1 e2) dA_ref [N/m] of a branch of modulus G [Pa]."""
-        e1, e2 = self.dln_l1, self.dln_l2
-        return 4.0 * shear_modulus * self.thickness * self.integral(e1 * e1 + e2 * e2 + e1 * e2)
 
     def splines(self):
         """Callables of r [m]: Z(r), and the material velocity (v_r, v_z)(r)."""
