@@ -61,7 +61,7 @@ def test_grease_damping_in_the_device_mode_converges_with_the_mesh(grease_model)
         c.append(fi.creeping_damping)
     d = np.abs(np.diff(c))
     assert d[1] / c[2] < 1e-3 and math.log2(d[0] / d[1]) > 2.0, c
-    assert model.fluid.creeping_damping == pytest.approx(c[2], rel=0.01)
+    assert model.fluid.a.creeping_damping == pytest.approx(c[2], rel=0.01)
     # the membranes' sliding matters: material moving vertically (v_r = 0) would be damped
     # several times more; the mode of a held voltage moves nearly along the normal (within
     # a few per cent of v_t = 0)
@@ -71,13 +71,13 @@ def test_grease_damping_in_the_device_mode_converges_with_the_mesh(grease_model)
     normal = fluid_impedance(lens, wt, wb, density=1000.0, viscosity=100.0, omega_max=2e3)
     print("creeping damping: mode", c[2], "normal", normal.creeping_damping, "vertical",
           vertical.creeping_damping)
-    assert vertical.creeping_damping > 3.0 * model.fluid.creeping_damping
-    assert model.fluid.creeping_damping == pytest.approx(normal.creeping_damping, rel=0.05)
+    assert vertical.creeping_damping > 3.0 * model.fluid.a.creeping_damping
+    assert model.fluid.a.creeping_damping == pytest.approx(normal.creeping_damping, rel=0.05)
 
 
 def test_grease_needs_no_thin_layer_and_warns_of_nothing(grease_model):
     act, model, messages = grease_model
-    assert not math.isfinite(model.fluid.switch)  # creeping to unsteady Stokes throughout
+    assert not math.isfinite(model.fluid.a.switch)  # creeping to unsteady Stokes throughout
     assert not any("range" in m for m in messages)
     s = model.summary()
     assert s["damping"] == pytest.approx(s["creeping_damping"], rel=1e-3)
@@ -105,11 +105,16 @@ def test_thin_layer_form_matches_full_stokes_solves_for_water():
 
 def test_realization_holds_the_impedance_over_its_band(grease_model):
     _, model, _ = grease_model
-    r = model.fluid.realization(2 * math.pi * 1.0, 2 * math.pi * 1e3)
+    r = model.fluid.a.realization(2 * math.pi * 1.0, 2 * math.pi * 1e3)
     w = 2 * math.pi * np.logspace(0, 3, 37)
     assert r.error < 1e-3
-    np.testing.assert_allclose(r(w), model.fluid(w), rtol=1e-3)
-    assert all(a > 0 for a in r.masses) and r.damping == model.fluid.creeping_damping
+    np.testing.assert_allclose(r(w), model.fluid.a(w), rtol=1e-3)
+    assert all(a > 0 for a in r.masses) and r.damping == model.fluid.a.creeping_damping
+    # the two coordinates' matrix: positive semi-definite states, close to the matrix
+    mr = model.fluid.realization(2 * math.pi * 1.0, 2 * math.pi * 1e3)
+    assert mr.error < 1e-2
+    for A in mr.masses:
+        assert np.all(np.linalg.eigvalsh(A) >= -1e-12 * np.max(np.abs(A)))
 
 
 def test_an_overdamped_response_has_no_resonance():

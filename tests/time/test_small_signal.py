@@ -200,15 +200,18 @@ def test_undamped_and_lightly_damped_oscillators():
 
 
 def test_table1_model_is_damped_by_the_fluid(table1):
-    # water, no viscous branches: a light damping, so the quality factor is the mode's
-    # w m / c at the resonance, from the fluid's own impedance there
+    # water, no viscous branches: a light damping. The volume's mode alone would have the
+    # quality factor w m / c of its own damping (94 at 3 kV); the active membrane's
+    # redistribution at a held volume, coupled to it through the fluid, damps it further
     act, _ = table1
     resp = frequency_response(act, BIAS, [10.0, 100.0], finite_differences=False)
     s = resp.summary()
     wr = 2 * math.pi * s["resonance_frequency"]
-    assert s["quality_factor"] == pytest.approx(wr * s["effective_mass"] / s["damping"], rel=0.02)
-    assert s["quality_factor"] > 50  # water damps this lens little (Q ~ 99 at 3 kV)
-    assert s["resonance_frequency"] == pytest.approx(s["natural_frequency"], rel=0.01)
+    q_volume = wr * s["effective_mass"] / s["damping"]
+    assert 10 < s["quality_factor"] < q_volume
+    # the redistribution, coupled through the fluid's mass, lowers the volume mode's own
+    # natural frequency (79.4 Hz at 3 kV) to the peak (72.4 Hz)
+    assert 0.85 * s["natural_frequency"] < s["resonance_frequency"] < s["natural_frequency"]
     assert s["bandwidth_3db"] > s["resonance_frequency"]
     assert s["glassy_gain"] == s["static_gain"]  # elastic: no branches
     assert resp.phase[1] < -90.0  # past the resonance the stroke lags

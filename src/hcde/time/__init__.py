@@ -10,6 +10,8 @@ Modules, from the bottom up:
 * :mod:`~hcde.time.checks`: failure margins at every accepted step, a status per output time.
 * :mod:`~hcde.time.drive`: drives by a waveform, snap voltage of a ramp, energy per
   cycle, the map of t* over voltage.
+* :mod:`~hcde.time.dynamics`: the drive with inertia (membranes and fluid), the fluid's
+  damping, the branches and the source's resistance, in time.
 * :mod:`~hcde.time.force`: a punch held at a force.
 * :mod:`~hcde.time.vibration`: complex modulus factor, Ritz vibration of a flat membrane.
 * :mod:`~hcde.time.smallsignal`: the small signal of the history membranes at a relaxed
@@ -39,7 +41,9 @@ _EXPORTS = {
                     "hcde.materials.viscous_sets"),
     **dict.fromkeys(("J01", "bessel_frequency", "complex_modulus_factor", "parabolic_modes",
                      "ritz_frequencies"), "hcde.time.vibration"),
-    **dict.fromkeys(("WAVEFORMS", "Ramp", "Sine", "Table"), "hcde.time.loads"),
+    **dict.fromkeys(("WAVEFORMS", "Ramp", "Sine", "Step", "Table"), "hcde.time.loads"),
+    **dict.fromkeys(("DynamicModel", "DynamicResult", "dynamic_drive", "dynamic_model"),
+                    "hcde.time.dynamics"),
     **dict.fromkeys(("STATUS_MESSAGES", "Frozen", "TimeResult", "integrate"), "hcde.time.stepper"),
     **dict.fromkeys(("DEFAULT_FLUID_DENSITY", "DEFAULT_FLUID_VISCOSITY", "DEFAULT_MEMBRANE_DENSITY",
                      "ResponseModel", "build_model", "build_oscillator", "frequency_response",

@@ -71,11 +71,15 @@ class FluidImpedance:
     offset: complex = 0j  #: the constant of the thin-layer form that meets Z(w_s)
     model: object = field(default=None, repr=False)  #: the exact solves' interpolant
     details: dict = field(default_factory=dict, repr=False)  #: mesh, solves, times
+    reach: float = math.inf  #: the highest angular frequency Z is known at [rad/s]
 
     def __call__(self, omega) -> np.ndarray:
         w = np.atleast_1d(np.asarray(omega, float))
         if np.any(~np.isfinite(w)) or np.any(w < 0):
             raise ConfigError("fluid impedance: angular frequencies must be finite and >= 0")
+        if np.any(w > self.reach * (1 + 1e-9)):
+            raise ConfigError(f"fluid impedance: known up to {self.reach:.6g} rad/s only (the "
+                              "exact solves' reach: build it with a larger omega_max)")
         Z = np.empty(w.shape, complex)
         low = w <= self.switch
         if np.any(low):
@@ -105,7 +109,7 @@ class FluidImpedance:
             return np.where(w > 0, Z.imag / np.where(w > 0, w, 1.0), self.creeping_mass)
 
     def realization(self, omega_min: float, omega_max: float, *, per_decade: int = 3,
-                    samples: int = 24) -> Realization:
+                    samples: int = 24, rates=None) -> Realization:
         """The states that give Z over [omega_min, omega_max] [rad/s] in time (see the
         module docstring): c0 and m_inf exact, the relaxing masses by non-negative least
         squares on rates ``per_decade`` per decade spanning the band a decade beyond each
@@ -122,7 +126,7 @@ class FluidImpedance:
         c0 = self.creeping_damping
         m_inf = self.high_frequency_mass(hi)
         n = max(2, int(round(per_decade * (math.log10(hi / lo) + 2))))
-        nu = np.logspace(math.log10(lo) - 1, math.log10(hi) + 1, n)
+        nu = np.logspace(math.log10(lo) - 1, math.log10(hi) + 1, n)  # the same for any motion
         s = 1j * w[:, None]
         basis = nu[None, :] * s / (nu[None, :] + s)  # per unit a_k
         target = Z - c0 - 1j * w * m_inf
@@ -133,6 +137,8 @@ class FluidImpedance:
         keep = a > 0
         fit = c0 + 1j * w * m_inf + basis[:, keep] @ a[keep]
         err = float(np.max(np.abs(fit - Z) / np.abs(Z)))
+        if rates is not None:  # every rate of the fit, masses 0 included (to combine motions)
+            return Realization(c0, m_inf, tuple(a), tuple(nu), err, (lo, hi))
         return Realization(c0, m_inf, tuple(a[keep]), tuple(nu[keep]), err, (lo, hi))
 
     def high_frequency_mass(self, omega: float) -> float:
@@ -161,6 +167,10 @@ class Realization:
         for a, nu in zip(self.masses, self.rates):
             out = out + a * nu * s / (nu + s)
         return out
+
+    @property
+    def all_masses(self) -> tuple:
+        return self.masses
 
     @property
     def low_frequency_mass(self) -> float:
@@ -198,6 +208,19 @@ def fluid_impedance(lens: Lens, top_rate, bottom_rate, *, density: float, viscos
         The wall grading and uniform refinement of the mesh
         (:func:`hcde.time.stokes.lens_impedance`), for convergence studies.
     """
+    return fluid_impedances(lens, [(top_rate, bottom_rate, top_tangential, bottom_tangential)],
+                            density=density, viscosity=viscosity, omega_max=omega_max,
+                            mesh=mesh, thin_layer=thin_layer, cells_per_delta=cells_per_delta,
+                            refine=refine)[0]
+
+
+def fluid_impedances(lens: Lens, motions, *, density: float, viscosity: float,
+                     omega_max: float, mesh: tuple[int, int] = DEFAULT_MESH,
+                     thin_layer: float = THIN_LAYER, cells_per_delta: float = CELLS_PER_DELTA,
+                     refine: int = 0) -> list[FluidImpedance]:
+    """:func:`fluid_impedance` of several motions (top_rate, bottom_rate, top_tangential,
+    bottom_tangential) of the membranes on one mesh: each exact solve's factorisation serves
+    them all."""
     if not (math.isfinite(density) and density > 0):
         raise ConfigError(f"fluid impedance: density must be > 0 kg/m^3, got {density!r}")
     if not (math.isfinite(viscosity) and viscosity >= 0):
@@ -206,36 +229,148 @@ def fluid_impedance(lens: Lens, top_rate, bottom_rate, *, density: float, viscos
         raise ConfigError(f"fluid impedance: omega_max must be > 0 rad/s, got {omega_max!r}")
     if not (math.isfinite(thin_layer) and thin_layer > 0):
         raise ConfigError(f"fluid impedance: thin_layer must be > 0, got {thin_layer!r}")
-    tangents = dict(top_tangential=top_tangential, bottom_tangential=bottom_tangential)
     H = lens_mesh(lens, mesh[0], 1).height
+
+    def potential(motion):
+        tr, br, tt, bt = motion
+        return inviscid_limit(lens, tr, br, density=density, mesh=mesh, refine=refine,
+                              top_tangential=tt, bottom_tangential=bt)
+
     if viscosity == 0.0:
-        pf = inviscid_limit(lens, top_rate, bottom_rate, density=density, mesh=mesh, **tangents)
-        m = pf["added_mass"]
-        return FluidImpedance(density, 0.0, H, 0.0, m, 0.0, m, pf["slip_integral"], 0j,
-                              details={"potential_flow": {"dofs": pf["dofs"]}})
+        out = []
+        for motion in motions:
+            pf = potential(motion)
+            m = pf["added_mass"]
+            out.append(FluidImpedance(density, 0.0, H, 0.0, m, 0.0, m, pf["slip_integral"], 0j,
+                                      details={"potential_flow": {"dofs": pf["dofs"]}}))
+        return out
     switch = 2.0 * viscosity / (density * (thin_layer * H) ** 2)
     top = min(float(omega_max), switch)
     omegas = np.concatenate([[0.0], np.geomspace(1e-2 * top, top, 25)])
-    out = lens_impedance(lens, top_rate, bottom_rate, omegas, density=density,
-                         viscosity=viscosity, mesh=mesh, sweep="rational", sweep_tol=SWEEP_TOL,
-                         cells_per_delta=cells_per_delta, refine=refine, **tangents)
-    details = {k: out[k] for k in ("lens_height", "flux_imbalance", "mesh_size", "wall_cell",
-                                   "elements", "velocity_dofs", "pressure_dofs", "layers_used",
+    (tr, br, tt, bt), rest = motions[0], list(motions[1:])
+    out = lens_impedance(lens, tr, br, omegas, density=density, viscosity=viscosity, mesh=mesh,
+                         sweep="rational", sweep_tol=SWEEP_TOL, cells_per_delta=cells_per_delta,
+                         refine=refine, top_tangential=tt, bottom_tangential=bt, also=rest)
+    details = {k: out[k] for k in ("lens_height", "mesh_size", "wall_cell", "elements",
+                                   "velocity_dofs", "pressure_dofs", "layers_used",
                                    "columns_used", "solves", "sweep_error", "time_assembly",
                                    "time_solves")}
-    c0, m0 = float(out["damping"][0]), float(out["added_mass"][0])
-    if omega_max <= switch:
-        return FluidImpedance(density, viscosity, H, c0, m0, math.inf, model=out["model"],
-                              details=details)
-    pf = inviscid_limit(lens, top_rate, bottom_rate, density=density, mesh=mesh, refine=refine,
-                        **tangents)
-    fi = FluidImpedance(density, viscosity, H, c0, m0, switch, pf["added_mass"],
-                        pf["slip_integral"], 0j, out["model"], details)
-    offset = complex(out["model"](switch)[0] - fi.thin_layer(switch))
-    details["thin_layer_offset"] = [offset.real, offset.imag]
-    details["stokes_layer_at_switch"] = float(stokes_layer(switch, density, viscosity))
-    return FluidImpedance(density, viscosity, H, c0, m0, switch, pf["added_mass"],
-                          pf["slip_integral"], offset, out["model"], details)
+    each = [{"damping": out["damping"], "added_mass": out["added_mass"], "model": out["model"],
+             "flux_imbalance": out["flux_imbalance"]}] + out["also"]
+    result = []
+    for motion, e in zip(motions, each):
+        d = {**details, "flux_imbalance": e["flux_imbalance"]}
+        c0, m0 = float(e["damping"][0]), float(e["added_mass"][0])
+        if omega_max <= switch:
+            result.append(FluidImpedance(density, viscosity, H, c0, m0, math.inf,
+                                         model=e["model"], details=d, reach=float(omega_max)))
+            continue
+        pf = potential(motion)
+        fi = FluidImpedance(density, viscosity, H, c0, m0, switch, pf["added_mass"],
+                            pf["slip_integral"], 0j, e["model"], d)
+        offset = complex(e["model"](switch)[0] - fi.thin_layer(switch))
+        d["thin_layer_offset"] = [offset.real, offset.imag]
+        d["stokes_layer_at_switch"] = float(stokes_layer(switch, density, viscosity))
+        result.append(FluidImpedance(density, viscosity, H, c0, m0, switch, pf["added_mass"],
+                                     pf["slip_integral"], offset, e["model"], d))
+    return result
 
 
-__all__ = ["THIN_LAYER", "FluidImpedance", "Realization", "fluid_impedance"]
+@dataclass(frozen=True)
+class ImpedanceMatrix:
+    """The 2 x 2 impedance of two motions a, b of the membranes (SI, per unit of each):
+    Z_aa, Z_bb and Z_ab from the impedances of a, b and a + s b (Z is a quadratic form of the
+    motion: Z(a + s b) = Z_aa + 2 s Z_ab + s^2 Z_bb; s scales b to a's size)."""
+
+    a: FluidImpedance
+    b: FluidImpedance
+    both: FluidImpedance  #: of a + scale b
+    scale: float
+
+    def __call__(self, omega) -> np.ndarray:
+        """Z(w), shape (len(w), 2, 2), complex symmetric."""
+        Za, Zb, Zc = self.a(omega), self.b(omega), self.both(omega)
+        s = self.scale
+        Zab = (Zc - Za - s * s * Zb) / (2.0 * s)
+        out = np.empty((Za.size, 2, 2), complex)
+        out[:, 0, 0], out[:, 1, 1] = Za, Zb
+        out[:, 0, 1] = out[:, 1, 0] = Zab
+        return out
+
+    @property
+    def creeping_damping(self) -> np.ndarray:
+        return self(np.array([0.0]))[0].real
+
+    @property
+    def reach(self) -> float:
+        return min(self.a.reach, self.b.reach, self.both.reach)
+
+    @property
+    def viscosity(self) -> float:
+        return self.a.viscosity
+
+    @property
+    def density(self) -> float:
+        return self.a.density
+
+    def high_frequency_mass(self, omega: float) -> np.ndarray:
+        """The mass matrix the fluid keeps at high frequency (2 x 2) [kg per unit^2]."""
+        ma, mb, mc = (f.high_frequency_mass(omega) for f in (self.a, self.b, self.both))
+        s = self.scale
+        mab = (mc - ma - s * s * mb) / (2 * s)
+        return np.array([[ma, mab], [mab, mb]])
+
+    def realization(self, omega_min: float, omega_max: float, **options) -> MatrixRealization:
+        """States for a time integration: each of a, b and a + s b realised on the same
+        rates (:meth:`FluidImpedance.realization`), their masses combined into 2 x 2 ones,
+        each kept positive semi-definite (the off-diagonal clipped to the diagonal's
+        geometric mean: the states stay passive)."""
+        ra, rb, rc = (f.realization(omega_min, omega_max, rates=_RATES, **options)
+                      for f in (self.a, self.b, self.both))
+        s = self.scale
+
+        def combine(xa, xb, xc):
+            xab = (xc - xa - s * s * xb) / (2 * s)
+            lim = math.sqrt(max(xa, 0.0) * max(xb, 0.0))
+            return np.array([[xa, max(-lim, min(lim, xab))], [max(-lim, min(lim, xab)), xb]])
+
+        nu = np.array(ra.rates)
+        masses = [combine(x, y, z) for x, y, z in zip(ra.all_masses, rb.all_masses, rc.all_masses)]
+        keep = [k for k, m in enumerate(masses) if np.any(m != 0.0)]
+        C0 = combine(ra.damping, rb.damping, rc.damping)
+        Minf = combine(ra.mass, rb.mass, rc.mass)
+        mr = MatrixRealization(C0, Minf, tuple(masses[k] for k in keep), tuple(nu[keep]),
+                               (omega_min, omega_max))
+        w = np.logspace(math.log10(omega_min), math.log10(omega_max), 40)
+        Z, F = self(w), mr(w)
+        mr_err = float(np.max(np.abs(F - Z)) / np.max(np.abs(Z)))
+        return MatrixRealization(C0, Minf, mr.masses, mr.rates, mr.band, mr_err)
+
+
+#: a marker: realise on the rates of the first fit
+_RATES = "shared"
+
+
+@dataclass(frozen=True)
+class MatrixRealization:
+    """Z(w) ~ C0 + i w M_inf + sum_k A_k nu_k i w / (nu_k + i w), A_k 2 x 2 positive
+    semi-definite (SI)."""
+
+    damping: np.ndarray  #: C0 (2, 2)
+    mass: np.ndarray  #: M_inf (2, 2)
+    masses: tuple  #: A_k (2, 2) each
+    rates: tuple  #: nu_k [1/s]
+    band: tuple  #: [rad/s]
+    error: float = math.nan  #: largest miss in the band, relative to the largest entry
+
+    def __call__(self, omega) -> np.ndarray:
+        w = np.atleast_1d(np.asarray(omega, float))
+        s = (1j * w)[:, None, None]
+        out = self.damping[None] + s * self.mass[None]
+        for A, nu in zip(self.masses, self.rates):
+            out = out + A[None] * nu * s / (nu + s)
+        return out
+
+
+__all__ = ["THIN_LAYER", "FluidImpedance", "ImpedanceMatrix", "MatrixRealization", "Realization",
+           "fluid_impedance", "fluid_impedances"]

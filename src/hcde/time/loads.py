@@ -17,6 +17,7 @@ The load is applied at t = 0 from the rest state at 0 V: a waveform whose
 ========  ==================================================================
 waveform  V(t)
 ========  ==================================================================
+Step      ``to`` from t = 0+ (a jump from rest), held for ``duration``
 Ramp      start + rate t up to ``to`` at t = (to - start) / rate
 Sine      offset + amplitude sin(2 pi f t + phase), for ``cycles`` periods
 Table     piecewise linear through (t_k, V_k); equal times make a jump
@@ -45,6 +46,33 @@ def _finite(name, value):
     if not math.isfinite(v):
         raise ConfigError(f"{name} must be finite, got {value!r}")
     return v
+
+
+@dataclass(frozen=True)
+class Step:
+    """A step of the voltage from rest at t = 0, held.
+
+    to : float  the voltage from t = 0+ [V]
+    duration : float  how long it is held: the end of the drive [s], > 0
+    """
+
+    to: float
+    duration: float
+
+    name = "step"
+    breakpoints = ()
+    cycles = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "to", _finite("to", self.to))
+        object.__setattr__(self, "duration", _positive("duration", self.duration))
+
+    def voltage(self, t, left: bool = False):
+        t = np.asarray(t, float)
+        return np.full(t.shape, self.to) if t.ndim else float(self.to)
+
+    def describe(self) -> dict:
+        return {"waveform": "step", "to": self.to, "duration": self.duration}
 
 
 @dataclass(frozen=True)
@@ -234,4 +262,4 @@ class Table:
                 "duration": self.duration, "repeat": self.repeat}
 
 
-WAVEFORMS = {"ramp": Ramp, "sine": Sine, "table": Table}
+WAVEFORMS = {"step": Step, "ramp": Ramp, "sine": Sine, "table": Table}

@@ -2,25 +2,35 @@ r"""From a design and a bias voltage to the linear model and its frequency respo
 
 The model (:class:`ResponseModel`) is the pair linearised about the free, relaxed bias
 (:func:`hcde.time.smallsignal.pair_signal`: each membrane's history with its complex
-tangent, the pair condensed on the fluid volume q moved from the top bulge into the
-bottom one), with the inertia of the membranes and of the fluid and the fluid's
-impedance, in one Rayleigh-Ritz degree of freedom:
+tangent), with the inertia of the membranes and of the fluid and the fluid's impedance,
+in a Rayleigh-Ritz basis of two coordinates:
 
-    D(w) q = B Phi,     D = k_top(w) + k_bottom(w) - w^2 M + i w Z(w),
+* q, the fluid volume moved from the top bulge into the bottom one (both membranes'
+  shapes at their volumes, at a held field), and
+* eps, the active membrane's shape at a held volume: its equilibrium at the field eps
+  (eps = e2, the squared nominal field, in equilibrium). Under a field the active
+  membrane's material slides outwards at a held volume; through a viscous fluid that takes
+  time, and the fluid's shear there dissipates more than the volume's transfer does.
 
-M the membranes' mass moving with the mode (areal density rho H per reference area) and
-Z the fluid's impedance (:func:`hcde.time.impedance.fluid_impedance`: damping and added
-mass, from the unsteady Stokes flow in the deformed lens). The stroke is X = X_q q, and
-with a source of resistance R_s in series, Phi_source = Phi + i w R_s Q with
-Q = C_Phi Phi + B q (B is also dQ/dq at a held voltage: the linear system is symmetric),
+The two shapes hold the quasi-static response to any volume and voltage exactly, so the
+quasi-static gain is the linearisation itself. The pair's potential has no q-eps term:
 
-    X / Phi_source = X_q B / D / (1 + i w R_s (C_Phi + B^2 / D)).
+    D(w) x = b Phi,  x = (q, eps),  D = K - w^2 M + i w Z(w),
+    K = diag(k_top + k_bottom, U^2 C_eps / 2),   b = (B, Phi0 C_eps),
 
-The mode (the membranes' motion per unit q, for M and Z) is the membranes' quasi-static
-response at a held voltage with the tangent of their glassy branches (or of the
-equilibrium branch alone, without branches): inertia and the fluid matter at tens to
-hundreds of hertz, where w tau >> 1 for the published VHB branches. Without inertia
-(densities 0) the gain is the quasi-static linearisation itself, at every frequency.
+k_j = dp_j/dV_j of each clamped membrane, B = -(dp_b/de2)|_V (2 Phi0 / U^2), C_eps =
+dC/de2 at a held volume, M the membranes' mass matrix (areal density rho H per reference
+area) and Z the fluid's impedance matrix (:mod:`hcde.time.impedance`: damping and added
+mass from the unsteady Stokes flow in the deformed lens). The stroke is X = X_q q. The
+charge is Q = C Phi + b . x (reciprocity: the linear system is symmetric), so with a
+source of resistance R_s in series (Phi_source = Phi + i w R_s Q)
+
+    X / Phi_source = X_q (D^-1 b)_q / (1 + i w R_s (C + b . D^-1 b)).
+
+The modes (the membranes' motion per unit q and per unit eps, for M and Z) have the tangent
+of their glassy branches (or of the equilibrium branch alone, without branches): inertia
+and the fluid matter at tens to hundreds of hertz, where w tau >> 1 for the published VHB
+branches. Without inertia (densities 0) the gain is the quasi-static linearisation.
 
 Densities and the viscosity come from the arguments, else from the design
 (``density`` of each membrane, ``fluid_density``, ``fluid_viscosity``). A density of 0
@@ -32,14 +42,21 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from hcde.errors import ConfigError
-from hcde.time.impedance import THIN_LAYER, FluidImpedance, fluid_impedance
+from hcde.time.impedance import THIN_LAYER, ImpedanceMatrix, fluid_impedances
 from hcde.time.lens import Lens, tangential_from_material
-from hcde.time.response import FrequencyResponse, crossing, half_power_width, peak, scan
+from hcde.time.response import (
+    SCAN_DENSITY,
+    FrequencyResponse,
+    crossing,
+    half_power_width,
+    peak,
+    scan,
+)
 from hcde.time.smallsignal import PairSignal, pair_signal, static_gain_fd
 from hcde.time.stokes import DEFAULT_MESH
 from hcde.units import as_si
@@ -89,67 +106,98 @@ def material_constants(design, *, membrane_density=None, fluid_density=None,
     return out
 
 
+def cross_mass(a, b, density: float) -> float:
+    """rho H int v_a . v_b dA_ref of one membrane's two modes [kg per unit^2]."""
+    return density * a.thickness * a.integral(a.v_r * b.v_r + a.v_z * b.v_z)
+
+
 @dataclass
 class ResponseModel:
     """The linear model of :mod:`hcde.time.oscillator` at one bias (SI).
 
-    The generalised coordinate is q [m^3]: masses in kg/m^6 x m^2 = kg/m^4, stiffnesses in
-    Pa/m^3, the fluid's impedance in Pa s/m^3; :meth:`summary` gives them per unit stroke.
+    The coordinates are q [m^3] and eps [-]: the mass matrix in kg/m^6 x m^2, ...;
+    :meth:`summary` gives the q-mode's per unit stroke.
     """
 
     signal: PairSignal
-    membrane_mass: float  #: M of both membranes [kg/m^4]
-    fluid: FluidImpedance | None  #: Z(w) [Pa s/m^3], None: the fluid's flow not modelled
+    mass_matrix: np.ndarray  #: M of both membranes, (2, 2) [kg per unit q, eps]
+    fluid: ImpedanceMatrix | None  #: Z(w) (2, 2), None: the fluid's flow not modelled
     resistance: float = 0.0  #: R_s, the source's series resistance [ohm]
-    mode_factors: tuple = (0.0, 0.0)  #: the tangent factors C of the mode (top, bottom)
+    mode_factors: tuple = (0.0, 0.0)  #: the tangent factors C of the modes (top, bottom)
     mode_stroke: float = math.nan  #: X_q of the mode, dX/dq [m/m^3]
     scan_band: tuple = (1e-3, 1e3)  #: the angular frequencies searched for the peak [rad/s]
     details: dict = field(default_factory=dict)
 
+    @property
+    def membrane_mass(self) -> float:
+        """M_qq of both membranes [kg/m^4]."""
+        return float(self.mass_matrix[0, 0])
+
     # --- the model ----------------------------------------------------------------------
     def _parts(self, omega, *, inertia: bool = True):
+        """(X_q b_q-response numerator pieces): x = D^-1 b per w, the stroke per q, and the
+        circuit's factor."""
         w = np.atleast_1d(np.asarray(omega, float))
         c = self.signal.characteristics(w)
-        D = c["k_top"] + c["k_bottom"]
+        r = self.signal.redistribution(w)
+        D = np.zeros((w.size, 2, 2), complex)
+        D[:, 0, 0] = c["k_top"] + c["k_bottom"]
+        D[:, 1, 1] = r["k"]
         if inertia:
-            D = D - w * w * self.membrane_mass
+            D = D - (w * w)[:, None, None] * self.mass_matrix[None]
         if self.fluid is not None:
             Z = self.fluid(w)
-            D = D + 1j * w * (Z if inertia else Z.real)
-        num = c["stroke"] * c["drive"]
+            D = D + 1j * w[:, None, None] * (Z if inertia else Z.real)
+        b = np.stack([c["drive"], r["drive"]], axis=1)  # (n, 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = _solve2(D, b)
         den = np.ones(w.size, complex)
         if self.resistance > 0.0:
-            cq = self.signal.charge_per_volt(w)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                den = 1.0 + 1j * w * self.resistance * (cq + c["drive"] ** 2 / D)
-        return num, D, den
+            den = 1.0 + 1j * w * self.resistance * (self.signal.capacitance
+                                                     + np.sum(b * x, axis=1))
+        return c["stroke"], x, den, D
 
     def gain(self, omega) -> np.ndarray:
         """X / Phi_source [m/V], complex (inf at an undamped resonance)."""
-        num, D, den = self._parts(omega)
+        stroke, x, den, _ = self._parts(omega)
         with np.errstate(divide="ignore", invalid="ignore"):
-            return num / D / den
+            return stroke * x[:, 0] / den
 
     def gain_without_inertia(self, omega) -> np.ndarray:
         """The same without the membranes' and the fluid's mass (the fluid's damping kept)."""
-        num, D, den = self._parts(omega, inertia=False)
-        return num / D / den
+        stroke, x, den, _ = self._parts(omega, inertia=False)
+        return stroke * x[:, 0] / den
 
     def quasi_static_gain(self, omega) -> np.ndarray:
         """The linearised history membranes alone: no inertia, no fluid, no source [m/V]."""
         return self.signal.quasi_static_gain(omega)
 
     def dynamic_stiffness(self, omega) -> np.ndarray:
-        """D(w) [Pa/m^3], complex."""
-        return self._parts(omega)[1]
+        """D(w), (len(w), 2, 2), complex."""
+        return self._parts(omega)[3]
 
     def phase(self, omega) -> np.ndarray:
         """[deg], continuous, negative when the stroke lags (past an undamped resonance
-        -180, not +180: D's imaginary part is taken as +0 there)."""
-        num, D, den = self._parts(omega)
-        D = np.where(D.imag == 0.0, D.real + 0j, D)
-        ph = np.angle(num + 0j) - np.angle(D) - np.angle(den)
-        return np.degrees(np.unwrap(ph))
+        -180, not +180)."""
+        w = np.atleast_1d(np.asarray(omega, float))
+        if w.size == 0:
+            return np.zeros(0)
+        if self.undamped:
+            # a real gain that changes sign at the resonance: the stroke then lags by 180
+            g = self.gain(w)
+            return np.where(np.real(g) >= 0, 0.0, -180.0)
+        # unwrapped along a fine grid from where the phase is ~0, so that sparse frequencies
+        # past a resonance keep their lag (-180, not +180)
+        pos = w[w > 0]
+        if pos.size == 0:
+            return np.zeros(w.size)
+        lo = min(pos.min(), self.scan_band[0])
+        grid = np.unique(np.concatenate([np.geomspace(lo, pos.max(), max(
+            50, int(SCAN_DENSITY * math.log10(pos.max() / lo)))), pos]))
+        ph = np.degrees(np.unwrap(np.angle(self.gain(grid))))
+        out = np.interp(w, grid, ph)
+        out[w == 0] = 0.0
+        return out
 
     # --- what follows from the gain -----------------------------------------------------
     @property
@@ -169,10 +217,10 @@ class ResponseModel:
 
     @property
     def total_mass(self) -> float:
-        """M + the fluid's high-frequency added mass [kg/m^4] (0 without inertia)."""
+        """M_qq + the fluid's high-frequency added mass of q [kg/m^4] (0 without inertia)."""
         if self.fluid is None:
             return self.membrane_mass
-        return self.membrane_mass + self.fluid.high_frequency_mass(self.scan_band[1])
+        return self.membrane_mass + float(self.fluid.high_frequency_mass(self.scan_band[1])[0, 0])
 
     @property
     def undamped(self) -> bool:
@@ -241,10 +289,17 @@ class ResponseModel:
         k_rel = float((c0["k_top"] + c0["k_bottom"])[0].real)
         w_ref = wr if wr is not None else wn
         fluid_mass = damping = creeping = 0.0
+        extra = {}
         if self.fluid is not None:
-            fluid_mass = float(self.fluid.added_mass([w_ref or 0.0])[0]) / xq ** 2
-            damping = float(self.fluid.damping([w_ref or 0.0])[0]) / xq ** 2
-            creeping = self.fluid.creeping_damping / xq ** 2
+            fq = self.fluid.a
+            fluid_mass = float(fq.added_mass([w_ref or 0.0])[0]) / xq ** 2
+            damping = float(fq.damping([w_ref or 0.0])[0]) / xq ** 2
+            creeping = fq.creeping_damping / xq ** 2
+            k_eps = float(np.real(s.redistribution([0.0])["k"][0]))
+            c_eps = float(self.fluid.creeping_damping[1, 1])
+            extra = {"redistribution_time": c_eps / k_eps if k_eps > 0 else None,
+                     "redistribution_coupling": float(self.fluid.creeping_damping[0, 1] / math.sqrt(
+                         self.fluid.creeping_damping[0, 0] * c_eps)) if c_eps > 0 else None}
         U, A = s.voltage_unit, s.top.design.length_unit
         glassy = self.glassy_gain
         out = {
@@ -270,19 +325,45 @@ class ResponseModel:
             "electrical_time_constant": self.resistance * s.capacitance,
             "capacitance": s.capacitance,
             "relaxation_times": sorted({float(t) for m in (s.top, s.bottom) for t in m.tau}),
+            **extra,
         }
         return out
 
 
-def _fluid_model(signal: PairSignal, modes, consts, omega_max, mesh, thin_layer):
-    top, bottom = modes
-    lens = Lens(top.r, top.z, bottom.r, bottom.z)
-    tv = tangential_from_material(top.r, top.z, top.v_r, top.v_z)
-    bv = tangential_from_material(bottom.r, bottom.z, bottom.v_r, bottom.v_z)
-    return fluid_impedance(lens, top.eulerian_rate(), bottom.eulerian_rate(),
-                           density=consts["fluid_density"], viscosity=consts["fluid_viscosity"],
-                           omega_max=omega_max, top_tangential=tv, bottom_tangential=bv,
-                           mesh=mesh, thin_layer=thin_layer)
+def _solve2(D, b):
+    """x = D^-1 b for stacks of 2 x 2 systems (Cramer)."""
+    det = D[:, 0, 0] * D[:, 1, 1] - D[:, 0, 1] * D[:, 1, 0]
+    x0 = (b[:, 0] * D[:, 1, 1] - D[:, 0, 1] * b[:, 1]) / det
+    x1 = (D[:, 0, 0] * b[:, 1] - D[:, 1, 0] * b[:, 0]) / det
+    return np.stack([x0, x1], axis=1)
+
+
+def _motion(top, bottom):
+    """(top_rate, bottom_rate, top_tangential, bottom_tangential) of two membranes' modes."""
+    return (top.eulerian_rate(), bottom.eulerian_rate(),
+            tangential_from_material(top.r, top.z, top.v_r, top.v_z),
+            tangential_from_material(bottom.r, bottom.z, bottom.v_r, bottom.v_z))
+
+
+def _scaled_sum(a, b, s):
+    """The mode a + s b of one membrane (same nodes)."""
+    return replace(a, v_r=a.v_r + s * b.v_r, v_z=a.v_z + s * b.v_z,
+                   dln_l1=a.dln_l1 + s * b.dln_l1, dln_l2=a.dln_l2 + s * b.dln_l2)
+
+
+def _fluid_model(q_modes, e_modes, consts, omega_max, mesh, thin_layer):
+    """The fluid's impedance matrix of the two coordinates."""
+    (tq, bq), (te, be) = q_modes, e_modes
+    lens = Lens(tq.r, tq.z, bq.r, bq.z)
+    vq = tq.integral(tq.v_r ** 2 + tq.v_z ** 2) + bq.integral(bq.v_r ** 2 + bq.v_z ** 2)
+    ve = be.integral(be.v_r ** 2 + be.v_z ** 2)
+    scale = math.sqrt(vq / ve) if ve > 0 else 1.0
+    motions = [_motion(tq, bq), _motion(te, be),
+               _motion(_scaled_sum(tq, te, scale), _scaled_sum(bq, be, scale))]
+    fa, fb, fc = fluid_impedances(lens, motions, density=consts["fluid_density"],
+                                  viscosity=consts["fluid_viscosity"], omega_max=omega_max,
+                                  mesh=mesh, thin_layer=thin_layer)
+    return ImpedanceMatrix(fa, fb, fc, scale)
 
 
 def build_model(actuator, bias, *, membrane_density=None, fluid_density=None,
@@ -312,8 +393,12 @@ def build_model(actuator, bias, *, membrane_density=None, fluid_density=None,
                           f"(stiffness {k_rel:.4g} Pa/m^3)")
     factors = (signal.top.glassy_factor, signal.bottom.glassy_factor)
     modes = signal.modes(*factors)
-    m_top = modes[0].mass(consts["top_density"])
-    m_bot = modes[1].mass(consts["bottom_density"])
+    e_modes = signal.redistribution_modes(factors[1])
+    rho_t, rho_b = consts["top_density"], consts["bottom_density"]
+    m_top = modes[0].mass(rho_t)
+    m_bot = modes[1].mass(rho_b)
+    mass = np.array([[m_top + m_bot, cross_mass(modes[1], e_modes[1], rho_b)],
+                     [cross_mass(modes[1], e_modes[1], rho_b), e_modes[1].mass(rho_b)]])
     xq = -float(modes[0].v_z[0])  # the top apex falls by X_q per unit q
     details = {"constants": consts, "membrane_mass_top": m_top / xq ** 2,
                "membrane_mass_bottom": m_bot / xq ** 2, "mode_stroke": xq,
@@ -326,28 +411,29 @@ def build_model(actuator, bias, *, membrane_density=None, fluid_density=None,
         m_guess = m_top + m_bot + rho * actuator.total_volume * actuator.design.top.volume_unit \
             * xq ** 2
         wn_guess = math.sqrt(k_mode / m_guess)
-        top = max(omega_max or 0.0, 100.0 * wn_guess)
-        fluid = _fluid_model(signal, modes, consts, top, mesh, thin_layer)
+        top = max(omega_max or 0.0, 300.0 * wn_guess)
+        fluid = _fluid_model(modes, e_modes, consts, top, mesh, thin_layer)
+        fq = fluid.a
         details["fluid"] = {"density": rho, "viscosity": consts["fluid_viscosity"],
                             "name": getattr(actuator.design, "fluid", None),
-                            "creeping_damping": fluid.creeping_damping / xq ** 2,
-                            "creeping_added_mass": fluid.creeping_mass / xq ** 2,
-                            "thin_layer_from": None if not math.isfinite(fluid.switch)
-                            else fluid.switch / (2 * math.pi),
-                            **fluid.details}
+                            "creeping_damping": fq.creeping_damping / xq ** 2,
+                            "creeping_added_mass": fq.creeping_mass / xq ** 2,
+                            "thin_layer_from": None if not math.isfinite(fq.switch)
+                            else fq.switch / (2 * math.pi),
+                            **fq.details}
     elif consts["fluid_viscosity"] > 0.0:
         messages.append("fluid density 0: the fluid's flow, and its viscous damping, are not "
                         "modelled")
-    m_total = m_top + m_bot + (0.0 if fluid is None else fluid.high_frequency_mass(1.0))
+    m_total = m_top + m_bot + (0.0 if fluid is None else float(fluid.high_frequency_mass(1.0)[0, 0]))
     wn = math.sqrt(k_mode / m_total) if m_total > 0 else None
     taus = [float(t) for m in (signal.top, signal.bottom) for t in m.tau]
     lows = [1e-3] + ([1e-4 * wn] if wn else []) + [1e-3 / t for t in taus]
     highs = [1e3] + ([100.0 * wn] if wn else []) + [1e3 / t for t in taus]
     if omega_max:
         highs.append(10.0 * omega_max)
-    if fluid is not None and not math.isfinite(fluid.switch):
+    if fluid is not None and not math.isfinite(fluid.a.switch):
         highs = [min(h, top) for h in highs]  # the exact solves' reach
-    model = ResponseModel(signal, m_top + m_bot, fluid, R_s, factors, xq,
+    model = ResponseModel(signal, mass, fluid, R_s, factors, xq,
                           (min(lows), max(highs)), details)
     if voltage == 0.0:
         messages.append("zero bias: the stroke goes with the square of the voltage, so the "

@@ -339,13 +339,15 @@ class MembraneSignal:
         dl2 = u[..., DR] / R
         return (u[..., DS1] - T12 * dl2 + l1 * l2 ** 2 * de2) / T11, dl2
 
-    def mode(self, C: float, volume: float) -> MembraneMode:
-        """The membrane's motion per unit q [m^3] (the volume changed by ``volume`` = +-1
-        m^3 at a held field), at a real tangent factor C (0: relaxed, sum g_i: glassy)."""
-        bias, u = self.profile(C, self.start(C, volume))
+    def mode(self, C: float, volume: float, e2: float = 0.0) -> MembraneMode:
+        """The membrane's motion per unit of a coordinate that changes its volume by
+        ``volume`` [m^3] and its field by ``e2`` [-] (q: volume = +-1 m^3 at a held field;
+        the redistribution: e2 = 1 at a held volume), at a real tangent factor C (0:
+        relaxed, sum g_i: glassy)."""
+        bias, u = self.profile(C, self.start(C, volume, e2))
         u = u.real
         R, r, z, _, l1, _ = bias.T
-        dl1, dl2 = self.stretch_rates(bias, u, 0.0, C)
+        dl1, dl2 = self.stretch_rates(bias, u, e2, C)
         dl1, dl2 = np.real(dl1).ravel(), np.real(dl2).ravel()
         A, s = self.design.length_unit, self.sign
         l2 = r / R
@@ -424,11 +426,15 @@ class PairSignal:
         c = self.characteristics_at(C_top, C_bottom)
         return c["stroke"] * c["drive"] / (c["k_top"] + c["k_bottom"])
 
-    def charge_per_volt(self, omega) -> np.ndarray:
-        """dQ/dPhi at a held q [F]: C + Phi0 dC/dPhi, the bottom membrane's shape changing
-        under the field at a held volume (complex with branches)."""
-        w = np.atleast_1d(np.asarray(omega, float))
-        Cb = self.bottom.factor(w)
+    def capacitance_slope(self, omega) -> np.ndarray:
+        """dC/de2 of the bottom membrane at a held volume [F], per angular frequency (its
+        branches' factor at each): the shape the field makes at a held volume (the
+        redistribution of :meth:`redistribution_modes`), complex with branches."""
+        return self.capacitance_slope_at(self.bottom.factor(np.atleast_1d(np.asarray(omega, float))))
+
+    def capacitance_slope_at(self, C_bottom) -> np.ndarray:
+        """:meth:`capacitance_slope` at given factors of the bottom's branches."""
+        Cb = np.atleast_1d(np.asarray(C_bottom, complex))
         d = self.bottom.design
         bias, u = tangent_profiles(self.bottom.membrane, self.bottom.stretch,
                                    self.bottom.pressure, self.bottom.e2, Cb,
@@ -437,9 +443,27 @@ class PairSignal:
         R, r, _, _, l1, _ = bias.T
         l2 = r / R
         unit = d.permittivity / d.undeformed_thickness * d.length_unit ** 2
-        dC = np.array([unit * _nodes_integral(R, 2.0 * (l1 * l2) ** 2 * (a / l1 + b / l2))
-                       for a, b in zip(dl1, dl2)])
-        return self.capacitance + 2.0 * self.voltage ** 2 / self.voltage_unit ** 2 * dC
+        return np.array([unit * _nodes_integral(R, 2.0 * (l1 * l2) ** 2 * (a / l1 + b / l2))
+                         for a, b in zip(dl1, dl2)])
+
+    def charge_per_volt(self, omega) -> np.ndarray:
+        """dQ/dPhi at a held q [F]: C + Phi0 dC/dPhi, the bottom membrane's shape changing
+        under the field at a held volume (complex with branches)."""
+        return self.capacitance + 2.0 * self.voltage ** 2 / self.voltage_unit ** 2 \
+            * self.capacitance_slope(omega)
+
+    def redistribution(self, omega) -> dict:
+        """The second coordinate, eps: the bottom membrane's shape at a held volume as the
+        equilibrium at a field eps (eps = e2 in equilibrium). Its stiffness k_eps =
+        U^2 C_eps / 2 [J] and drive Phi0 C_eps [C] per volt (C_eps = dC/de2 at a held
+        volume; the pair's potential has no q-eps term: the stiffness is diagonal)."""
+        Ce = self.capacitance_slope(omega)
+        return {"k": 0.5 * self.voltage_unit ** 2 * Ce, "drive": self.voltage * Ce, "C_eps": Ce}
+
+    def redistribution_modes(self, C_bottom: float) -> tuple[MembraneMode, MembraneMode]:
+        """Both membranes' motion per unit eps (the top does not move) at a real factor."""
+        top = self.top.mode(0.0, 0.0)
+        return top, self.bottom.mode(C_bottom, 0.0, 1.0)
 
     def modes(self, C_top: float, C_bottom: float) -> tuple[MembraneMode, MembraneMode]:
         """Both membranes' motion per unit q [m^3/s] at real tangent factors (SI)."""

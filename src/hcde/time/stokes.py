@@ -385,6 +385,10 @@ class StokesSystem:
         """Velocity U [per unit x'] and P / eta [1/m] (per unit x') for the Dirichlet values
         ``values`` (real, on the dofs given to :meth:`prepare`); beta = omega rho / eta
         [1/m^2]. One sparse LU (SuperLU, COLAMD ordering) of the complex block system."""
+        return self.solve_many(beta, [values])[0]
+
+    def solve_many(self, beta: float, value_sets) -> list:
+        """:meth:`solve` for several sets of Dirichlet values on the same dofs: one LU."""
         # lazy: scipy's submodules cost at import, and only the lens's flow needs them
         import scipy.sparse as sp
         from scipy.sparse.linalg import splu
@@ -394,21 +398,26 @@ class StokesSystem:
         bh = beta * self.length ** 2
         if bh == 0.0:
             S = pat["S0"]
-            rhs = -np.concatenate([pat["K_ID"] @ values, pat["B_D"] @ values])
         else:
             S = sp.csc_matrix((pat["S0"].data + 1j * bh * pat["SM"].data, pat["S0"].indices,
                                pat["S0"].indptr), shape=pat["S0"].shape)
-            rhs = -np.concatenate([(pat["K_ID"] + 1j * bh * pat["M_ID"]) @ values,
-                                   (pat["B_D"] @ values).astype(complex)])
         lu = splu(S, permc_spec="COLAMD")
-        x = lu.solve(rhs)
-        x = x + lu.solve(rhs - S @ x)  # one step of iterative refinement
-        U = np.zeros(self.nu, dtype=x.dtype)
-        U[D] = values
-        U[free] = x[:nI]
-        P = np.zeros(self.np_, dtype=x.dtype)
-        P[pfree] = x[nI:] / self.length
-        return U, P
+        out = []
+        for values in value_sets:
+            if bh == 0.0:
+                rhs = -np.concatenate([pat["K_ID"] @ values, pat["B_D"] @ values])
+            else:
+                rhs = -np.concatenate([(pat["K_ID"] + 1j * bh * pat["M_ID"]) @ values,
+                                       (pat["B_D"] @ values).astype(complex)])
+            x = lu.solve(rhs)
+            x = x + lu.solve(rhs - S @ x)  # one step of iterative refinement
+            U = np.zeros(self.nu, dtype=x.dtype)
+            U[D] = values
+            U[free] = x[:nI]
+            P = np.zeros(self.np_, dtype=x.dtype)
+            P[pfree] = x[nI:] / self.length
+            out.append((U, P))
+        return out
 
     def energies(self, U):
         """(U^H K U [m], U^H M U [m^3]) per radian, U per unit x'."""
@@ -576,7 +585,7 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
                    bottom_tangential=None, wall_cell="auto", refine: int = 0,
                    growth: float = GROWTH, cells_per_delta: float = CELLS_PER_DELTA,
                    sweep: str = "auto", sweep_tol: float = 1e-6, traction: bool = False,
-                   return_fields: bool = False) -> dict:
+                   return_fields: bool = False, also=()) -> dict:
     """The fluid's generalised impedance Z(omega) of the lens for the membranes' motion.
 
     Parameters
@@ -620,6 +629,10 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
         Also compute the boundary-traction integral of the power (diagnostic; exact sweep).
     return_fields : bool
         Also return the system, mesh and the fields (U, P) of each omega (exact sweep).
+    also : sequence of (top_rate, bottom_rate, top_tangential, bottom_tangential)
+        More motions of the membranes on the same mesh and the same factorisations (one LU
+        per omega serves all): their "damping", "added_mass", "impedance",
+        "flux_imbalance" (and "model") are in ``out["also"]``, a list.
 
     Returns
     -------
@@ -663,6 +676,17 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
     tangs = (surface_function(top_tangential, lens.top_r, "top_tangential"),
              surface_function(bottom_tangential, lens.bottom_r, "bottom_tangential"))
     D, values, imbalance, _ = _boundary_data(system, lm, lens, rates, tangs)
+    sets, imbalances = [values], [imbalance]
+    for tr, br, tt, bt in also:
+        Dj, vj, ij, _ = _boundary_data(
+            system, lm, lens, (surface_function(tr, lens.top_r, "top_rate"),
+                               surface_function(br, lens.bottom_r, "bottom_rate")),
+            (surface_function(tt, lens.top_r, "top_tangential"),
+             surface_function(bt, lens.bottom_r, "bottom_tangential")))
+        if not np.array_equal(Dj, D):
+            raise SolverError("lens flow: the motions' Dirichlet dofs differ")
+        sets.append(vj)
+        imbalances.append(ij)
     system.prepare(D, pin_pressure=True)
     t1 = time.perf_counter()
     betas = om * density / viscosity
@@ -676,13 +700,16 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
     fields = []
     solves = 0
     err = 0.0
+    models = [None] * len(sets)
     if sweep == "exact":
-        ek = np.zeros(om.size)
-        em = np.zeros(om.size)
+        eks = np.zeros((len(sets), om.size))
+        ems = np.zeros((len(sets), om.size))
         for k, beta in enumerate(betas):
-            U, P = system.solve(beta, values)
+            solved = system.solve_many(beta, sets)
             solves += 1
-            ek[k], em[k] = system.energies(U)
+            for j, (U, _) in enumerate(solved):
+                eks[j, k], ems[j, k] = system.energies(U)
+            U, P = solved[0]
             Zr[k] = 2 * math.pi * viscosity * system.reaction(beta, U, P)
             if traction:
                 Zt[k] = _traction_power(system, (lm.top, lm.bottom), U, P * viscosity,
@@ -690,18 +717,26 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
             if return_fields:
                 fields.append((U, P * viscosity))  # [-], [Pa s/m] per unit x'
     else:
-        ek, em, solves, err, energies = _rational_sweep(system, values, betas, sweep_tol)
+        results, solves, err = _rational_sweep(system, sets, betas, sweep_tol)
+        eks = np.array([r[0] for r in results])
+        ems = np.array([r[1] for r in results])
         beta_max = float(betas.max())
 
-        def model(omega):
-            """Z(omega) [N s/m per unit data^2] of the interpolant, 0 <= omega <= the sweep's."""
-            w = np.atleast_1d(np.asarray(omega, float))
-            if np.any(w * density / viscosity > beta_max * (1 + 1e-9)):
-                raise ConfigError("lens impedance: a frequency above the rational sweep's")
-            e_k, e_m = energies(w * density / viscosity)
-            return 2 * math.pi * (viscosity * e_k + 1j * w * density * e_m)
-    c = 2 * math.pi * viscosity * ek
-    m = 2 * math.pi * density * em
+        def make_model(energies):
+            def model(omega):
+                """Z(omega) [N s/m per unit data^2] of the interpolant, 0 <= omega <= the
+                sweep's largest."""
+                w = np.atleast_1d(np.asarray(omega, float))
+                if np.any(w * density / viscosity > beta_max * (1 + 1e-9)):
+                    raise ConfigError("lens impedance: a frequency above the rational sweep's")
+                e_k, e_m = energies(w * density / viscosity)
+                return 2 * math.pi * (viscosity * e_k + 1j * w * density * e_m)
+            return model
+
+        models = [make_model(r[2]) for r in results]
+    cs = 2 * math.pi * viscosity * eks
+    ms = 2 * math.pi * density * ems
+    c, m = cs[0], ms[0]
     t2 = time.perf_counter()
     out = dict(omega=om, impedance=c + 1j * om * m, damping=c, added_mass=m,
                impedance_reaction=Zr, stokes_layer=delta, stokes_ratio=delta / lm.height,
@@ -710,25 +745,29 @@ def lens_impedance(lens: Lens, top_rate, bottom_rate, omegas, *, density: float,
                pressure_dofs=system.np_, layers_used=lm.t.size - 1,
                columns_used=lm.radii.size - 1, sweep=sweep, solves=solves, sweep_error=err,
                time_assembly=t1 - t0, time_solves=t2 - t1, time_per_omega=(t2 - t1) / om.size)
+    out["also"] = [{"damping": cs[j], "added_mass": ms[j], "impedance": cs[j] + 1j * om * ms[j],
+                    "flux_imbalance": imbalances[j], "model": models[j]}
+                   for j in range(1, len(sets))]
     if traction:
         out["impedance_traction"] = Zt
     if sweep == "rational":
-        out["model"] = model
+        out["model"] = models[0]
     if return_fields:
         out.update(system=system, lens_mesh=lm, fields=fields)
     return out
 
 
-def _rational_sweep(system, values, betas, tol, n0: int = 5, max_solves: int = 80):
-    """(U^H K U, U^H M U) per radian at every beta from a rational interpolant, the solves,
-    the last relative check error and the interpolant itself.
+def _rational_sweep(system, value_sets, betas, tol, n0: int = 5, max_solves: int = 80):
+    """(U^H K U, U^H M U) per radian at every beta from rational interpolants, for each set
+    of boundary values (one LU per sample serves them all): a list of (e_K, e_M,
+    interpolant) per set, the LU factorisations and the last relative check error (the
+    largest over the sets).
 
     G(s) = (e_K(beta) - e_K(0)) / s + e_M(beta), s = i beta, is a Stieltjes function of s
     (G = e_M(0) - sum_k g_k^2 s / (lambda_k + s) over the discrete Stokes eigenmodes), so
     AAA interpolation through a few exact solves converges fast; G(0) = e_M(0) (the
-    creeping flow's, since e_K - e_K(0) = O(beta^2)) is a node, so the interpolant holds
-    from beta = 0 up to the largest beta. The interpolant returned maps beta >= 0 to
-    (e_K, e_M).
+    creeping flow's, since e_K - e_K(0) = O(beta^2)) is a node, so an interpolant holds
+    from beta = 0 up to the largest beta. An interpolant maps beta >= 0 to (e_K, e_M).
     """
     from scipy.interpolate import AAA  # lazy: scipy's submodules cost at import
 
@@ -737,47 +776,52 @@ def _rational_sweep(system, values, betas, tol, n0: int = 5, max_solves: int = 8
             warnings.filterwarnings("ignore", ".*Froissart", RuntimeWarning)
             return AAA(x, y, rtol=1e-13)
 
-    U0, _ = system.solve(0.0, values)
-    ek0, em0 = system.energies(U0)
+    zero = [system.energies(U) for U, _ in system.solve_many(0.0, value_sets)]
     pos = betas[betas > 0]
     lo, hi = math.log(pos.min()), math.log(pos.max())
     ref = math.exp(0.5 * (lo + hi))
 
     def exact(b):
-        U, _ = system.solve(b, values)
-        ek, em = system.energies(U)
-        return em - 1j * (ek - ek0) / b
+        out = []
+        for (U, _), (ek0, _) in zip(system.solve_many(b, value_sets), zero):
+            ek, em = system.energies(U)
+            out.append(em - 1j * (ek - ek0) / b)
+        return out
 
     sample = np.exp(np.linspace(lo, hi, n0)) if hi > lo else np.array([pos.min()])
-    G = np.array([exact(b) for b in sample])
+    G = np.array([exact(b) for b in sample])  # (samples, sets)
     solves = 1 + sample.size
     err = 0.0
 
-    def fitted(sample, G):
-        return aaa(1j * np.concatenate([[0.0], sample]) / ref, np.concatenate([[em0], G]))
+    def fitted(sample, G, j):
+        return aaa(1j * np.concatenate([[0.0], sample]) / ref,
+                   np.concatenate([[zero[j][1]], G[:, j]]))
 
     while sample.size > 1:
-        fit = fitted(sample, G)
         mids = np.sqrt(sample[1:] * sample[:-1])
         Gm = np.array([exact(b) for b in mids])
         solves += mids.size
-        err = float(np.max(np.abs(fit(1j * mids / ref) - Gm) / np.abs(Gm)))
+        err = max(float(np.max(np.abs(fitted(sample, G, j)(1j * mids / ref) - Gm[:, j])
+                               / np.abs(Gm[:, j]))) for j in range(len(value_sets)))
         order = np.argsort(np.concatenate([sample, mids]))
         sample = np.concatenate([sample, mids])[order]
         G = np.concatenate([G, Gm])[order]
         if err < tol or solves + 2 * sample.size > max_solves:
             break
-    fit = fitted(sample, G)
+    results = []
+    for j, (ek0, em0) in enumerate(zero):
+        fit = fitted(sample, G, j)
 
-    def energies(beta):
-        beta = np.atleast_1d(np.asarray(beta, float))
-        Gb = fit(1j * beta / ref)
-        return ek0 - beta * np.imag(Gb), np.real(Gb)
+        def energies(beta, fit=fit, ek0=ek0):
+            beta = np.atleast_1d(np.asarray(beta, float))
+            Gb = fit(1j * beta / ref)
+            return ek0 - beta * np.imag(Gb), np.real(Gb)
 
-    ek, em = energies(betas)
-    ek[betas == 0] = ek0
-    em[betas == 0] = em0
-    return ek, em, solves, err, energies
+        ek, em = energies(betas)
+        ek[betas == 0] = ek0
+        em[betas == 0] = em0
+        results.append((ek, em, energies))
+    return results, solves, err
 
 
 def inviscid_limit(lens: Lens, top_rate, bottom_rate, *, density: float, mesh=DEFAULT_MESH,
