@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from hcde.cli import COMMANDS, common
+from hcde.cli.frequency_response import fluid_options, si_value
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.io.waveform import read_waveform
@@ -15,7 +16,8 @@ from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import plot_drive, plot_hysteresis, save
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
-from hcde.time.loads import Ramp, Sine
+from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
+from hcde.time.loads import Ramp, Sine, Step
 from hcde.units import unit_registry
 
 
@@ -30,11 +32,19 @@ def register(sub) -> None:
                     "--waveform FILE.csv reads a piecewise-linear table with the columns "
                     "'time [s]' and 'voltage [V]' (any units; equal times make a jump). The "
                     "failure margins are checked at every time step: each output time carries "
-                    "a status. With --out DIR writes DIR/drive.csv and DIR/drive.png, and for "
-                    "a cyclic drive DIR/hysteresis.csv and DIR/hysteresis.png.")
+                    "a status. --waveform step (--to, --duration) jumps to a voltage and holds "
+                    "it. --dynamic adds the inertia of the membranes and the fluid, the "
+                    "fluid's damping (its unsteady Stokes flow in the lens) and the source's "
+                    "resistance, and reports the peak stroke, the overshoot, the settling "
+                    "time and a dynamic snap-through. With --out DIR writes DIR/drive.csv and "
+                    "DIR/drive.png, and for a cyclic quasi-static drive DIR/hysteresis.csv "
+                    "and DIR/hysteresis.png.")
     common.add_design_argument(p)
-    p.add_argument("--waveform", required=True, metavar="sine|ramp|FILE.csv",
+    p.add_argument("--waveform", required=True, metavar="step|sine|ramp|FILE.csv",
                    help="the voltage against time")
+    g = p.add_argument_group("step")
+    g.add_argument("--duration", default=None,
+                   help="how long a step is held (e.g. '0.1 s', '20 ms'); --to is its voltage")
     g = p.add_argument_group("ramp")
     g.add_argument("--rate", default=None, help="ramp rate (e.g. '100 V/s', '2 kV/s')")
     g.add_argument("--to", default=None, help="the voltage where the ramp ends (default 1.2 x "
@@ -57,7 +67,8 @@ def register(sub) -> None:
                    help="the largest time step of a cyclic drive is the period over this "
                         "(default 200: the loop area and the summed dissipation of a cycle "
                         "agree to ~1e-3; the disagreement falls as the step squared)")
-    p.add_argument("--rtol", type=float, default=1e-5, help="local tolerance of the stepper")
+    p.add_argument("--rtol", type=float, default=None,
+                   help="local tolerance of the stepper (default 1e-5; 1e-4 with --dynamic)")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
                    help="bdf2 (second order, default) or be (backward Euler)")
     p.add_argument("--breakdown-field", default=None,
@@ -66,6 +77,23 @@ def register(sub) -> None:
                    help="largest allowed principal stretch for the rupture margin")
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for drive.csv/png (and hysteresis.csv/png)")
+    g = p.add_argument_group("dynamic")
+    g.add_argument("--dynamic", action="store_true",
+                   help="integrate the inertia of the membranes and the fluid, the fluid's "
+                        "damping and the viscous branches (a design without branches is "
+                        "allowed); --rtol then defaults to 1e-4, on the stroke volume and its "
+                        "rate")
+    g.add_argument("--source-resistance", default="0 ohm",
+                   help="the voltage source's series resistance (e.g. '1 MOhm'; default 0)")
+    g.add_argument("--membrane-density", default=None,
+                   help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
+    g.add_argument("--fluid", default=None, metavar="NAME",
+                   help="a named fluid for the density and viscosity (silicone-grease, water, "
+                        "...; hcde materials lists them)")
+    g.add_argument("--fluid-density", default=None,
+                   help="fluid's density (kg/m^3 if no unit; default: the design's)")
+    g.add_argument("--fluid-viscosity", default=None,
+                   help="fluid's viscosity (Pa s if no unit; default: the design's)")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)
 
@@ -87,6 +115,16 @@ def waveform_of(args, va):
     """The waveform of the command line."""
 
     kind = args.waveform.strip()
+    if args.duration is not None and kind.lower() != "step":
+        raise ConfigError("--duration: only with --waveform step")
+    if kind.lower() == "step":
+        if args.to is None or args.duration is None:
+            raise ConfigError("--waveform step needs --to (e.g. '2 kV') and --duration "
+                              "(e.g. '0.1 s')")
+        duration = physical(args.duration, "s", "--duration")
+        if not 0.0 < duration <= 1e9:
+            raise ConfigError(f"--duration: must be in (0, 1e9] s, got {args.duration!r}")
+        return Step(common.quantity(args.to, "voltage", "--to"), duration)
     if kind.lower() == "ramp":
         if args.rate is None:
             raise ConfigError("--waveform ramp needs --rate (e.g. '100 V/s')")
@@ -104,7 +142,7 @@ def waveform_of(args, va):
                     math.radians(args.phase))
     path = Path(kind)
     if path.suffix.lower() != ".csv" and not path.exists():
-        raise ConfigError(f"--waveform: expected sine, ramp or a .csv table, got {kind!r}")
+        raise ConfigError(f"--waveform: expected step, sine, ramp or a .csv table, got {kind!r}")
 
     return read_waveform(path, repeat=args.repeat)
 
@@ -123,12 +161,27 @@ def csv_text(columns: dict) -> str:
 
 
 def run(args) -> int:
+    if args.rtol is None:
+        args.rtol = 1e-4 if args.dynamic else 1e-5
     if not (math.isfinite(args.rtol) and 0 < args.rtol < 1):
         raise ConfigError(f"--rtol must be in (0, 1), got {args.rtol!r}")
     if args.steps_per_cycle < 4:
         raise ConfigError(f"--steps-per-cycle must be >= 4, got {args.steps_per_cycle}")
+    resistance = common.quantity(args.source_resistance, "resistance", "--source-resistance")
+    if not (math.isfinite(resistance) and resistance >= 0.0):
+        raise ConfigError(f"--source-resistance: must be >= 0 ohm, got {args.source_resistance!r}")
+    dynamic_only = [name for name, value in (
+        ("--source-resistance", args.source_resistance if resistance > 0.0 else None),
+        ("--membrane-density", args.membrane_density), ("--fluid", args.fluid),
+        ("--fluid-density", args.fluid_density), ("--fluid-viscosity", args.fluid_viscosity))
+        if value is not None]
+    if dynamic_only and not args.dynamic:
+        raise ConfigError(f"{dynamic_only[0]}: only with --dynamic (the quasi-static drive has "
+                          "no inertia, fluid flow or source resistance)")
     design = common.load_design_arg(args)
     va = ViscoelasticActuator(design, steps=args.steps or DEFAULT_STEPS)
+    if args.dynamic:
+        return run_dynamic(args, design, va, resistance)
     if va.n_branches == 0:
         raise ConfigError("drive: the design has no viscous branches ([[membrane.branches]] "
                           "or a VHB parameter set as material)")
@@ -187,6 +240,108 @@ def run(args) -> int:
     return 0
 
 
+def run_dynamic(args, design, va, resistance: float) -> int:
+    """``drive --dynamic``: the drive with inertia (:func:`hcde.time.dynamics.dynamic_drive`)."""
+    wf = waveform_of(args, va)
+    points = args.points or 200
+    if not 1 <= points <= 1_000_000:
+        raise ConfigError(f"--points must be in [1, 1000000], got {points}")
+    bf = (None if args.breakdown_field is None
+          else common.quantity(args.breakdown_field, "field", "--breakdown-field"))
+    result = dynamic_drive(
+        va, wf, points=points, rtol=args.rtol, source_resistance=resistance,
+        membrane_density=si_value(args.membrane_density, "kg/m^3", "--membrane-density"),
+        breakdown_field=bf, stretch_limit=args.stretch_limit, **fluid_options(args, design))
+    vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
+    out = {
+        "design": design.name,
+        "waveform": wf.describe(),
+        "dynamic": True,
+        "time": result.time,
+        "voltage": result.voltage,
+        "membrane_voltage": result.membrane_voltage,
+        "apical_displacement": result.apical_displacement,
+        "static_displacement": result.static_displacement,
+        "pressure": result.pressure,
+        "max_true_field": result.max_true_field,
+        "status": result.status,
+        "first_failure": result.first_failure,
+        "peak_stroke": result.peak_stroke,
+        "static_stroke": result.static_stroke,
+        "overshoot": result.overshoot,
+        "settling_time": result.settling_time,
+        "settling_band": SETTLING_BAND,
+        "snap_through_time": result.snap_through_time,
+        "snap_through_voltage": result.snap_through_voltage,
+        "snap_bracket": None,
+        "end_cause": result.end_cause,
+        "relaxed_max_voltage": None if vr is None else vr.state.voltage,
+        "glassy_max_voltage": None if vg is None else vg.state.voltage,
+        "cycles": [],
+        "dissipation_per_cycle": [],
+        "energy": result.energy,
+        "model": result.model.reference,
+        "source_resistance": resistance,
+        "method": "bdf2",
+        "rtol": args.rtol,
+        "time_steps": result.steps,
+        "rejected_steps": result.rejected,
+        "run_status": "snapped" if result.snap_through_time is not None else (
+            "ended" if result.end_cause is not None else "completed"),
+        "message": result.message,
+    }
+    if args.out is not None:
+        folder = output_directory(args.out)
+        files = {"csv": folder / "drive.csv", "png": folder / "drive.png"}
+        write_output(files["csv"], csv_text(result.columns()))
+        save(plot_drive(result).figure, files["png"])
+        out["files"] = {k: str(v) for k, v in files.items()}
+    if args.json:
+        common.print_json(out)
+        return 0
+    _print_dynamic(out, result, design)
+    return 0
+
+
+def _print_dynamic(out, result, design) -> None:
+    w = out["waveform"]
+    print(f"design: {design.name}  waveform: " + ", ".join(f"{k} {v}" for k, v in w.items()
+                                                           if k != "waveform")
+          + f" ({w['waveform']}, dynamic)")
+    ref = out["model"]
+    print(f"  natural frequency {ref['natural_frequency']:.6g} Hz at {ref['voltage']:.6g} V, "
+          f"effective mass {ref['effective_mass']:.4g} kg")
+
+    def mm(v):
+        return "none" if v is None else f"{v * 1e3:.6g} mm"
+
+    print(f"  peak stroke {mm(out['peak_stroke'])}, static stroke {mm(out['static_stroke'])}")
+    ov, ts = out["overshoot"], out["settling_time"]
+    print("  overshoot " + ("none" if ov is None else f"{100 * ov:.4g} %")
+          + ", settling time " + ("not settled" if ts is None else f"{ts:.6g} s")
+          + f" (within {100 * SETTLING_BAND:g} % of the static stroke)")
+    if result.snap_through_time is not None:
+        print(f"  snaps through dynamically at t* = {result.snap_through_time:.6g} s, "
+              f"V = {result.snap_through_voltage:.6g} V")
+    else:
+        print("  no snap-through")
+    if result.end_cause is not None:
+        print(f"  ended: {result.message}")
+    e = out["energy"]
+    print(f"  energy: source work {e['source_work']:.6g} J, balance error "
+          f"{e['balance_error']:.2g}")
+    print(f"  {'time [s]':>12s} {'voltage [V]':>12s} {'displacement [mm]':>18s} "
+          f"{'static [mm]':>12s} {'status':>10s}")
+    idx = np.unique(np.linspace(0, len(result.time) - 1, min(len(result.time), 25)).astype(int))
+    for i in idx:
+        d, s = result.apical_displacement[i], result.static_displacement[i]
+        print(f"  {result.time[i]:12.6g} {result.voltage[i]:12.6g} "
+              f"{d * 1e3 if math.isfinite(d) else float('nan'):18.8g} "
+              f"{s * 1e3 if math.isfinite(s) else float('nan'):12.6g} {result.status[i]:>10s}")
+    if "files" in out:
+        print("  wrote " + ", ".join(out["files"].values()))
+
+
 def _print(out, result, design) -> None:
     w = out["waveform"]
     print(f"design: {design.name}  waveform: " + ", ".join(f"{k} {v}" for k, v in w.items()
@@ -217,4 +372,4 @@ def _print(out, result, design) -> None:
         print("  wrote " + ", ".join(out["files"].values()))
 
 
-__all__ = ["physical", "register", "run", "waveform_of"]
+__all__ = ["physical", "register", "run", "run_dynamic", "waveform_of"]

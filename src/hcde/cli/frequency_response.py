@@ -64,7 +64,7 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def _si(text, unit: str, name: str) -> float | None:
+def si_value(text, unit: str, name: str) -> float | None:
     """A value in ``unit`` from a plain number or text with a unit of the same dimension."""
     if text is None:
         return None
@@ -91,10 +91,10 @@ def frequencies_from_args(args):
     if (args.frequencies is None) == (not grid):
         raise ConfigError("give either --frequencies F1 F2 ... or --from F --to F [--points N]")
     if args.frequencies is not None:
-        return np.array([_si(f, "Hz", "--frequencies") for f in args.frequencies])
+        return np.array([si_value(f, "Hz", "--frequencies") for f in args.frequencies])
     if args.f_from is None or args.f_to is None:
         raise ConfigError("a frequency grid needs both --from and --to")
-    lo, hi = _si(args.f_from, "Hz", "--from"), _si(args.f_to, "Hz", "--to")
+    lo, hi = si_value(args.f_from, "Hz", "--from"), si_value(args.f_to, "Hz", "--to")
     if not 0.0 < lo < hi:
         raise ConfigError(f"--from and --to: need 0 < from < to, got {lo:g} Hz and {hi:g} Hz")
     if not 2 <= args.points <= 100_000:
@@ -105,8 +105,8 @@ def frequencies_from_args(args):
 def fluid_options(args, design) -> dict:
     """fluid_density and fluid_viscosity from --fluid, --fluid-density, --fluid-viscosity
     (None: the design's)."""
-    density = _si(args.fluid_density, "kg/m^3", "--fluid-density")
-    viscosity = _si(args.fluid_viscosity, "Pa*s", "--fluid-viscosity")
+    density = si_value(args.fluid_density, "kg/m^3", "--fluid-density")
+    viscosity = si_value(args.fluid_viscosity, "Pa*s", "--fluid-viscosity")
     if args.fluid is not None:
         named = named_fluid(args.fluid)
         density = named.density if density is None else density
@@ -129,7 +129,7 @@ def run(args) -> int:
         branches = parameter_set(args.viscoelastic).branches
         replaced = branches_message(act.design, branches, args.viscoelastic)
     resp = frequency_response(
-        act, bias, freqs, membrane_density=_si(args.membrane_density, "kg/m^3", "--membrane-density"),
+        act, bias, freqs, membrane_density=si_value(args.membrane_density, "kg/m^3", "--membrane-density"),
         branches=branches, mesh=mesh, source_resistance=resistance,
         **fluid_options(args, act.design))
     if replaced is not None:

@@ -1,44 +1,51 @@
 r"""Nonlinear dynamics in time: the membranes' and the fluid's inertia, the fluid's damping,
-the viscous branches and the source, on one Rayleigh-Ritz coordinate.
+the viscous branches and the source, on two Rayleigh-Ritz coordinates.
 
-The coordinate is q, the fluid volume moved from the top bulge into the bottom one
-(:mod:`hcde.time.smallsignal`). At every instant each membrane is in equilibrium at its own
-volume (top V_t0 - q, bottom V_b0 + q), under its own pressure, with its field and its
-branches' history frozen over the step (the elastic problem of a time step, as in
-:mod:`hcde.time.creep`): the family of these shapes is the nonlinear quasi-static mode, and
-the generalised force on q is p_top(q) - p_bottom(q; Phi, history) exactly. The motion is
+The coordinates are those of :mod:`hcde.time.oscillator`: q, the fluid volume moved from
+the top bulge into the bottom one, and eps, the active membrane's shape at a held volume
+(its equilibrium at a field eps; eps = e2 in equilibrium). At every instant the top
+membrane is in equilibrium at its volume V_t0 - q and the bottom one at its volume
+V_b0 + q under the field eps, each under its own pressure, with the branches' history
+frozen over the step (the elastic problem of a time step of :mod:`hcde.time.creep`): the
+family of these shapes is the nonlinear quasi-static mode. Their potential under the true
+voltage Phi, Pi = U_s - C Phi^2 / 2, gives the generalised forces exactly,
 
-    M q'' + c0 q' + sum_k a_k nu_k (q' - z_k) = p_top - p_bottom,   z_k' = nu_k (q' - z_k),
+    F_q = p_top - p_bottom - (U^2 eps - Phi^2) C_V / 2,    F_eps = -(U^2 eps - Phi^2) C_eps / 2,
 
-M the membranes' mass moving with the mode plus the fluid's high-frequency added mass,
-and (c0, a_k, nu_k) the fluid's impedance realised as states
-(:meth:`hcde.time.impedance.FluidImpedance.realization`, fitted over two decades either
-side of the natural frequency). The coefficients are those of the small-signal mode at a
+C the bottom membrane's capacitance, C_V = dC/dV_b at a held eps (= -(2 / U^2)
+dp_bottom/deps at a held volume: Maxwell's relation of its own potential) and C_eps =
+dC/deps at a held volume (a difference of two solves). The motion is
+
+    M x'' + C0 x' + sum_k A_k nu_k (x' - z_k) = F(x),   z_k' = nu_k (x' - z_k),
+
+x = (q, eps), M the membranes' mass matrix plus the fluid's high-frequency added mass, and
+(C0, A_k, nu_k) the fluid's impedance matrix realised as states
+(:meth:`hcde.time.impedance.ImpedanceMatrix.realization`, fitted over two decades either
+side of the natural frequency). The coefficients are those of the small-signal modes at a
 reference state (the waveform's largest voltage, or a sine's offset; the glassy tangent,
 as in :mod:`hcde.time.oscillator`): an approximation where the motion is large (the mass
-changes by some per cent along a stroke), exact in the stiffness at every amplitude. With a
-source of resistance R in series, Q' = (V_source - Phi) / R with Q the bottom membrane's
-charge at its shape.
+changes by some per cent along a stroke), exact in the forces at every amplitude. With a
+source of resistance R in series, Q' = (V_source - Phi) / R with Q = C Phi.
 
-Time stepping: variable-step BDF2 (backward Euler to start), the same formula for q, q',
+Time stepping: variable-step BDF2 (backward Euler to start), the same formula for x, x',
 z_k, Q and the branches' internal variables (:func:`hcde.time.stepper.bdf2_frozen`), each
-step one Newton iteration in q (and Phi with a resistance) around the membranes' own
-solves, error control on q and q'.
+step a Newton iteration in x (and Phi with a resistance) around the membranes' own solves,
+error control on x and x'.
 
-Energy: the source's work int V_source dQ equals the kinetic energy (M q'^2/2 and
-a_k z_k^2/2), the stored energy (the membranes' stretch and branch energies and the
+Energy: the source's work int V_source dQ equals the kinetic energy (x'.M x'/2 and
+z_k.A_k z_k/2), the stored energy (the membranes' stretch and branch energies and the
 electrostatic Q Phi / 2, :class:`hcde.time.drive.Energies`) and the energy dissipated (the
-fluid's, the branches', the resistor's, and at a jump of an ideal source, what the jump
-costs). :class:`DynamicResult` reports each term and their balance.
+fluid's, the branches', the resistor's, and at a jump of an ideal source what the jump
+costs, C V^2 / 2). :class:`DynamicResult` reports each term and their balance.
 
-A dynamic snap-through is the motion passing the barrier: the generalised force turns
-from restoring to driving (p_top - p_bottom from < 0 to > 0) where the pair is unstable
-(k_top + k_bottom < 0) while the stroke grows, or the
-motion running, stroke growing, into the end of the family of shapes: a named end of the
-branch (the material's electromechanical limit, a loss of tension, a stretch limit) or the
-active membrane's volume limit at its field (at a held voltage its volume has a maximum,
-past which the apex thins without bound; near the maximum voltage this comes before any
-barrier). The run then ends there (:data:`END_CAUSES`).
+A dynamic snap-through is the motion passing the barrier: the force on q turns from
+restoring to driving (F_q from < 0 to > 0) where the pair is unstable (d F_q / dq > 0)
+while the stroke grows, or the motion running, stroke growing, into the end of the family
+of shapes: a named end of the branch (the material's electromechanical limit, a loss of
+tension, a stretch limit) or the active membrane's volume limit at its field (at a held
+field its volume has a maximum, past which its apex thins without bound; near the
+maximum voltage this comes before any barrier). The run then ends there
+(:data:`END_CAUSES_DYNAMIC`).
 """
 
 from __future__ import annotations
@@ -63,22 +70,26 @@ from hcde.time.oscillator import build_model
 Q_SCALE_FLOOR = 1e-3
 #: settling band: the dynamic stroke within this fraction of the quasi-static one
 SETTLING_BAND = 0.02
+#: Newton's step tolerance, relative to the reference state's (q, eps): the membranes'
+#: solves carry noise of ~1e-11 (normalised), which the forces take to ~1e-9 of x
+NEWTON_TOL = 1e-8
 #: fit band of the fluid's states around the natural frequency (decades either side)
 FIT_DECADES = 2.0
 
 
 @dataclass(frozen=True)
 class DynamicModel:
-    """The constant coefficients of the motion of q (SI, per unit q [m^3])."""
+    """The constant coefficients of the motion of x = (q, eps) (SI, per unit q [m^3] and
+    eps [-])."""
 
-    mass: float  #: M [kg/m^4]
-    damping: float  #: c0 [Pa s/m^3]
-    masses: tuple  #: a_k [kg/m^4]
+    mass: np.ndarray  #: M (2, 2)
+    damping: np.ndarray  #: C0 (2, 2)
+    masses: tuple  #: A_k (2, 2) each
     rates: tuple  #: nu_k [1/s]
     resistance: float  #: R [ohm]
-    natural_frequency: float  #: sqrt(k / M) at the reference [rad/s]
-    q_scale: float  #: the reference state's q [m^3]
-    reference: dict = field(default_factory=dict)  #: voltage, mode, fluid, realisation
+    natural_frequency: float  #: of q at the reference [rad/s]
+    scales: tuple  #: (q, eps) of the reference state: the error weights
+    reference: dict = field(default_factory=dict)  #: voltage, modes, fluid, realisation
 
     @property
     def states(self) -> int:
@@ -88,7 +99,7 @@ class DynamicModel:
 def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membrane_density=None,
                   fluid_density=None, fluid_viscosity=None, source_resistance: float = 0.0
                   ) -> DynamicModel:
-    """The coefficients at the relaxed state of ``reference_voltage`` [V] (the mode's glassy
+    """The coefficients at the relaxed state of ``reference_voltage`` [V] (the modes' glassy
     tangent), from the small-signal model of :func:`hcde.time.oscillator.build_model`."""
     act = va.elastic
     model, _ = build_model(act, reference_voltage, membrane_density=membrane_density,
@@ -98,47 +109,60 @@ def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membran
     if wn is None:
         raise ConfigError("drive --dynamic: no inertia (membrane and fluid densities 0): use "
                           "the quasi-static drive")
-    c0, masses, rates, err = 0.0, (), (), 0.0
-    m_inf = model.membrane_mass
+    C0, masses, rates, err = np.zeros((2, 2)), (), (), 0.0
+    M = np.array(model.mass_matrix, float)
     fluid = {}
     if model.fluid is not None:
         band = (wn * 10 ** -FIT_DECADES, min(wn * 10 ** FIT_DECADES, model.fluid.reach))
         if model.fluid.viscosity > 0.0:
             r = model.fluid.realization(*band)
-            c0, masses, rates, err = r.damping, r.masses, r.rates, r.error
-            m_inf += r.mass
+            C0, masses, rates, err = r.damping, r.masses, r.rates, r.error
+            M = M + r.mass
         else:
-            m_inf += model.fluid.creeping_mass
+            M = M + model.fluid.high_frequency_mass(band[1])
         fluid = {"density": model.fluid.density, "viscosity": model.fluid.viscosity,
                  "realization_error": err, "realization_band": [b / (2 * math.pi) for b in band],
                  "states": len(masses)}
     xq = model.mode_stroke
     stroke = float(np.real(model.quasi_static_gain([0.0])[0])) * reference_voltage
     q_scale = max(abs(stroke / xq), Q_SCALE_FLOOR * act.total_volume * act.design.top.volume_unit)
+    e_scale = max((reference_voltage / act.design.bottom.voltage_unit) ** 2, 1e-6)
     ref = {"voltage": float(reference_voltage), "mode_stroke": xq,
-           "effective_mass": (m_inf + float(sum(masses))) / xq ** 2,
+           "effective_mass": (M[0, 0] + float(sum(A[0, 0] for A in masses))) / xq ** 2,
            "membrane_mass": model.membrane_mass / xq ** 2,
-           "creeping_damping": c0 / xq ** 2, "fluid": fluid,
+           "creeping_damping": float(C0[0, 0]) / xq ** 2, "fluid": fluid,
            "natural_frequency": wn / (2 * math.pi)}
-    return DynamicModel(m_inf, c0, tuple(masses), tuple(rates), float(source_resistance), wn,
-                        q_scale, ref)
+    return DynamicModel(M, np.asarray(C0, float), tuple(np.asarray(A, float) for A in masses),
+                        tuple(rates), float(source_resistance), wn, (q_scale, e_scale), ref)
 
 
 @dataclass
 class _Point:
-    """One solved instant: q, Phi, both membranes (start stretch, normalised pressure, kernel
-    outputs, stretches at the history grid), the pressures [Pa] and the charge [C]."""
+    """One solved instant: x = (q, eps), Phi, both membranes ((start stretch, normalised
+    pressure, field), kernel outputs), the pressures [Pa], the capacitance [F], its
+    slopes, the generalised forces, the stretches at the history grid."""
 
     t: float
-    q: float
+    x: np.ndarray
     phi: float
     top: tuple
     bottom: tuple
     p_top: float
     p_bottom: float
-    charge: float
+    capacitance: float
     lq: np.ndarray
+    force: np.ndarray = None  #: (F_q, F_eps)
+    slopes: tuple = (0.0, 0.0)  #: (C_V [F/m^3], C_eps [F])
+    e2: float = 0.0  #: the true squared nominal field, (Phi / U)^2 [-]
     act: object = None
+
+    @property
+    def q(self) -> float:
+        return float(self.x[0])
+
+    @property
+    def charge(self) -> float:
+        return self.capacitance * self.phi
 
 
 class _Membranes:
@@ -161,34 +185,56 @@ class _Membranes:
                       (d.bottom.volume_unit, d.bottom.pressure_unit)]
         self.vu = d.bottom.voltage_unit
         self.elastic = None if va.n_branches else va.elastic.pair
+        self.eps_scale = 1e-3
 
     def _solvers(self, pair):
         p = self.elastic if self.elastic is not None else pair
         return p.top, p.bottom
 
-    def solve(self, pair, t: float, q: float, phi: float, *, guess=None,
-              charge: bool = True) -> _Point:
-        """Both membranes at (q, Phi); with ``charge`` their stretches at the history grid
-        and the bottom's charge too (else the charge is NaN)."""
-        e2 = (phi / self.vu) ** 2
-        out = []
-        for j, (mem, V, field_e2) in enumerate(zip(self._solvers(pair),
-                                                   (self.V_top0 - q, self.V_bot0 + q),
-                                                   (0.0, e2))):
-            vol_u, p_u = self.units[j]
-            g = (guess or self.guess)[j]
-            st = mem.free_state(volume=V / vol_u, e2=field_e2, guess=g)
-            out.append(((st.apex_stretch, st.pressure, field_e2), st.out, st.pressure * p_u))
-        point = _Point(t, q, phi, (out[0][0], out[0][1]), (out[1][0], out[1][1]), out[0][2],
-                       out[1][2], math.nan, None)
-        return self.with_charge(pair, point) if charge else point
+    def _one(self, mem, j, V, field, guess):
+        vol_u, p_u = self.units[j]
+        st = mem.free_state(volume=V / vol_u, e2=field, guess=guess)
+        return (st.apex_stretch, st.pressure, field), st.out, st.pressure * p_u
 
-    def with_charge(self, pair, point: _Point) -> _Point:
-        """The point with its stretches at the history grid and its charge."""
-        lq = np.concatenate([pair.top.stretches(K.APEX, *point.top[0]),
-                             pair.bottom.stretches(K.APEX, *point.bottom[0])], axis=1)
-        point.lq = lq
-        point.charge = self.energies.charge(lq, point.phi)
+    def capacitance(self, pair, bottom) -> tuple[float, np.ndarray]:
+        """(C [F], its stretches at the history grid) of the bottom membrane's shape."""
+        lq = pair.bottom.stretches(K.APEX, *bottom)
+        m = lq.shape[1]
+        both = np.concatenate([np.ones((2, m)), lq], axis=1)  # the top's are not read
+        return self.energies.charge(both, 1.0), lq
+
+    def solve(self, pair, t: float, x, phi: float, *, guess=None) -> _Point:
+        """Both membranes at x = (q, eps) and the generalised forces under the voltage Phi
+        (the stretches at the history grid come with :meth:`with_stretches`)."""
+        q, eps = float(x[0]), max(float(x[1]), 0.0)
+        g = guess or self.guess
+        top_m, bot_m = self._solvers(pair)
+        top = self._one(top_m, 0, self.V_top0 - q, 0.0, g[0])
+        bot = self._one(bot_m, 1, self.V_bot0 + q, eps, g[1])
+        U2 = self.vu ** 2
+        # along the family at a held volume: (ds, dp) per deps from the bottom's own shot
+        # slopes, the clamp and the volume held. C_V = -(2/U^2) dp_b/deps (Maxwell); C and
+        # C_eps from the capacitances of the shapes a little either side along it
+        s_, p_, e_ = bot[0]
+        sh = bot_m.shot(K.APEX, s_, p_, e_, 0.0, (0, 1, 2))
+        jr, jv = sh.jac[K.R_END], sh.jac[K.V_END]
+        det = jr[0] * jv[1] - jv[0] * jr[1]
+        ds_de = -(jr[2] * jv[1] - jv[2] * jr[1]) / det
+        dp_de = -(jr[0] * jv[2] - jv[0] * jr[2]) / det
+        C_V = -2.0 / U2 * dp_de * self.units[1][1]
+        de = 1e-4 * max(eps, self.eps_scale)
+        C_hi = self.capacitance(pair, (s_ + de * ds_de, p_ + de * dp_de, e_ + de))[0]
+        C_lo = self.capacitance(pair, (s_ - de * ds_de, p_ - de * dp_de, e_ - de))[0]
+        C, C_eps = 0.5 * (C_hi + C_lo), (C_hi - C_lo) / (2 * de)  # both O(de^2)
+        mismatch = 0.5 * (U2 * eps - phi * phi)
+        force = np.array([top[2] - bot[2] - mismatch * C_V, -mismatch * C_eps])
+        return _Point(t, np.array([q, float(x[1])]), phi, (top[0], top[1]), (bot[0], bot[1]),
+                      top[2], bot[2], C, None, force, (C_V, C_eps), (phi / self.vu) ** 2)
+
+    def with_stretches(self, pair, point: _Point) -> _Point:
+        """The point with both membranes' stretches at the history grid (2, 2 m)."""
+        point.lq = np.concatenate([pair.top.stretches(K.APEX, *point.top[0]),
+                                   pair.bottom.stretches(K.APEX, *point.bottom[0])], axis=1)
         return point
 
     def stiffness(self, pair, point: _Point) -> float:
@@ -215,6 +261,12 @@ END_STATUS = {"loss_of_tension": "loss_of_tension", "material_instability": "mat
               "stretch_limit": "locking", "membranes_touch": "membranes_touch"}
 
 
+def _true_field(point: _Point, field_unit: float) -> float:
+    """The largest true field of the bottom membrane under the voltage Phi [V/m]: Phi / H
+    times its largest areal stretch (the shape is that of the field eps)."""
+    return math.sqrt(point.e2) * point.bottom[1][K.MAX_AREAL] * field_unit
+
+
 def _end_of(point: _Point, pair, breakdown_field, stretch_limit, field_unit) -> str | None:
     """The failure a point shows (None: every margin holds): a named end of the branch
     (:func:`hcde.actuator.ends.crossed_branch_end`, the same ends as the quasi-static runs),
@@ -228,7 +280,7 @@ def _end_of(point: _Point, pair, breakdown_field, stretch_limit, field_unit) -> 
                                          b_out[K.MAX_L2]) >= stretch_limit:
         return "rupture"
     if breakdown_field is not None:
-        e = math.sqrt(max(point.bottom[0][2], 0.0)) * b_out[K.MAX_AREAL] * field_unit
+        e = _true_field(point, field_unit)
         if e >= breakdown_field:
             return "breakdown"
     return None
@@ -246,6 +298,9 @@ class DynamicResult:
     membrane_voltage, bottom_pressure, stroke_rate : ndarray
         Phi [V] (the source's less the resistor's drop), the pressure on the bottom
         membrane [Pa], dX/dt [m/s].
+    redistribution_voltage : ndarray
+        U sqrt(eps) [V]: the voltage whose equilibrium shape (at its volume) the active
+        membrane has; it lags Phi where the fluid resists the redistribution.
     static_displacement : ndarray
         The quasi-static drive's stroke at the same times [m] (the branches' history
         included), the course the motion settles on.
@@ -271,6 +326,7 @@ class DynamicResult:
     time: np.ndarray
     voltage: np.ndarray
     membrane_voltage: np.ndarray
+    redistribution_voltage: np.ndarray
     apical_displacement: np.ndarray
     pressure: np.ndarray
     bottom_pressure: np.ndarray
@@ -298,6 +354,7 @@ class DynamicResult:
         """Labelled columns for a CSV."""
         return {"time [s]": self.time, "voltage [V]": self.voltage,
                 "membrane_voltage [V]": self.membrane_voltage,
+                "redistribution_voltage [V]": self.redistribution_voltage,
                 "apical_displacement [m]": self.apical_displacement,
                 "static_displacement [m]": self.static_displacement,
                 "stroke_rate [m/s]": self.stroke_rate, "pressure [Pa]": self.pressure,
@@ -316,47 +373,57 @@ def _bdf(y, h, hist):
 
 
 class _Run:
-    """The time stepping of :func:`dynamic_drive` (its state and its steps)."""
+    """The time stepping of :func:`dynamic_drive` (its state and its steps).
+
+    A state y: x = (q, eps), v = x', z (n_k, 2) the fluid's states, Q the charge, a the
+    branches' history."""
 
     def __init__(self, va, waveform, model: DynamicModel, rtol, breakdown_field, stretch_limit):
         self.va, self.waveform, self.model, self.rtol = va, waveform, model, rtol
         self.energies = Energies(va)
         self.mem = _Membranes(va, self.energies)
+        self.mem.eps_scale = model.scales[1]
         self.limits = (breakdown_field, stretch_limit, va.design.bottom.field_unit)
-        self.a_k, self.nu_k = np.array(model.masses), np.array(model.rates)
+        self.A = np.array(model.masses).reshape(-1, 2, 2)
+        self.nu = np.array(model.rates, float)
         self.R = model.resistance
         a0 = va.initial_history()
         pair0 = va.frozen_pair(a0)
-        p0 = self.mem.solve(pair0, 0.0, 0.0, 0.0)
+        V0 = float(waveform.voltage(0.0))
+        p0 = self.mem.with_stretches(pair0, self.mem.solve(pair0, 0.0, np.zeros(2), 0.0))
         p0.act = pair0
-        self.hist = [(0.0, {"q": 0.0, "v": 0.0, "z": np.zeros(self.a_k.size), "Q": p0.charge,
-                            "a": a0})]
+        self.hist = [(0.0, {"x": np.zeros(2), "v": np.zeros(2), "z": np.zeros((self.nu.size, 2)),
+                            "Q": 0.0, "a": a0})]
         self.points = [p0]
         self.diss = {"fluid": [0.0], "branches": [0.0], "resistor": [0.0]}
         self.work = [0.0]
         self.jump = {"work": 0.0, "stored": 0.0}
-        # an ideal source's jump at t = 0+: the instantaneous response at q = 0, frozen history
-        V0 = float(waveform.voltage(0.0))
         if self.R == 0.0 and V0 != 0.0:
-            pj = self.mem.solve(pair0, 0.0, 0.0, V0)
+            # an ideal source's jump at t = 0+: the shapes cannot jump (eps = 0 still), the
+            # charge C V does, at the cost C V^2 / 2
+            pj = self.mem.with_stretches(pair0, self.mem.solve(pair0, 0.0, np.zeros(2), V0))
             pj.act = pair0
-            self.jump["work"] = V0 * (pj.charge - p0.charge)
+            self.jump["work"] = V0 * pj.charge
             self.jump["stored"] = self.stored(pj, a0) - self.stored(p0, a0)
             self.points[0] = pj
             self.hist[0][1]["Q"] = pj.charge
         self.stored0 = self.stored(self.points[0], a0)
-        self.F_prev = self.points[0].p_top - self.points[0].p_bottom
+        self.F_prev = float(self.points[0].force[0])
         self.snap = None
         self.rejected = 0
-        self.kq = None  # the membranes' stiffness at the last accepted step [Pa/m^3]
+        self.kq = None  # the membranes' stiffness in q at the last accepted step [Pa/m^3]
+        self.k_eps = None  # and in eps [J]
 
     def stored(self, point, a) -> float:
         return self.energies.stored(point.lq, a, point.phi)
 
     def rates(self, point, y) -> tuple[float, float, float]:
         """Dissipated power of the fluid, the branches and the resistor [W]."""
-        a_k, nu_k = self.a_k, self.nu_k
-        fl = self.model.damping * y["v"] ** 2 + float(np.sum(a_k * nu_k * (y["v"] - y["z"]) ** 2))
+        v, z = y["v"], y["z"]
+        fl = float(v @ self.model.damping @ v)
+        for A, nu, zk in zip(self.A, self.nu, z):
+            d = v - zk
+            fl += nu * float(d @ A @ d)
         br = self.energies.dissipation_rate(point.lq, y["a"]) if self.va.n_branches else 0.0
         res = ((float(self.waveform.voltage(point.t)) - point.phi) ** 2 / self.R
                if self.R > 0 else 0.0)
@@ -372,92 +439,109 @@ class _Run:
         return stepper.bdf2_frozen(y["a"], self.hist[-2][1]["a"], h,
                                    self.hist[-1][0] - self.hist[-2][0], tau, tn)
 
-    def _residual(self, pair, tn, Vs, coef, q, phi):
-        """(r1, r2, point, v, z): the motion's and the circuit's residuals at (q, Phi)."""
-        Yq, Yv, Yz, YQ, beta = coef
-        M, c0, a_k, nu_k, R = self.model.mass, self.model.damping, self.a_k, self.nu_k, self.R
+    def _residual(self, pair, tn, Vs, coef, x, phi):
+        """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals."""
+        Yx, Yv, Yz, YQ, beta = coef
+        M, C0, A, nu, R = self.model.mass, self.model.damping, self.A, self.nu, self.R
         last = self.points[-1]
-        pt = self.mem.solve(pair, tn, q, phi, guess=[last.top[0][:2], last.bottom[0][:2]],
-                            charge=R > 0)
-        v = (q - Yq) / beta
-        z = (Yz + beta * nu_k * v) / (1 + beta * nu_k)
+        pt = self.mem.solve(pair, tn, x, phi, guess=[last.top[0][:2], last.bottom[0][:2]])
+        v = (x - Yx) / beta
+        z = (Yz + beta * nu[:, None] * v[None]) / (1 + beta * nu[:, None])
         acc = (v - Yv) / beta
-        r1 = M * acc + c0 * v + float(np.sum(a_k * nu_k * (v - z))) - (pt.p_top - pt.p_bottom)
-        r2 = (pt.charge - YQ - beta * (Vs - phi) / R) if R > 0 else 0.0
-        return r1, r2, pt, v, z
+        fl = C0 @ v
+        for Ak, nk, zk in zip(A, nu, z):
+            fl = fl + nk * (Ak @ (v - zk))
+        r = M @ acc + fl - pt.force
+        rc = (pt.charge - YQ - beta * (Vs - phi) / R) if R > 0 else 0.0
+        return r, rc, pt, v, z
+
+    def _jacobian(self, beta, pair, point):
+        """The motion's Jacobian in x: inertia and damping of the step and the last step's
+        stiffnesses (inertia M / beta^2 rules it at the steps the motion takes)."""
+        M, C0, A, nu = self.model.mass, self.model.damping, self.A, self.nu
+        Cb = C0 + sum((nk / (1 + beta * nk)) * Ak for Ak, nk in zip(A, nu)) if nu.size else C0
+        if self.kq is None:
+            self.kq = self.mem.stiffness(pair, point)
+            self.k_eps = self._k_eps(point)
+        return M / beta ** 2 + Cb / beta + np.diag([-self.kq, self.k_eps])
+
+    def _k_eps(self, point) -> float:
+        """-dF_eps/deps ~ U^2 C_eps / 2 at the point [J]."""
+        return 0.5 * self.mem.vu ** 2 * max(point.slopes[1], 0.0)
 
     def solve(self, h: float):
-        """(point, new state, frozen history) at t + h; raises HCDEError where the
-        membranes or Newton fail."""
+        """(point, new state) at t + h; raises HCDEError where the membranes or Newton fail."""
         t, y = self.hist[-1]
         tn = t + h
         Vs = float(self.waveform.voltage(tn))
         fr = self._frozen(h, tn)
         pair = self.va.frozen_pair(fr.offset if fr is not None else y["a"])
-        Yq, beta = _bdf("q", h, self.hist)
-        coef = (Yq, _bdf("v", h, self.hist)[0], _bdf("z", h, self.hist)[0],
+        Yx, beta = _bdf("x", h, self.hist)
+        coef = (Yx, _bdf("v", h, self.hist)[0], _bdf("z", h, self.hist)[0],
                 _bdf("Q", h, self.hist)[0], beta)
-        M, c0, a_k, nu_k, R = self.model.mass, self.model.damping, self.a_k, self.nu_k, self.R
-        q_sc = self.model.q_scale
-        # predictor: the quadratic through the last three points (the velocity's line before)
+        scales = np.array(self.model.scales)
         if len(self.hist) >= 3:
             ts = [s_[0] for s_ in self.hist[-3:]]
-            q = _lagrange(ts, [s_[1]["q"] for s_ in self.hist[-3:]], tn)
+            x = _lagrange(ts, [s_[1]["x"] for s_ in self.hist[-3:]], tn)
         else:
-            q = y["q"] + h * y["v"]
-        phi = Vs if R == 0 else self.points[-1].phi
-        # Newton with the membranes' stiffness of the last step: inertia, M / beta^2, rules the
-        # derivative at the steps the motion takes (w beta << 1), so the slope need not be new
-        kq = self.kq if self.kq is not None else self.mem.stiffness(pair, self.points[-1])
-        dr1dq = M / beta ** 2 + (c0 + float(np.sum(a_k * nu_k / (1 + beta * nu_k)))) / beta - kq
-        for _ in range(20):
-            r1, r2, pt, v, z = self._residual(pair, tn, Vs, coef, q, phi)
-            if R > 0:
+            x = y["x"] + h * y["v"]
+        phi = Vs if self.R == 0 else self.points[-1].phi
+        J = self._jacobian(beta, pair, self.points[-1])
+        r_prev = dx_prev = None
+        for _ in range(25):
+            r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
+            if self.R > 0:
                 dphi = 1e-6 * max(abs(phi), 1.0)
-                r1p, r2p, *_ = self._residual(pair, tn, Vs, coef, q, phi + dphi)
-                dq = 1e-7 * q_sc
-                _, r2q, *_ = self._residual(pair, tn, Vs, coef, q + dq, phi)
-                J = np.array([[dr1dq, (r1p - r1) / dphi], [(r2q - r2) / dq, (r2p - r2) / dphi]])
-                dx = np.linalg.solve(J, -np.array([r1, r2]))
-                q, phi = q + dx[0], phi + dx[1]
-                done = abs(dx[0]) < 1e-10 * q_sc and abs(dx[1]) < 1e-9 * max(abs(phi), 1.0)
+                rp, rcp, *_ = self._residual(pair, tn, Vs, coef, x, phi + dphi)
+                Jf = np.zeros((3, 3))
+                Jf[:2, :2] = J
+                Jf[:2, 2] = (rp - r) / dphi
+                Jf[2, 2] = (rcp - rc) / dphi
+                Jf[2, :2] = phi * np.array(pt.slopes)  # dQ/dx = Phi (C_V, C_eps)
+                dx = np.linalg.solve(Jf, -np.concatenate([r, [rc]]))
+                x, phi = x + dx[:2], phi + dx[2]
+                done = np.all(np.abs(dx[:2]) < NEWTON_TOL * scales) and abs(dx[2]) < NEWTON_TOL * max(
+                    abs(phi), 1.0)
             else:
-                dx = -r1 / dr1dq
-                q += dx
-                done = abs(dx) < 1e-10 * q_sc
+                if r_prev is not None:  # Broyden's update of the stale Jacobian
+                    dr = r - r_prev
+                    J = J + np.outer(dr - J @ dx_prev, dx_prev) / float(dx_prev @ dx_prev)
+                dx = np.linalg.solve(J, -r)
+                x = x + dx
+                r_prev, dx_prev = r, dx
+                done = np.all(np.abs(dx) < NEWTON_TOL * scales)
             if done:
                 break
         else:
             raise SolverError("drive --dynamic: Newton did not converge in a time step")
-        r1, r2, pt, v, z = self._residual(pair, tn, Vs, coef, q, phi)
-        if not math.isfinite(pt.charge):
-            self.mem.with_charge(pair, pt)
+        r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
         pt.act = pair
+        self.mem.with_stretches(pair, pt)
         a_new = fr.complete(relaxed_target(pt.lq[0], pt.lq[1])) if fr is not None else y["a"]
-        return pt, {"q": q, "v": v, "z": z, "Q": pt.charge, "a": a_new}
+        return pt, {"x": x, "v": v, "z": z, "Q": pt.charge, "a": a_new}
 
     def error(self, y_new: dict, tn: float) -> float:
-        """The weighted local error of q and q' against the quadratic through the last three
+        """The weighted local error of x and x' against the quadratic through the last three
         points (0 before there are three)."""
         if len(self.hist) < 3:
             return 0.0
         ts = [s[0] for s in self.hist[-3:]]
-        err = 0.0
         frac = (tn - ts[-1]) / (tn - ts[0])
-        for key, sc in (("q", self.model.q_scale),
-                        ("v", self.model.q_scale * self.model.natural_frequency)):
+        sc = np.array(self.model.scales)
+        err = 0.0
+        for key, scale in (("x", sc), ("v", sc * self.model.natural_frequency)):
             pred = _lagrange(ts, [s[1][key] for s in self.hist[-3:]], tn)
-            err = max(err, frac * abs(y_new[key] - pred) / (self.rtol * sc))
+            err = max(err, float(np.max(frac * np.abs(y_new[key] - pred) / (self.rtol * scale))))
         return err
 
     def accept(self, pt, y_new, h) -> str | None:
         """Record a step; the named end it reaches, if any."""
         t, y_old = self.hist[-1]
-        F = pt.p_top - pt.p_bottom
+        F = float(pt.force[0])
         kq = self.mem.stiffness(pt.act, pt)
-        # the barrier: the force turns from restoring to driving where the pair is unstable
-        # (its stiffness k_top + k_bottom < 0: -kq), the stroke growing
-        if self.snap is None and self.F_prev < 0.0 <= F and y_new["v"] > 0.0 and kq > 0.0:
+        # the barrier: the force on q turns from restoring to driving where the pair is
+        # unstable (its stiffness k_top + k_bottom < 0: kq > 0), the stroke growing
+        if self.snap is None and self.F_prev < 0.0 <= F and y_new["v"][0] > 0.0 and kq > 0.0:
             self.snap = t + h * (-self.F_prev) / (F - self.F_prev)
         self.F_prev = F
         old, new = self.rates(self.points[-1], y_old), self.rates(pt, y_new)
@@ -470,16 +554,19 @@ class _Run:
             self.hist.pop(0)
         self.points.append(pt)
         self.kq = kq
+        self.k_eps = self._k_eps(pt)
         failure = _end_of(pt, pt.act, *self.limits)
         return failure if failure in END_STATUS else None
 
     def energy(self) -> dict:
         """The terms of the energy balance [J] and its relative error."""
         y, p = self.hist[-1][1], self.points[-1]
-        M, a_k = self.model.mass, self.a_k
-        kinetic = 0.5 * M * y["v"] ** 2 + float(np.sum(0.5 * a_k * y["z"] ** 2))
+        v = y["v"]
+        kinetic = 0.5 * float(v @ self.model.mass @ v)
+        for A, zk in zip(self.A, y["z"]):
+            kinetic += 0.5 * float(zk @ A @ zk)
         stored = self.stored(p, y["a"]) - self.stored0 + self.jump["stored"]
-        diss = {k: v[-1] for k, v in self.diss.items()}
+        diss = {k: val[-1] for k, val in self.diss.items()}
         jump_loss = self.jump["work"] - self.jump["stored"]
         W = self.work[-1] + self.jump["work"]
         balance = W - kinetic - stored - sum(diss.values()) - jump_loss
@@ -571,7 +658,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
                 f"{END_CAUSES_DYNAMIC[failure]}"
             break
         h *= min(2.0, max(0.2, 0.9 * err ** (-1.0 / 3.0))) if err > 0 else 2.0
-    if end is not None and run.snap is None and run.hist[-1][1]["v"] > 0.0:
+    if end is not None and run.snap is None and run.hist[-1][1]["v"][0] > 0.0:
         run.snap = run.hist[-1][0]  # the stroke still growing into the end: a snap-through
     return _result(va, waveform, times, run.points, model, run.energy(), run.snap, end,
                    end_message, len(run.points) - 1, run.rejected, static, breakdown_field,
@@ -610,10 +697,11 @@ def _result(va, waveform, times, pts, model, energy, snap, end, end_message, n_s
     x = np.array([h0 - (-float(p.top[1][K.Z_END])) * A for p in pts])
     vs = np.gradient(x, ts) if ts.size > 2 else np.zeros_like(x)
     fu = d.bottom.field_unit
-    E = np.array([math.sqrt(max(p.bottom[0][2], 0.0)) * p.bottom[1][K.MAX_AREAL] * fu for p in pts])
+    E = np.array([_true_field(p, fu) for p in pts])
+    U = d.bottom.voltage_unit
     cols = {"x": x, "v": vs, "pt": np.array([p.p_top for p in pts]),
             "pb": np.array([p.p_bottom for p in pts]), "phi": np.array([p.phi for p in pts]),
-            "E": E}
+            "E": E, "eps": np.array([U * math.sqrt(max(p.x[1], 0.0)) for p in pts])}
     t_end = ts[-1]
     inside = times <= t_end * (1 + 1e-12)
     out = {}
@@ -658,7 +746,8 @@ def _result(va, waveform, times, pts, model, energy, snap, end, end_message, n_s
     sv = None if snap is None else float(waveform.voltage(snap))
     return DynamicResult(
         time=times, voltage=np.asarray(waveform.voltage(times), float),
-        membrane_voltage=out["phi"], apical_displacement=out["x"], pressure=out["pt"],
+        membrane_voltage=out["phi"], redistribution_voltage=out["eps"],
+        apical_displacement=out["x"], pressure=out["pt"],
         bottom_pressure=out["pb"], stroke_rate=out["v"], max_true_field=out["E"],
         static_displacement=np.asarray(qs, float), status=status, first_failure=first,
         peak_stroke=peak, static_stroke=static_end, overshoot=overshoot, settling_time=settling,
@@ -710,5 +799,5 @@ def quasi_static_course(va: ViscoelasticActuator, waveform):
     return course
 
 
-__all__ = ["DynamicModel", "DynamicResult", "dynamic_drive", "dynamic_model",
-           "quasi_static_course", "reference_voltage"]
+__all__ = ["END_CAUSES_DYNAMIC", "SETTLING_BAND", "DynamicModel", "DynamicResult",
+           "dynamic_drive", "dynamic_model", "quasi_static_course", "reference_voltage"]

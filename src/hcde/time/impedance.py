@@ -46,7 +46,7 @@ from hcde.time.stokes import DEFAULT_MESH, inviscid_limit, lens_impedance, lens_
 #: delta / H below which the thin-layer form takes over from the exact solves
 THIN_LAYER = 0.1
 #: tolerance of the rational sweep of the exact solves (relative)
-SWEEP_TOL = 1e-6
+SWEEP_TOL = 1e-5
 #: wall cells per Stokes layer of the exact solves' grading: at delta / H = THIN_LAYER one
 #: cell per layer moves the Table 1 lens's damping by 0.09 % from two cells, at a third of
 #: the unknowns

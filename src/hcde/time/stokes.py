@@ -774,7 +774,7 @@ def _rational_sweep(system, value_sets, betas, tol, n0: int = 5, max_solves: int
     def aaa(x, y):
         with warnings.catch_warnings():  # spurious pole-zero pairs: AAA's clean-up removes them
             warnings.filterwarnings("ignore", ".*Froissart", RuntimeWarning)
-            return AAA(x, y, rtol=1e-13)
+            return AAA(x, y, rtol=1e-13, clean_up=False)
 
     zero = [system.energies(U) for U, _ in system.solve_many(0.0, value_sets)]
     pos = betas[betas > 0]
