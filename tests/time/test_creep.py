@@ -96,6 +96,24 @@ def test_backward_euler_dissipates_and_creeps_monotonically(va):
     assert c.apical_displacement[0] >= c.instantaneous.apical_displacement
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2])
+def test_backward_euler_creep_is_monotone_to_the_solves_tolerance_on_random_designs(seed):
+    """The stroke is a nonlinear function of the branches' variables, solved to the
+    membranes' tolerance: once saturated it may fall by ~1e-9 of the creep's span, no more."""
+    rng = np.random.default_rng(seed)
+    for _ in range(2):
+        branches = tuple(ViscousBranch(float(10 ** rng.uniform(3.5, 4.7)),
+                                       float(10 ** rng.uniform(-2, 2)))
+                         for _ in range(int(rng.integers(1, 4))))
+        va = ViscoelasticActuator(table1_design().with_membranes(branches=branches), steps=STEPS)
+        voltage = float(rng.uniform(0.3, 0.95)) * va.relaxed_max_voltage().state.voltage
+        c = va.creep(voltage, np.geomspace(1e-3, 1e3, 60), method="be", limits=False)
+        x = c.apical_displacement
+        assert c.run.status == "finished"
+        assert np.min(np.diff(x)) > -1e-8 * np.ptp(x)  # 1.6e-9 seen
+
+
 def test_bdf2_overshoot_is_below_its_error(va):
     times = np.geomspace(1e-4, 30.0, 60)
     c = va.creep(2500.0, times, rtol=1e-4)

@@ -36,7 +36,8 @@ def register(sub) -> None:
                         "time course to ~2e-4; the error goes as rtol^(2/3))")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
                    help="time integration: bdf2 (second order, default) or be (backward "
-                        "Euler: first order, a monotone creep stays monotone)")
+                        "Euler: first order, no overshoot: a monotone creep stays monotone to the "
+                        "equilibrium solves' tolerance, ~1e-9 of its span)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins of the limit states")
     p.add_argument("--out", default=None, metavar="DIR",

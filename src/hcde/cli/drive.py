@@ -180,12 +180,12 @@ def run(args) -> int:
                           "no inertia, fluid flow or source resistance)")
     design = common.load_design_arg(args)
     va = ViscoelasticActuator(design, steps=args.steps or DEFAULT_STEPS)
+    wf = waveform_of(args, va)
     if args.dynamic:
-        return run_dynamic(args, design, va, resistance)
+        return run_dynamic(args, design, va, wf, resistance)
     if va.n_branches == 0:
         raise ConfigError("drive: the design has no viscous branches ([[membrane.branches]] "
-                          "or a VHB parameter set as material)")
-    wf = waveform_of(args, va)
+                          "or a VHB parameter set as material); --dynamic drives one without")
     cycles = wf.cycles
     points = args.points or (int(math.ceil(100 * len(cycles))) if cycles else 200)
     if points < 1:
@@ -240,9 +240,8 @@ def run(args) -> int:
     return 0
 
 
-def run_dynamic(args, design, va, resistance: float) -> int:
+def run_dynamic(args, design, va, wf, resistance: float) -> int:
     """``drive --dynamic``: the drive with inertia (:func:`hcde.time.dynamics.dynamic_drive`)."""
-    wf = waveform_of(args, va)
     points = args.points or 200
     if not 1 <= points <= 1_000_000:
         raise ConfigError(f"--points must be in [1, 1000000], got {points}")

@@ -38,7 +38,8 @@ def register(sub) -> None:
     p.add_argument("--rtol", type=float, default=1e-5,
                    help="local tolerance of the time stepper (default 1e-5)")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
-                   help="bdf2 (second order, default) or be (backward Euler: monotone)")
+                   help="bdf2 (second order, default) or be (backward Euler: no overshoot, "
+                        "monotone to the equilibrium solves' tolerance)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins of the limit states")
     p.add_argument("--out", default=None, metavar="DIR",

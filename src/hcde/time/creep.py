@@ -448,7 +448,8 @@ class ViscoelasticActuator:
         stepper's local tolerance on the internal variables (global error about
         rtol^(2/3) with BDF2: the default 1e-5 holds the time course to ~2e-4,
         benchmarks/bench_creep.py). ``method`` "bdf2" (second order) or "be" (backward
-        Euler: first order, a monotone creep stays monotone). With ``limits`` the
+        Euler: first order, a monotone creep stays monotone to the equilibrium solves'
+        tolerance, ~1e-9 of its span). With ``limits`` the
         relaxed state is computed directly (the glassy one always is: it
         starts the time course). With ``checks`` the failure margins are checked at every
         accepted step (``breakdown_field`` [V/m], ``stretch_limit``): ``status`` per output

@@ -206,7 +206,7 @@ class _Membranes:
     def solve(self, pair, t: float, x, phi: float, *, guess=None) -> _Point:
         """Both membranes at x = (q, eps) and the generalised forces under the voltage Phi
         (the stretches at the history grid come with :meth:`with_stretches`)."""
-        q, eps = float(x[0]), max(float(x[1]), 0.0)
+        q, eps = float(x[0]), float(x[1])
         g = guess or self.guess
         top_m, bot_m = self._solvers(pair)
         top = self._one(top_m, 0, self.V_top0 - q, 0.0, g[0])
@@ -408,6 +408,8 @@ class _Run:
             self.points[0] = pj
             self.hist[0][1]["Q"] = pj.charge
         self.stored0 = self.stored(self.points[0], a0)
+        #: error weight of the charge: the rest capacitance at the reference voltage [C]
+        self.Q_scale = p0.capacitance * max(abs(model.reference.get("voltage", 0.0)), 1.0)
         self.F_prev = float(self.points[0].force[0])
         self.snap = None
         self.rejected = 0
@@ -521,15 +523,18 @@ class _Run:
         return pt, {"x": x, "v": v, "z": z, "Q": pt.charge, "a": a_new}
 
     def error(self, y_new: dict, tn: float) -> float:
-        """The weighted local error of x and x' against the quadratic through the last three
-        points (0 before there are three)."""
+        """The weighted local error of x and x' (and the charge Q behind a resistance)
+        against the quadratic through the last three points (0 before there are three)."""
         if len(self.hist) < 3:
             return 0.0
         ts = [s[0] for s in self.hist[-3:]]
         frac = (tn - ts[-1]) / (tn - ts[0])
         sc = np.array(self.model.scales)
         err = 0.0
-        for key, scale in (("x", sc), ("v", sc * self.model.natural_frequency)):
+        checks = [("x", sc), ("v", sc * self.model.natural_frequency)]
+        if self.R > 0:  # the charge too: the resistor's loss follows from Phi's course
+            checks.append(("Q", self.Q_scale))
+        for key, scale in checks:
             pred = _lagrange(ts, [s[1][key] for s in self.hist[-3:]], tn)
             err = max(err, float(np.max(frac * np.abs(y_new[key] - pred) / (self.rtol * scale))))
         return err
@@ -545,10 +550,14 @@ class _Run:
             self.snap = t + h * (-self.F_prev) / (F - self.F_prev)
         self.F_prev = F
         old, new = self.rates(self.points[-1], y_old), self.rates(pt, y_new)
-        for k, key in enumerate(("fluid", "branches", "resistor")):
+        for k, key in enumerate(("fluid", "branches")):
             self.diss[key].append(self.diss[key][-1] + 0.5 * h * (old[k] + new[k]))
         V_old, V_new = float(self.waveform.voltage(t)), float(self.waveform.voltage(t + h))
-        self.work.append(self.work[-1] + 0.5 * (V_old + V_new) * (pt.charge - self.points[-1].charge))
+        dQ = pt.charge - self.points[-1].charge
+        self.work.append(self.work[-1] + 0.5 * (V_old + V_new) * dQ)
+        # the resistor's loss int (V - Phi) dQ, on the same quadrature in Q as the work
+        drop = 0.5 * ((V_old - self.points[-1].phi) + (V_new - pt.phi)) if self.R > 0 else 0.0
+        self.diss["resistor"].append(self.diss["resistor"][-1] + drop * dQ)
         self.hist.append((t + h, y_new))
         if len(self.hist) > 3:
             self.hist.pop(0)
@@ -557,6 +566,20 @@ class _Run:
         self.k_eps = self._k_eps(pt)
         failure = _end_of(pt, pt.act, *self.limits)
         return failure if failure in END_STATUS else None
+
+    def beyond_holding(self) -> bool:
+        """Whether the active membrane, at the last accepted step, holds more fluid than it
+        can in equilibrium under the applied voltage Phi (its volume limit at the field
+        Phi / U): no shape of that volume balances the field, so its apex thins without
+        bound once its shape follows the field (the electromechanical runaway)."""
+        p = self.points[-1]
+        bot_m = self.mem._solvers(p.act)[1]
+        vol_u = self.mem.units[1][0]
+        try:
+            bot_m.free_state(volume=(self.mem.V_bot0 + p.q) / vol_u, e2=p.e2, guess=p.bottom[0][:2])
+        except HCDEError:
+            return True
+        return False
 
     def energy(self) -> dict:
         """The terms of the energy balance [J] and its relative error."""
@@ -658,8 +681,11 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
                 f"{END_CAUSES_DYNAMIC[failure]}"
             break
         h *= min(2.0, max(0.2, 0.9 * err ** (-1.0 / 3.0))) if err > 0 else 2.0
-    if end is not None and run.snap is None and run.hist[-1][1]["v"][0] > 0.0:
-        run.snap = run.hist[-1][0]  # the stroke still growing into the end: a snap-through
+    if end is not None and run.snap is None and (
+            run.hist[-1][1]["v"][0] > 0.0 or run.beyond_holding()):
+        # the stroke still growing into the end, or the active membrane holding more fluid
+        # than it can at the applied voltage when its shape runs out: a snap-through
+        run.snap = run.hist[-1][0]
     return _result(va, waveform, times, run.points, model, run.energy(), run.snap, end,
                    end_message, len(run.points) - 1, run.rejected, static, breakdown_field,
                    stretch_limit)

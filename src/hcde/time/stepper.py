@@ -37,7 +37,11 @@ the local error held to rtol, the global error of a method of order p goes
 as rtol^(p/(p+1)) and the number of steps as rtol^(-1/(p+1)).
 
 Monotonicity. Backward Euler keeps a monotone relaxation monotone (and the
-membrane's dissipation >= 0) at any step size; BDF2 does not: for
+membrane's dissipation >= 0) at any step size. That is exact for the internal
+variables; the stroke of the pair, a nonlinear function of them solved to the
+membranes' tolerance, follows it to that tolerance: once a creep has saturated it
+can fall by ~1e-9 of its span (seen on random designs, never more than 1e-8).
+BDF2 does not: for
 dt/tau > 1/2 its error oscillates in sign while it decays, so a creep curve
 can overshoot its relaxed limit by up to its error. This is not a defect of
 BDF2 in particular: a linear method that keeps positivity for every step

@@ -1,0 +1,193 @@
+"""The drive with inertia (hcde.time.dynamics): energy balance, the quasi-static limit, the
+small-signal limit, steps that overshoot, snap through dynamically, or settle."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hcde.design import table1_design
+from hcde.errors import ConfigError
+from hcde.materials.branches import ViscousBranch
+from hcde.time import frequency_response
+from hcde.time.creep import ViscoelasticActuator
+from hcde.time.drive import drive
+from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
+from hcde.time.loads import Ramp, Sine, Step
+
+STEPS = 60
+WATER = {"fluid_density": 1000.0, "fluid_viscosity": 1e-3}
+BRANCHES = (ViscousBranch(20e3, 0.1), ViscousBranch(10e3, 1.0))
+
+
+def viscous(eta):
+    return {"fluid_density": 1000.0, "fluid_viscosity": eta}
+
+
+@pytest.fixture(scope="module")
+def elastic():
+    """Table 1 without branches, and its maximum voltage [V] (3047 V)."""
+    va = ViscoelasticActuator(table1_design(), steps=STEPS)
+    return va, va.elastic.max_voltage().state.voltage
+
+
+@pytest.fixture(scope="module")
+def water_half(elastic):
+    va, vmax = elastic
+    return dynamic_drive(va, Step(0.5 * vmax, 0.1), points=100, **WATER)
+
+
+# --- bad input, at once -------------------------------------------------------------------------
+
+def test_bad_options_fail_before_any_solve(elastic):
+    va, _ = elastic
+    with pytest.raises(ConfigError, match="rtol"):
+        dynamic_drive(va, Step(1000.0, 0.01), rtol=2.0)
+    with pytest.raises(ConfigError, match="resistance"):
+        dynamic_drive(va, Step(1000.0, 0.01), source_resistance=-1.0)
+    with pytest.raises(ConfigError, match="times"):
+        dynamic_drive(va, Step(1000.0, 0.01), times=[0.02])
+
+
+# --- water: little damping ----------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_water_step_to_half_the_maximum_overshoots_about_twice(water_half):
+    r = water_half
+    assert r.snap_through_time is None and r.end_cause is None
+    # a lightly damped oscillator under a step swings to about twice its static stroke
+    # (1.0048 seen): far above the 1.3 x of the issue
+    assert r.static_stroke == pytest.approx(1.4176e-4, rel=1e-3)  # [m], the elastic state
+    assert 0.9 < r.overshoot < 1.05
+    assert r.peak_stroke > 1.3 * r.static_stroke
+    assert r.settling_time is None  # Q ~ 1e3: still ringing at 0.1 s
+
+
+@pytest.mark.slow
+def test_energy_balance_of_a_water_step(water_half):
+    e = water_half.energy
+    # the ideal source's jump costs C V^2 / 2 of its work C V^2 (the charge jumps, the shape
+    # cannot): about half the work
+    assert e["source_jump_loss"] == pytest.approx(0.5 * e["source_work"], rel=0.05)
+    for key in ("kinetic", "stored_change", "dissipated_fluid"):
+        assert e[key] > 0.0
+    parts = (e["kinetic"] + e["stored_change"] + e["dissipated_fluid"] + e["dissipated_branches"]
+             + e["dissipated_resistor"] + e["source_jump_loss"])
+    assert abs(e["source_work"] - parts) < 1e-4 * e["source_work"]  # 6e-6 seen
+    assert abs(e["balance_error"]) < 1e-4
+
+
+@pytest.mark.slow
+def test_water_step_to_099_of_the_maximum_snaps_dynamically(elastic):
+    va, vmax = elastic
+    r = dynamic_drive(va, Step(0.99 * vmax, 0.1), points=100, **WATER)
+    # statically stable (0.791 mm), the swing carries the active membrane past the volume it
+    # can hold at this voltage: it snaps at 17.5 ms (after two swings of its shape)
+    assert r.snap_through_time is not None
+    assert 0.010 < r.snap_through_time < 0.025
+    assert r.snap_through_voltage == pytest.approx(0.99 * vmax)
+    assert r.static_stroke is None and r.overshoot is None
+    assert r.status[-1] == "snapped"
+    assert r.peak_stroke > 1.5 * va.elastic.solve(voltage=0.99 * vmax).apical_displacement
+
+
+# --- a thick fluid ------------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_overdamped_step_settles_on_the_static_stroke_without_overshoot(elastic):
+    va, vmax = elastic
+    r = dynamic_drive(va, Step(0.5 * vmax, 10.0), points=60, **viscous(1000.0))
+    assert r.snap_through_time is None and r.end_cause is None
+    assert r.overshoot == 0.0
+    assert r.peak_stroke <= r.static_stroke * (1 + 1e-6)
+    # within 2 % in 45 ms (the volume); the shape's redistribution takes ~1 s more
+    assert r.settling_time is not None and 0.02 < r.settling_time < 0.1
+    assert r.apical_displacement[-1] == pytest.approx(r.static_stroke, rel=1e-4)
+    assert r.model.reference["natural_frequency"] == pytest.approx(103.3, rel=0.01)
+
+
+@pytest.mark.slow
+def test_100_pas_at_half_the_maximum_rings_once_as_its_frequency_response_says(elastic):
+    """100 Pa s is not overdamped in this lens at 1.5 kV: the frequency response peaks at
+    1.39 x its static gain (Q = 1.03); the step overshoots by 0.31, then settles."""
+    va, vmax = elastic
+    r = dynamic_drive(va, Step(0.5 * vmax, 2.0), points=200, **viscous(100.0))
+    assert r.snap_through_time is None
+    assert 0.25 < r.overshoot < 0.37
+    assert r.settling_time is not None and r.settling_time < 0.05  # 0.017 s seen
+    # then the shape's slow redistribution (~0.1 s) closes the last 0.5 %
+    assert r.apical_displacement[-1] == pytest.approx(r.static_stroke, rel=SETTLING_BAND / 20)
+
+
+@pytest.mark.slow
+def test_100_pas_at_099_of_the_maximum_settles_on_the_static_stroke_no_snap(elastic):
+    va, vmax = elastic
+    r = dynamic_drive(va, Step(0.99 * vmax, 300.0), points=20, **viscous(100.0))
+    assert r.snap_through_time is None and r.end_cause is None
+    # the volume follows in ms; the active membrane's shape, at a held volume, redistributes
+    # the fluid through a strongly sheared film: ~70 s to its static shape
+    assert r.settling_time is not None and 10.0 < r.settling_time < 100.0  # 42 s seen
+    assert r.apical_displacement[-1] == pytest.approx(r.static_stroke, rel=1e-4)
+    assert r.static_stroke == pytest.approx(7.9128e-4, rel=1e-3)
+    assert abs(r.energy["balance_error"]) < 1e-3
+
+
+# --- limits -------------------------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_slow_damped_drive_tends_to_the_quasi_static_drive():
+    """A 2 s ramp of a viscoelastic design: the dynamic stroke lags the quasi-static one by
+    an amount proportional to the fluid's damping (inertia is (omega / omega_n)^2 ~ 1e-6)."""
+    va = ViscoelasticActuator(table1_design().with_membranes(branches=BRANCHES), steps=STEPS)
+    wf = Ramp(1000.0, 2000.0)
+    q = drive(va, wf, points=20)
+    scale = float(np.max(np.abs(q.apical_displacement)))
+    diffs = []
+    for eta in (10.0, 100.0):
+        r = dynamic_drive(va, wf, times=q.time, **viscous(eta))
+        assert r.snap_through_time is None and r.end_cause is None
+        assert r.energy["dissipated_branches"] > 0.0
+        assert abs(r.energy["balance_error"]) < 1e-4
+        diffs.append(float(np.max(np.abs(r.apical_displacement - q.apical_displacement))) / scale)
+    assert diffs[0] < 1e-3  # 4.4e-4 seen
+    assert 6.0 < diffs[1] / diffs[0] < 14.0  # 9.8 seen: linear in the viscosity
+
+
+@pytest.mark.slow
+def test_small_sine_matches_the_frequency_response(elastic):
+    va, _ = elastic
+    bias, amp, f, cycles = 1500.0, 15.0, 50.0, 10
+    r = dynamic_drive(va, Sine(amp, f, bias, cycles, 0.0), points=40 * cycles, rtol=1e-5,
+                      **viscous(100.0))
+    sel = r.time >= (cycles - 3) / f  # the last three periods: the start's transient gone
+    t, x = r.time[sel], r.apical_displacement[sel]
+    w = 2 * math.pi * f
+    basis = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t), np.sin(2 * w * t),
+                             np.cos(2 * w * t)])
+    c = np.linalg.lstsq(basis, x, rcond=None)[0]
+    gain = complex(c[1], c[2]) / amp
+    resp = frequency_response(va.elastic, bias, [f], **viscous(100.0))
+    # 0.6 % and 0.28 deg seen (the amplitude's nonlinearity, 1 % of the bias, and the steps)
+    assert abs(gain) == pytest.approx(resp.stroke_gain[0], rel=0.02)
+    assert math.degrees(np.angle(gain)) == pytest.approx(resp.phase[0], abs=1.0)
+
+
+@pytest.mark.slow
+def test_source_resistance_charges_with_its_rc_time_and_balances(elastic):
+    va, _ = elastic
+    R = 4e6
+    r = dynamic_drive(va, Step(1500.0, 0.01), source_resistance=R,
+                      times=np.linspace(1e-4, 0.01, 100), **viscous(100.0))
+    C = r.energy["source_work"] / 1500.0 ** 2  # Q_end / V: the capacitance at the end [F]
+    tau = R * C
+    assert 0.8e-3 < tau < 1.2e-3
+    early = r.time < 3 * tau
+    expected = 1500.0 * (1 - np.exp(-r.time[early] / tau))
+    # the capacitance rises 8 % along the stroke: within 5 % of the RC charging
+    assert np.max(np.abs(r.membrane_voltage[early] - expected)) < 0.05 * 1500.0
+    e = r.energy
+    assert e["source_jump_loss"] == 0.0  # no jump behind a resistance
+    assert e["dissipated_resistor"] == pytest.approx(0.5 * e["source_work"], rel=0.05)
+    assert abs(e["balance_error"]) < 1e-4  # 8e-6 seen
