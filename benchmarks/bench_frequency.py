@@ -1,78 +1,96 @@
-"""Cost of a 200-frequency response of the Table 1 actuator biased at 3 kV.
+"""Wall time of a 200-frequency response, as the user types it and through the API.
 
     python benchmarks/bench_frequency.py            # prints a table, exits 0
     python benchmarks/bench_frequency.py --json
 
-* model: the biased state's tangent and mode, the membranes' mass and the
-  fluid's potential flow on the default lens mesh (once per bias)
-* response: the gain at 200 frequencies and what follows from it (resonance by
-  a 1-D maximisation, -3 dB bandwidth, quality factor): one complex division
-  per frequency plus the scans that bracket the peak and the crossings
-* total: frequency_response without the finite-difference check of the static
-  gain (four more elastic solves), from an actuator whose rest state is known
+Cases (1 Hz to 1 kHz, 200 log-spaced frequencies):
 
-Median of repeats; kernels compiled and the biased state solved before timing.
+* Table 1 with water at 2 kV (the fluid's graded mesh: thin Stokes layers);
+* the MRS 2011 device: Table 1 with the vhb4910-hossain2012 branches and silicone grease
+  (creeping flow: a uniform mesh), at 2 kV.
+
+``command``: ``hcde frequency-response ...`` in a fresh process (imports, the kernels'
+disk cache, the model and the sweep), the first run and the median of the repeats.
+``api``: :func:`hcde.time.frequency_response` in this process, the first call (the
+process's first model: kernels compiled or loaded) and the median of the repeats.
+No test asserts these times: they depend on the machine and its load.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
+from hcde.actuator import Actuator
+from hcde.io.config import load_design
+from hcde.time import frequency_response
 
-def _median(fn, repeats: int) -> float:
+DEVICE = """based_on = "table1"
+[membrane]
+material = "vhb4910-hossain2012"
+[fluid]
+fluid = "silicone-grease"
+"""
+
+
+def command_times(args: list[str], repeats: int) -> tuple[float, float, str]:
+    """(first, median of the repeats) wall times [s] of ``hcde ARGS`` and the line typed."""
     times = []
-    for _ in range(repeats):
+    for _ in range(1 + repeats):
         t = time.perf_counter()
-        fn()
+        subprocess.run([sys.executable, "-m", "hcde", *args], check=True, capture_output=True,
+                       env=os.environ.copy())
         times.append(time.perf_counter() - t)
-    return statistics.median(times)
+    typed = "hcde " + " ".join(f'"{a}"' if " " in a else a for a in args)
+    return times[0], statistics.median(times[1:]) if repeats else times[0], typed
+
+
+def api_times(act, bias, freqs, repeats: int, **kw) -> tuple[float, float]:
+    times = []
+    for _ in range(1 + repeats):
+        t = time.perf_counter()
+        frequency_response(act, bias, freqs, finite_differences=False, **kw)
+        times.append(time.perf_counter() - t)
+    return times[0], statistics.median(times[1:]) if repeats else times[0]
 
 
 def main(argv=None) -> int:
-    from hcde.actuator import Actuator
-    from hcde.time import build_oscillator, frequency_response
-    from hcde.time.response import FrequencyResponse
-
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
-    parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--repeats", type=int, default=2)
     args = parser.parse_args(argv)
-
-    act = Actuator()
-    state = act.solve(voltage=3000.0)
     freqs = np.logspace(0, 3, 200)
-    frequency_response(act, 3000.0, freqs, finite_differences=False)  # warm-up
-
-    def model():
-        return build_oscillator(act, 3000.0, state=state)
-
-    osc, details, messages, mode = model()
-
-    def response():
-        fresh = type(osc)(osc.mass, osc.stiffness, osc.drive, osc.damping, osc.boundary_layer,
-                          osc.branches)  # no cached scans
-        r = FrequencyResponse(3000.0, freqs, fresh.gain(2 * np.pi * freqs), fresh, None, 0.0, 0.0)
-        return r.summary(), r.phase
-
-    def total():
-        return frequency_response(act, 3000.0, freqs, finite_differences=False).summary()
-
-    out = {"model [s]": _median(model, args.repeats),
-           "response, 200 frequencies [s]": _median(response, args.repeats),
-           "total, 200 frequencies [s]": _median(total, args.repeats),
-           "target total [s]": 0.2}
-    summary = total()
-    out["resonance [Hz]"] = summary["resonance_frequency"]
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        device = Path(tmp) / "device.toml"
+        device.write_text(DEVICE)
+        sweep = ["--bias", "2 kV", "--from", "1 Hz", "--to", "1 kHz", "--points", "200", "--json"]
+        for name, cmd, act, kw in (
+                ("table1, water", ["frequency-response", *sweep, "--fluid", "water"], Actuator(),
+                 {"fluid_density": 998.2, "fluid_viscosity": 1.002e-3}),
+                ("device, grease + branches", ["frequency-response", str(device), *sweep],
+                 Actuator(load_design(device)), {})):
+            first, med, typed = command_times(cmd, args.repeats)
+            afirst, amed = api_times(act, 2000.0, freqs, args.repeats, **kw)
+            rows.append({"case": name, "command": typed.replace(str(device), "device.toml"),
+                         "command first [s]": first, "command repeat [s]": med,
+                         "api first [s]": afirst, "api repeat [s]": amed})
     if args.json:
-        print(json.dumps(out, indent=2))
-    else:
-        for k, v in out.items():
-            print(f"{k:34s} {v:.4g}")
+        print(json.dumps(rows, indent=2))
+        return 0
+    for r in rows:
+        print(f"{r['case']}:  {r['command']}")
+        print(f"  command: first {r['command first [s]']:.3g} s, repeat {r['command repeat [s]']:.3g} s;"
+              f"  api: first {r['api first [s]']:.3g} s, repeat {r['api repeat [s]']:.3g} s")
     return 0
 
 

@@ -44,8 +44,14 @@ while the stroke grows, or the motion running, stroke growing, into the end of t
 of shapes: a named end of the branch (the material's electromechanical limit, a loss of
 tension, a stretch limit) or the active membrane's volume limit at its field (at a held
 field its volume has a maximum, past which its apex thins without bound; near the
-maximum voltage this comes before any barrier). The run then ends there
-(:data:`END_CAUSES_DYNAMIC`).
+maximum voltage this comes before any barrier), or running into such an end, stroke
+growing or not, while the active membrane holds more fluid than it can hold in
+equilibrium under the applied voltage (no shape of its volume balances the true field:
+its electromechanical runaway; with water a step to 0.99 of the maximum voltage ends so
+after two swings of its shape). The run then ends there (:data:`END_CAUSES_DYNAMIC`).
+
+The coordinate eps may go negative: the fluid's damping couples the two coordinates, and
+a fast transfer of the volume drags the shape past its field-free one.
 """
 
 from __future__ import annotations
@@ -300,7 +306,9 @@ class DynamicResult:
         membrane [Pa], dX/dt [m/s].
     redistribution_voltage : ndarray
         U sqrt(eps) [V]: the voltage whose equilibrium shape (at its volume) the active
-        membrane has; it lags Phi where the fluid resists the redistribution.
+        membrane has; it lags Phi where the fluid resists the redistribution. Negative
+        (-U sqrt(-eps)) where the fluid's drag has pushed the shape beyond the field-free
+        one, to the other side.
     static_displacement : ndarray
         The quasi-static drive's stroke at the same times [m] (the branches' history
         included), the course the motion settles on.
@@ -727,7 +735,8 @@ def _result(va, waveform, times, pts, model, energy, snap, end, end_message, n_s
     U = d.bottom.voltage_unit
     cols = {"x": x, "v": vs, "pt": np.array([p.p_top for p in pts]),
             "pb": np.array([p.p_bottom for p in pts]), "phi": np.array([p.phi for p in pts]),
-            "E": E, "eps": np.array([U * math.sqrt(max(p.x[1], 0.0)) for p in pts])}
+            "E": E, "eps": np.array([U * math.copysign(math.sqrt(abs(p.x[1])), p.x[1])
+                             for p in pts])}
     t_end = ts[-1]
     inside = times <= t_end * (1 + 1e-12)
     out = {}
