@@ -44,7 +44,7 @@ def test_bad_dynamic_options_are_one_line_errors(args, text, capsys):
 
 
 @pytest.mark.slow
-def test_dynamic_step_json_is_the_time_layer(capsys, tmp_path):
+def test_dynamic_step_json_is_the_time_layer(capsys, tmp_path, json_style_problems):
     capsys.readouterr()
     assert main(["drive", "--waveform", "step", "--to", "1.5 kV", "--duration", "20 ms",
                  "--dynamic", "--fluid-viscosity", "1000 Pa s", "--fluid-density", "1000",
@@ -65,4 +65,5 @@ def test_dynamic_step_json_is_the_time_layer(capsys, tmp_path):
                 "static_stroke", "static_displacement", "model"):
         assert key in d
     assert abs(d["energy"]["balance_error"]) < 1e-4
+    assert json_style_problems(d) == []
     assert (tmp_path / "drive.csv").exists() and (tmp_path / "drive.png").exists()
