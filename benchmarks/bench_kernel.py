@@ -66,7 +66,8 @@ def main() -> int:
 
     act = Actuator()
     rest = act.rest()
-    fd_m = act.pair.top
+    # the actuator's membranes take exact Jacobians by default: the differences are asked for
+    fd_m = replace(act.pair.top, jacobian="differences")
     ex_m = replace(fd_m, jacobian="exact")
     r6_m = replace(fd_m, jacobian="exact", scheme="rk6", steps=RK6_STEPS)
     s, p, e2 = rest.top_stretch, rest.pressure_n, 0.05
