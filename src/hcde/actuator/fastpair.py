@@ -242,15 +242,16 @@ def _pair_tangents(mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_
                    jac_b):
     """Both membranes' shots with their Jacobians at x (xt, xb hold its start values); an
     identical pair from one point (no field, st = sb) shoots once, with the bottom's columns."""
+    prof = np.empty((0, 6))
     if same and e2 == 0.0 and x[2] == x[0]:
-        st = TOP_TANGENT(mp_t, 0, xt, n_t, want_b, out_t, jac_b)
+        st = TOP_TANGENT(mp_t, 0, xt[0], xt[1], xt[2], 0.0, n_t, 0, out_t, prof, want_b, jac_b)
         out_b[:] = out_t
         jac_t[:, :] = jac_b[:, :2]
         return st
-    st = TOP_TANGENT(mp_t, 0, xt, n_t, want, out_t, jac_t)
+    st = TOP_TANGENT(mp_t, 0, xt[0], xt[1], xt[2], 0.0, n_t, 0, out_t, prof, want, jac_t)
     if st != 0:
         return st
-    return BOTTOM_TANGENT(mp_b, 0, xb, n_b, want_b, out_b, jac_b)
+    return BOTTOM_TANGENT(mp_b, 0, xb[0], xb[1], xb[2], 0.0, n_b, 0, out_b, prof, want_b, jac_b)
 
 
 @njit(cache=True)

@@ -97,7 +97,8 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
     xs[2] = e2
     info[0] = GAVE_UP
     info[1] = 0
-    st = TANGENT(mp, 0, xs, n, want, out, jac)
+    prof = np.empty((0, 6))
+    st = TANGENT(mp, 0, xs[0], xs[1], xs[2], 0.0, n, 0, out, prof, want, jac)
     if st != 0:
         info[0] = st
         return
@@ -106,7 +107,6 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
     norm = max(abs(f0), abs(f1))
     info[2] = norm
     trial = np.empty(out.size)
-    prof = np.empty((0, 6))
     a = b = c = d = 0.0
     fresh = True
     for it in range(maxiter + 1):
@@ -150,7 +150,7 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
             # not yet in the quadratic regime: a new Jacobian here (its shot is x's too)
             xs[0] = x[0]
             xs[1] = x[1]
-            st = TANGENT(mp, 0, xs, n, want, out, jac)
+            st = TANGENT(mp, 0, xs[0], xs[1], xs[2], 0.0, n, 0, out, prof, want, jac)
             if st != 0:
                 return
             fresh = True

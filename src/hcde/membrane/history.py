@@ -145,8 +145,8 @@ class HistoryMembrane:
         lq = np.empty((2, self.radii.size)) if stretches else np.empty((0, self.radii.size))
         out = np.empty(K.N_OUT + 1)
         st = HK.integrate_history_impl(self.membrane._mp, _kind(kind, self._uniform), float(s),
-                                       float(p), float(e2), float(B), self.steps, ngeo,
-                                       self.radii, self._Y, self._dY, out, prof, lq)
+                                       float(p), float(e2), float(B), self.steps, ngeo, out,
+                                       prof, self.radii, self._Y, self._dY, lq)
         return int(st), out, (prof if profile else None), (lq if stretches else None)
 
     def stretches(self, kind: int, s: float, p: float, e2: float = 0.0, B: float = 0.0):

@@ -1,4 +1,4 @@
-"""Compiled integration of the axisymmetric membrane equations.
+r"""Compiled integration of the axisymmetric membrane equations: the one kernel source.
 
 State y = (r, z, theta, l1, V) along the reference radius R, all normalised
 (lengths by the undeformed radius A, stresses by mu, pressure by mu H / A):
@@ -6,29 +6,67 @@ State y = (r, z, theta, l1, V) along the reference radius R, all normalised
     r'     = l1 cos(theta)
     z'     = -l1 sin(theta)
     theta' = l1 l2 p / s1 - s2 sin(theta) / (s1 R)
-    l1'    = [s2 cos(theta) - s1 - (ds1/dl2) (l1 cos(theta) - l2)] / (R ds1/dl1)
+    l1'    = [s2 cos(theta) - s1 - (ds1/dl2) (l1 cos(theta) - l2) - R dS1/dR|_l] / (R ds1/dl1)
     V'     = pi r^2 l1 sin(theta)
 
-with l2 = r / R. Classic RK4 on a fixed grid: a fixed grid keeps the discrete
-map smooth in its parameters, so that its Jacobians (exact, from the
-tangent-linear of the scheme in :func:`tangent_impl`, or finite differences in
-:func:`shoot_impl`) are clean and Newton converges quadratically. The grid is graded quadratically from
-the start (see :func:`grid_node`); a punch start at a contact radius B
-smaller than the first step begins with steps that double from B. An apex
-start uses the series of the solution to O(R^4) at R0 = 1/n^2.
+with l2 = r / R and s_k = dW/dl_k - e2 (Maxwell terms), e2 the squared nominal
+field. How the stresses at a point are obtained is the one difference between
+the two membranes:
+
+* elastic: the law alone (dS1/dR|_l = 0);
+* with a frozen viscous history: the law plus the branch stresses of the
+  modulus-weighted frozen field G_k = sum_i g_i A_ik(R),
+
+      s_k += l_k G_k - l3^2 G_3 / l_k,  ds1/dl1, ds1/dl2 likewise at fixed G,
+
+  with G and dG/dR read from a fixed material grid Rh by cubic Hermite
+  interpolation at every node and stage point (:mod:`hcde.membrane.grid`), and
+  dS1/dR|_l the branch stress with dG/dR in place of G (the stress is linear in
+  G). With G = 0 every added term is an exact 0.0: the history kernel returns
+  the elastic kernel's outputs bit for bit.
+
+Schemes (:data:`SCHEMES`): explicit Runge-Kutta tableaus on a fixed grid, bound
+into the compiled code as constants (the stages unrolled): classic RK4, and
+Butcher's sixth-order, seven-stage method (Butcher 1964; 1e-8 in every
+converged quantity with 30 steps, 210 evaluations of the right-hand side against
+the default RK4's 480). A fixed grid keeps the discrete map smooth in its
+parameters, so that its Jacobians are clean and Newton converges quadratically:
+exact ones, from the tangent-linear of the scheme (forward-mode differentiation
+of the discrete map itself, carried beside the state through every stage), or
+finite differences of the map. The grid is graded quadratically from the start
+(see :func:`grid_node`); a punch start at a contact radius B smaller than the
+first step begins with steps that double from B.
 
 Starts:
-    APEX  (kind 0): s = apex stretch l0; symmetric apex at R = 0.
-    PUNCH (kind 1): s = stretch lc of the flat, equi-biaxial contact disc
-                    R < B; the free part starts at R = B with theta = 0.
+    APEX    (kind 0): s = apex stretch l0; symmetric apex at R = 0, started at
+                      R0 = 1/n^2 from the series of the solution to O(R^4) (with
+                      the branch stresses, and the O(R^2) part of the history
+                      fitted through its first two grid points, in the coefficients).
+    PUNCH   (kind 1): s = stretch lc of the flat, equi-biaxial contact disc
+                      R < B; the free part starts at R = B with theta = 0.
+    CONTACT (kind 2, history only): the contact disc integrated from R = 0 (no
+                      pressure on it, theta = 0) with the centre stretch s, then
+                      the free part from R = B: a history that varies along R
+                      makes the disc non-uniform.
 
-Status codes returned by the kernels are listed in STATUS_MESSAGES.
+Variants, all compiled from the functions below by :func:`clone_kernels`, which
+binds their module-level names in a private namespace: the law
+(``material_derivs``, ``material_derivs3``), the scheme's tableau
+(:func:`_scheme_constants`), the membrane (``HISTORY``) and the tangent columns
+(``TANGENT``). The flags are compile-time constants: numba prunes the branches
+they guard, so a variant carries no code of the others. Each variant's entry
+points are :func:`_march` (a shot: "integrate"; with TANGENT, "tangent") and
+:func:`_shoot_fd` (a shot with its finite-difference Jacobian, "shoot").
+
+Status codes returned by the kernels are listed in :data:`STATUS_MESSAGES`.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 import types
+from pathlib import Path
 
 import numpy as np
 from numba import njit
@@ -39,6 +77,7 @@ from hcde.materials.kernels import builtin_derivs3 as material_derivs3
 
 APEX = 0
 PUNCH = 1
+CONTACT = 2
 
 OK = 0
 STRETCH_LIMIT = 1
@@ -63,14 +102,56 @@ R_END, Z_END, THETA_END, L1_END, V_END = 0, 1, 2, 3, 4
 MIN_S1, MIN_S2, MIN_S11, MAX_AREAL, MAX_L1, MAX_L2 = 5, 6, 7, 8, 9, 10
 
 
-@njit(cache=True, error_model="numpy")
+# --- schemes ----------------------------------------------------------------------------------
+#
+# A stage row is (c, factor, a_0 .. a_{i-1}): stage i is evaluated at R + c h (at the next
+# node itself for c = 1) from y + (factor h) sum_q a_q k_q. The common factor is kept apart
+# as RK4 is written (y + h/2 k1), so that the rounding is that of the hand-written scheme.
+# The update is y + h sum_a w_a k_a / denominator (RK4: (1, 2, 2, 1) / 6).
+
+RK4_STAGES = ((0.5, 0.5, 1.0), (0.5, 0.5, 0.0, 1.0), (1.0, 1.0, 0.0, 0.0, 1.0))
+RK4_WEIGHTS = (1.0, 2.0, 2.0, 1.0)
+RK6_STAGES = (
+    (1.0 / 3.0, 1.0, 1.0 / 3.0),
+    (2.0 / 3.0, 1.0, 0.0, 2.0 / 3.0),
+    (1.0 / 3.0, 1.0, 1.0 / 12.0, 1.0 / 3.0, -1.0 / 12.0),
+    (1.0 / 2.0, 1.0, -1.0 / 16.0, 9.0 / 8.0, -3.0 / 16.0, -3.0 / 8.0),
+    (1.0 / 2.0, 1.0, 0.0, 9.0 / 8.0, -3.0 / 8.0, -3.0 / 4.0, 1.0 / 2.0),
+    (1.0, 1.0, 9.0 / 44.0, -9.0 / 11.0, 63.0 / 44.0, 18.0 / 11.0, 0.0, -16.0 / 11.0),
+)
+RK6_WEIGHTS = (11.0 / 120.0, 0.0, 27.0 / 40.0, 27.0 / 40.0, -4.0 / 15.0, -4.0 / 15.0,
+               11.0 / 120.0)
+#: integration schemes by name: (stage rows, weights, denominator)
+SCHEMES = {"rk4": (RK4_STAGES, RK4_WEIGHTS, 6.0), "rk6": (RK6_STAGES, RK6_WEIGHTS, 1.0)}
+
+# the names bound in each compiled variant by clone_kernels (these defaults: the built-in
+# laws, elastic, no tangent columns, for rhs and apex_series below)
+TANGENT = False
+HISTORY = False
+INTEGRATE = None  # the variant's own state kernel, for the finite differences
+#: the scheme's tableau (see _scheme_constants)
+STAGE_C = STAGE_FACTOR = STAGE_A = STAGE_ONE = WEIGHTS = DENOMINATOR = NSTAGES = None
+
+#: the rows of the state that enter the right-hand side (r, theta, l1): the only ones a
+#: stage needs (z and V are integrated, never read)
+_STAGE_ROWS = (0, 2, 3)
+#: placeholders for the arrays a variant does not use (frozen into the code, never read)
+_NO_PROFILE = np.empty((0, 6))
+_NO_JAC = np.empty((0, 0))
+
+
+# --- the grid ---------------------------------------------------------------------------------
+#
+# Python functions (the callers in Python take no compiled call) with compiled twins that
+# the kernels inline.
+
 def geometric_start_steps(kind, B, n):
     """Number of doubling steps that precede the graded grid of a punch start.
 
     The first graded step is (1 - B)/n^2; a contact radius B below that makes
     the start stiff (the 1/R terms), so the grid first doubles from B.
     """
-    if kind != PUNCH:
+    if kind == APEX or not B > 0.0:  # no punch, or no contact radius (a bad start)
         return 0
     h = 1.0 / (n * n)
     if B >= h:
@@ -78,26 +159,38 @@ def geometric_start_steps(kind, B, n):
     return int(math.ceil(math.log(h / B) / math.log(2.0)))
 
 
-@njit(cache=True, error_model="numpy")
+def disc_steps(n):
+    """Number of graded steps across the contact disc of a CONTACT start."""
+    return max(8, n // 2)
+
+
 def node_count(kind, n, ngeo):
     """Number of grid nodes (start included) for n graded steps."""
     if kind == APEX:
         return n
+    if kind == CONTACT:
+        return max(8, n // 2) + n + ngeo  # the disc's steps, then the punch grid's nodes
     return n + ngeo + 1
 
 
-@njit(cache=True, error_model="numpy")
 def grid_node(kind, B, n, ngeo, i):
     """Reference radius R of node i of the grid (0 <= i < node_count).
 
     Quadratic grading R = Rs + (1 - Rs) (j/n)^2 makes the steps h/R <= 2/j near
     the start, which keeps RK4 fourth order despite the 1/R terms (a uniform
     grid from the apex is only second order). The apex grid starts at
-    R = 1/n^2, where the O(R^4) series is far below the RK4 error.
+    R = 1/n^2, where the O(R^4) series is far below the RK4 error. A CONTACT
+    grid crosses the disc on B ((i + 1)/nd)^2, then follows the punch grid.
     """
     if kind == APEX:
         u = (i + 1.0) / n
         return u * u
+    if kind == CONTACT:
+        nd = max(8, n // 2)  # disc_steps
+        if i < nd:
+            u = (i + 1.0) / nd
+            return B * u * u
+        i = i - nd + 1
     if i <= ngeo:
         return B * 2.0**i
     rg = B * 2.0**ngeo
@@ -105,50 +198,264 @@ def grid_node(kind, B, n, ngeo, i):
     return rg + (1.0 - rg) * u * u
 
 
-#: the rows of the state that enter the right-hand side (r, theta, l1): the only ones a
-#: stage of the schemes needs (z and V are integrated, never read)
-_STAGE_ROWS = (0, 2, 3)
+def grid_node_dB(kind, B, n, ngeo, i):
+    """dR/dB of node i of the grid (zero for the apex grid), with the topology ngeo frozen."""
+    if kind == APEX:
+        return 0.0
+    if i <= ngeo:
+        return 2.0**i
+    u = (i - ngeo) / n
+    return 2.0**ngeo * (1.0 - u * u)
 
-@njit(cache=True, error_model="numpy")
-def _rhs(mp, R, r, z, th, l1, p, e2, dy, fields):
-    # reciprocals in place of divisions (the chain of stages is latency-bound); the same
-    # expressions as in _rhs_tl, so that both give the same state to the last bit
+
+#: the number of doubling steps for a start (0 for a contact radius outside (0, 1))
+start_steps = geometric_start_steps
+
+
+def _inline(fn):
+    """The compiled twin of ``fn``, inlined where a kernel calls it."""
+    return njit(fn, inline="always", error_model="numpy")
+
+
+_disc_steps = _inline(disc_steps)
+_geometric_start_steps = _inline(geometric_start_steps)
+_node_count = _inline(node_count)
+_grid_node = _inline(grid_node)
+_grid_node_dB = _inline(grid_node_dB)
+
+
+# --- the stresses of a frozen history ---------------------------------------------------------
+
+@njit(error_model="numpy", inline="always")
+def _read(Rh, G, dG, R, lo):
+    """Cubic Hermite of the three rows of G (and of their R-derivative) at R.
+
+    ``lo`` is the interval to start the search from; returns it with the six values.
+    A read at a grid point (the default grid's nodes and midpoints) takes the
+    stored values.
+    """
+    m = Rh.size
+    if lo > m - 2:
+        lo = m - 2
+    if lo < 0:
+        lo = 0
+    while lo > 0 and Rh[lo] > R:
+        lo -= 1
+    while lo < m - 2 and Rh[lo + 1] <= R:
+        lo += 1
+    hi = lo + 1
+    h = Rh[hi] - Rh[lo]
+    if abs(R - Rh[lo]) <= 1e-13 * h:
+        return lo, G[0, lo], G[1, lo], G[2, lo], dG[0, lo], dG[1, lo], dG[2, lo]
+    if abs(R - Rh[hi]) <= 1e-13 * h:
+        return lo, G[0, hi], G[1, hi], G[2, hi], dG[0, hi], dG[1, hi], dG[2, hi]
+    s = (R - Rh[lo]) / h
+    s2 = s * s
+    s3 = s2 * s
+    h00 = 2 * s3 - 3 * s2 + 1
+    h10 = (s3 - 2 * s2 + s) * h
+    h01 = -2 * s3 + 3 * s2
+    h11 = (s3 - s2) * h
+    d00 = (6 * s2 - 6 * s) / h
+    d10 = 3 * s2 - 4 * s + 1
+    d01 = -d00
+    d11 = 3 * s2 - 2 * s
+    v0 = h00 * G[0, lo] + h10 * dG[0, lo] + h01 * G[0, hi] + h11 * dG[0, hi]
+    v1 = h00 * G[1, lo] + h10 * dG[1, lo] + h01 * G[1, hi] + h11 * dG[1, hi]
+    v2 = h00 * G[2, lo] + h10 * dG[2, lo] + h01 * G[2, hi] + h11 * dG[2, hi]
+    e0 = d00 * G[0, lo] + d10 * dG[0, lo] + d01 * G[0, hi] + d11 * dG[0, hi]
+    e1 = d00 * G[1, lo] + d10 * dG[1, lo] + d01 * G[1, hi] + d11 * dG[1, hi]
+    e2 = d00 * G[2, lo] + d10 * dG[2, lo] + d01 * G[2, hi] + d11 * dG[2, hi]
+    return lo, v0, v1, v2, e0, e1, e2
+
+
+@njit(error_model="numpy", inline="always")
+def _branch(l1, l2, A1, A2, A3):
+    """Branch terms (s1, s2, ds1/dl1, ds1/dl2) / mu of the modulus-weighted field
+    (A1, A2, A3) = sum_i g_i A_i (the stress is linear in A)."""
+    i1 = 1.0 / l1
+    i2 = 1.0 / l2
+    q = A3 * i1 * i1 * i2 * i2
+    return l1 * A1 - q * i1, l2 * A2 - q * i2, A1 + 3.0 * q * i1 * i1, 2.0 * q * i1 * i2
+
+
+@njit(error_model="numpy", inline="always")
+def _hermite_step(Rq, R0, y0, f0, R1, y1, f1, j):
+    """Cubic Hermite of component j on the step [R0, R1] at Rq."""
+    h = R1 - R0
+    s = (Rq - R0) / h
+    s2 = s * s
+    s3 = s2 * s
+    return ((2 * s3 - 3 * s2 + 1) * y0[j] + (s3 - 2 * s2 + s) * h * f0[j]
+            + (-2 * s3 + 3 * s2) * y1[j] + (s3 - s2) * h * f1[j])
+
+
+# --- the right-hand side, the apex series, the march ------------------------------------------
+
+#: columns of the partial-derivative matrix of the right-hand side (see _rhs)
+_DR, _DTH, _DL1, _DP, _DE2, _DRR = 0, 1, 2, 3, 4, 5
+
+
+@njit(error_model="numpy")
+def _rhs(mp, R, r, th, l1, p, e2, k, a, fields, A, hist, lo):
+    """The right-hand side dy = k[a] at (R, r, theta, l1); returns (status, search interval).
+
+    ``fields`` receives (s1, s2, s11, l2) for the extremes; with TANGENT also
+    (s12, s22, ds11/dl1, ds11/dl2), and A[i, :] = d dy[i] / d(r, theta, l1, p, e2, R)
+    (z and V do not enter the right-hand side; the entries that are zero whatever
+    the state are neither written nor read, see :func:`_apply_tl`). ``hist`` is
+    (Rh, G, dG, lq) with HISTORY, else empty; ``lo`` the grid interval of the last read.
+    """
+    # reciprocals in place of divisions: the chain of stages is latency-bound
     i_R = 1.0 / R
     l2 = r * i_R
-    w1, w2, w11, w12 = material_derivs(l1, l2, mp)
+    if TANGENT:
+        w1, w2, w11, w12, w22, w111, w112, w122 = material_derivs3(l1, l2, mp)
+    else:
+        w1, w2, w11, w12 = material_derivs(l1, l2, mp)
     s1 = w1 - e2 * l1 * l2 * l2
     s2 = w2 - e2 * l1 * l1 * l2
     s11 = w11 - e2 * l2 * l2
     s12 = w12 - 2.0 * e2 * l1 * l2
+    if HISTORY:
+        Rh, G, dG, _ = hist
+        dS1 = 0.0
+        if G.shape[1] > 1:
+            lo, a1, a2, a3, d1, d2, d3 = _read(Rh, G, dG, R, lo)
+            b1, b2, b11, b12 = _branch(l1, l2, a1, a2, a3)
+            s1 += b1
+            s2 += b2
+            s11 += b11
+            s12 += b12
+            dS1 = l1 * d1 - (d3 / (l1 * l1 * l2 * l2)) / l1
     fields[0] = s1
     fields[1] = s2
     fields[2] = s11
     fields[3] = l2
+    if TANGENT:
+        s22 = w22 - e2 * l1 * l1
+        s111 = w111  # d s11 / d l1
+        s112 = w112 - 2.0 * e2 * l2  # d s11 / d l2 = d s12 / d l1
+        s122 = w122 - 2.0 * e2 * l1  # d s12 / d l2
+        fields[4] = s12
+        fields[5] = s22
+        fields[6] = s111
+        fields[7] = s112
     if not (math.isfinite(w1) and math.isfinite(w11) and math.isfinite(w12)):
-        return STRETCH_LIMIT
+        return STRETCH_LIMIT, lo
     if s11 <= 0.0:
-        return MATERIAL_INSTABILITY
+        return MATERIAL_INSTABILITY, lo
     if s1 <= 0.0:
-        return LOSS_OF_TENSION
+        return LOSS_OF_TENSION, lo
     i_s1 = 1.0 / s1
     i_s11 = 1.0 / s11
     c = math.cos(th)
     sn = math.sin(th)
-    dy[0] = l1 * c
-    dy[1] = -l1 * sn
-    dy[2] = (l1 * l2 * p - s2 * sn * i_R) * i_s1
-    dy[3] = (s2 * c - s1 - s12 * (l1 * c - l2)) * (i_R * i_s11)
-    dy[4] = math.pi * r * r * l1 * sn
-    return OK
+    k[a, 0] = l1 * c
+    k[a, 1] = -l1 * sn
+    k[a, 2] = (l1 * l2 * p - s2 * sn * i_R) * i_s1
+    if HISTORY:
+        k[a, 3] = (s2 * c - s1 - s12 * (l1 * c - l2) - R * dS1) * (i_R * i_s11)
+    else:
+        k[a, 3] = (s2 * c - s1 - s12 * (l1 * c - l2)) * (i_R * i_s11)
+    k[a, 4] = math.pi * r * r * l1 * sn
+    if TANGENT:
+        pr = math.pi * r
+        A[0, _DTH] = -l1 * sn
+        A[0, _DL1] = c
+        A[1, _DTH] = -l1 * c
+        A[1, _DL1] = -sn
+        A[4, _DR] = 2.0 * pr * l1 * sn
+        A[4, _DTH] = pr * r * l1 * c
+        A[4, _DL1] = pr * r * sn
+        # theta' = t(l1, l2, theta, p, e2, R): l2 = r/R is first taken as independent, then
+        # chained: d/dr = (1/R) d/dl2, and d/dR gains -(l2/R) d/dl2
+        t = k[a, 2]
+        t_s1 = -t * i_s1
+        t_s2 = -sn * i_s1 * i_R
+        t_l1 = l2 * p * i_s1 + t_s1 * s11 + t_s2 * s12
+        t_l2 = l1 * p * i_s1 + t_s1 * s12 + t_s2 * s22
+        A[2, _DR] = t_l2 * i_R
+        A[2, _DTH] = -s2 * c * i_s1 * i_R
+        A[2, _DL1] = t_l1
+        A[2, _DP] = l1 * l2 * i_s1
+        A[2, _DE2] = -(t_s1 * l1 * l2 * l2 + t_s2 * l1 * l1 * l2)
+        A[2, _DRR] = -(t_s2 * s2 + t_l2 * l2) * i_R  # explicit s2 sn / (s1 R^2), then the chain
+        # l1' = u = numerator / (R s11)
+        u = k[a, 3]
+        q = l1 * c - l2
+        u_n = i_R * i_s11
+        u_s11 = -u * i_s11
+        n_l1 = -s11 - q * s112  # the explicit -s12 c cancels c ds2/dl1 = c s12
+        n_l2 = c * s22 - q * s122  # the explicit +s12 cancels -ds1/dl2
+        n_e2 = l1 * l2 * l2 - c * l1 * l1 * l2 + 2.0 * q * l1 * l2
+        u_l2 = u_n * n_l2 + u_s11 * s112
+        A[3, _DR] = u_l2 * i_R
+        A[3, _DTH] = u_n * (s12 * l1 - s2) * sn
+        A[3, _DL1] = u_n * n_l1 + u_s11 * s111
+        A[3, _DE2] = u_n * n_e2 - u_s11 * l2 * l2
+        A[3, _DRR] = -(u + u_l2 * l2) * i_R
+    return OK, lo
 
 
-@njit(cache=True, error_model="numpy")
-def _apex_series(mp, R, l0, p, e2, y):
-    """The solution near the apex to O(R^4) in l1, r, z and O(R^5) in theta."""
-    w1, _, w11, w12 = material_derivs(l0, l0, mp)
+@njit(error_model="numpy", inline="always")
+def _apply_tl(A, Y, dp, de2, dR, Kt, stage):
+    """Kt[stage, :, c] = A (dr, dtheta, dl1, dp, de2, dR) for each tangent column c.
+
+    Only the entries of A that can be nonzero enter (z and V enter no right-hand side,
+    r' and z' depend on theta and l1 alone, V' on r, theta, l1, l1' not on p): 18
+    products in place of 30, in the same order, so the sums have the same values (a
+    structurally zero derivative may come out as -0.0 where the dropped +0 terms made it 0.0).
+    (Measured: the matrix, applied here, is faster than the same products written out in
+    the right-hand side.)
+    """
+    for c in range(Y.shape[1]):
+        a = Y[0, c]
+        b = Y[2, c]
+        d = Y[3, c]
+        Kt[stage, 0, c] = A[0, 1] * b + A[0, 2] * d
+        Kt[stage, 1, c] = A[1, 1] * b + A[1, 2] * d
+        Kt[stage, 2, c] = (A[2, 0] * a + A[2, 1] * b + A[2, 2] * d + A[2, 3] * dp[c]
+                    + A[2, 4] * de2[c] + A[2, 5] * dR[c])
+        Kt[stage, 3, c] = (A[3, 0] * a + A[3, 1] * b + A[3, 2] * d + A[3, 4] * de2[c]
+                    + A[3, 5] * dR[c])
+        Kt[stage, 4, c] = A[4, 0] * a + A[4, 1] * b + A[4, 2] * d
+
+
+@njit(error_model="numpy")
+def _apex_series(mp, R, l0, p, e2, y, D, hist):
+    """The solution near the apex to O(R^4) in l1, r, z and O(R^5) in theta, into y.
+
+    With TANGENT, D[i, :] = d y[i] / d(l0, p, e2), term by term. With HISTORY the
+    branch stresses of the field at the apex enter s0, alpha, beta, and those of its
+    O(R^2) part (G = G0 + G2 R^2 through the first two grid points), m_k, the R^2
+    coefficients: a (8 alpha / 3) gains m2 - 3 m1, and sig_k gains m_k. At the apex
+    G_1 = G_2 by symmetry; their mean is taken.
+    """
+    if TANGENT:
+        w1, _, w11, w12, _, w111, w112, w122 = material_derivs3(l0, l0, mp)
+    else:
+        w1, _, w11, w12 = material_derivs(l0, l0, mp)
     s0 = w1 - e2 * l0**3
     alpha = w11 - e2 * l0 * l0
     beta = w12 - 2.0 * e2 * l0 * l0
+    if HISTORY:
+        Rh, G, _, _ = hist
+        m1 = 0.0
+        m2 = 0.0
+        if G.shape[1] > 1:
+            r0 = Rh[0] * Rh[0]
+            d = Rh[1] * Rh[1] - r0
+            A2_1 = (G[0, 1] - G[0, 0]) / d
+            A2_2 = (G[1, 1] - G[1, 0]) / d
+            A2_3 = (G[2, 1] - G[2, 0]) / d
+            A0_12 = 0.5 * ((G[0, 0] - A2_1 * r0) + (G[1, 0] - A2_2 * r0))
+            A0_3 = G[2, 0] - A2_3 * r0
+            b1, _, b11, b12 = _branch(l0, l0, A0_12, A0_12, A0_3)
+            s0 += b1
+            alpha += b11
+            beta += b12
+            m1, m2, _, _ = _branch(l0, l0, A2_1, A2_2, A2_3)
     if not (math.isfinite(s0) and math.isfinite(alpha)):
         return STRETCH_LIMIT
     if alpha <= 0.0:
@@ -156,51 +463,172 @@ def _apex_series(mp, R, l0, p, e2, y):
     if s0 <= 0.0:
         return LOSS_OF_TENSION
     k = l0 * l0 * p / (2.0 * s0)
-    a = 3.0 / (8.0 * alpha) * ((3.0 * beta - alpha) * l0 * k * k / 6.0 - s0 * k * k / 2.0)
+    g = (3.0 * beta - alpha) * l0 * k * k / 6.0 - s0 * k * k / 2.0
+    if HISTORY:
+        g = g + (m2 - 3.0 * m1)
+    a = 3.0 / (8.0 * alpha) * g
     b = a / 3.0 - l0 * k * k / 6.0
     sig1 = alpha * a + beta * b
     sig2 = beta * a + alpha * b
-    c = (2.0 * k * (a + b) / l0 + k**3 / 6.0 - k * (sig1 + sig2) / s0) / 4.0
+    if HISTORY:
+        sig1 = sig1 + m1
+        sig2 = sig2 + m2
+    ssum = sig1 + sig2
+    c = (2.0 * k * (a + b) / l0 + k**3 / 6.0 - k * ssum / s0) / 4.0
     R2 = R * R
     y[0] = l0 * R + b * R2 * R
     y[1] = -(l0 * k * R2 / 2.0 + (a * k + l0 * (c - k**3 / 6.0)) * R2 * R2 / 4.0)
     y[2] = k * R + c * R2 * R
     y[3] = l0 + a * R2
     y[4] = math.pi * l0**3 * k * R2 * R2 / 4.0
+    if TANGENT:
+        # the derivatives in each direction j = l0, p, e2; along l1 = l2 = l0 the total
+        # derivative of W_a is W_a1 + W_a2
+        for j in range(3):
+            dl0 = 1.0 if j == 0 else 0.0
+            ds0 = w11 + w12 - 3.0 * e2 * l0 * l0 if j == 0 else (-(l0**3) if j == 2 else 0.0)
+            dalpha = w111 + w112 - 2.0 * e2 * l0 if j == 0 else (-l0 * l0 if j == 2 else 0.0)
+            dbeta = w112 + w122 - 4.0 * e2 * l0 if j == 0 else (-2.0 * l0 * l0 if j == 2 else 0.0)
+            dk0 = l0 * p / s0 if j == 0 else (l0 * l0 / (2.0 * s0) if j == 1 else 0.0)
+            dk = dk0 - (k / s0) * ds0
+            dg = ((3.0 * dbeta - dalpha) * l0 * k * k / 6.0
+                  + (3.0 * beta - alpha) * (dl0 * k * k + 2.0 * l0 * k * dk) / 6.0
+                  - ds0 * k * k / 2.0 - s0 * k * dk)
+            da = 3.0 / (8.0 * alpha) * dg - (a / alpha) * dalpha
+            db = da / 3.0 - (dl0 * k * k + 2.0 * l0 * k * dk) / 6.0
+            dsig = (dalpha + dbeta) * (a + b) + (alpha + beta) * (da + db)  # d(sig1 + sig2)
+            dc = (2.0 * dk * (a + b) / l0 + 2.0 * k * (da + db) / l0
+                  - 2.0 * k * (a + b) / (l0 * l0) * dl0 + 0.5 * k * k * dk - dk * ssum / s0
+                  - k * dsig / s0 + k * ssum / (s0 * s0) * ds0) / 4.0
+            D[0, j] = dl0 * R + db * R2 * R
+            D[1, j] = -(R2 / 2.0 * (dl0 * k + l0 * dk)
+                        + R2 * R2 / 4.0 * (da * k + a * dk + dl0 * (c - k**3 / 6.0)
+                                           + l0 * (dc - 0.5 * k * k * dk)))
+            D[2, j] = dk * R + dc * R2 * R
+            D[3, j] = dl0 + da * R2
+            D[4, j] = math.pi * R2 * R2 / 4.0 * (3.0 * l0 * l0 * k * dl0 + l0**3 * dk)
     return OK
 
 
-@njit(cache=True, error_model="numpy")
-def integrate_impl(mp, kind, s, p, e2, B, n, ngeo, out, prof):
-    """Integrate from the start to R = 1; fill ``out`` (N_OUT values); return a status.
+@njit(error_model="numpy", inline="always")
+def _node_field_tangent(fields, l1, e2, R, Y, dR, de2, e_s1, e_s2, e_s11, e_areal, e_l1, e_l2,
+                        dext):
+    """Derivatives of the node's fields (s1, s2, s11, l1 l2, l1, l2) for the extremes.
 
-    ``prof`` is either an empty array or one of shape (node_count, 6) that
-    receives (R, r, z, theta, l1, V) at every node.
+    The flags say which extreme was set at this node; its row of ``dext`` receives
+    the derivative (an extreme over nodes is differentiable where the extreme node
+    does not change, which is where Newton needs it).
     """
-    y = np.empty(5)
-    yt = np.empty(5)
-    k1 = np.empty(5)
-    k2 = np.empty(5)
-    k3 = np.empty(5)
-    k4 = np.empty(5)
-    fields = np.empty(4)
-    for j in range(N_OUT):
+    s11 = fields[2]
+    l2 = fields[3]
+    s12 = fields[4]
+    s22 = fields[5]
+    s111 = fields[6]
+    s112 = fields[7]
+    for c in range(Y.shape[1]):
+        dl1 = Y[3, c]
+        dl2 = (Y[0, c] - l2 * dR[c]) / R
+        if e_s1:
+            dext[0, c] = s11 * dl1 + s12 * dl2 - l1 * l2 * l2 * de2[c]
+        if e_s2:
+            dext[1, c] = s12 * dl1 + s22 * dl2 - l1 * l1 * l2 * de2[c]
+        if e_s11:
+            dext[2, c] = s111 * dl1 + s112 * dl2 - l2 * l2 * de2[c]
+        if e_areal:
+            dext[3, c] = l2 * dl1 + l1 * dl2
+        if e_l1:
+            dext[4, c] = dl1
+        if e_l2:
+            dext[5, c] = dl2
+
+
+@njit(error_model="numpy")
+def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=None):
+    """Integrate from the start to R = 1; fill ``out``; return a status.
+
+    ``out`` receives the state at R = 1 and the extremes (N_OUT values; a history
+    shot's ``out`` of N_OUT + 1 also the deformed contact radius b = r(B)), NaN on
+    failure; ``prof`` is empty or of shape (node_count, 6) and receives (R, r, z,
+    theta, l1, V) at every node. With TANGENT, column c of ``jac`` receives
+    d out / d (s, p, e2, B)[want[c]]: rows 0..4 for the state at R = 1, rows 5.. (if
+    ``jac`` has N_OUT rows) for the extremes, taken at the node where each lies; the
+    grid topology ``ngeo`` is frozen. With HISTORY, ``hist`` = (Rh, G, dG, lq): the
+    history grid, the modulus-weighted frozen field and its R-derivative there ((3, m),
+    or (3, 0): no branches), and lq (empty, or (2, m)) that receives the stretches
+    (l1, l2) at the grid points, from the cubic Hermite of r and l1 on each step.
+    """
+    ns = NSTAGES
+    for j in range(out.size):
         out[j] = np.nan
     if not (s > 0.0 and math.isfinite(p) and math.isfinite(e2)):
         return BAD_START
-    R = grid_node(kind, B, n, ngeo, 0)
-    if kind == APEX:
-        st = _apex_series(mp, R, s, p, e2, y)
+    if kind != APEX and not (0.0 < B < 1.0):
+        return BAD_START
+    y = np.empty(5)
+    yt = np.empty(5)
+    k = np.empty((ns, 5))
+    fields = np.empty(8 if TANGENT else 4)
+    if TANGENT:
+        m = want.size
+        seeds = np.zeros((4, m))  # d(s, p, e2, B) of each column
+        for c in range(m):
+            w = want[c]
+            seeds[0 if w == 0 else (1 if w == 1 else (2 if w == 2 else 3)), c] = 1.0
+        ds = seeds[0]
+        dp = seeds[1]
+        de2 = seeds[2]
+        dB = seeds[3]
+        cols = np.empty((4, m))  # dR/dx at the node, the stage, the next node; dh
+        dR = cols[0]
+        dRs = cols[1]
+        dRn = cols[2]
+        dh = cols[3]
+        Y = np.zeros((5, m))
+        Yt = np.empty((5, m))
+        Kt = np.empty((ns, 5, m))
+        Am = np.empty((5, 6))
+        D = np.empty((5, 3))
+        want_ext = jac.shape[0] >= N_OUT
+        dext = np.zeros((6, m))
+    else:
+        Am = _NO_JAC
+        D = _NO_JAC
+    lo = 0
+    first_stage = np.int64(0)  # not a literal 0: one specialisation of _rhs for all stages
+    R = _grid_node(kind, B, n, ngeo, 0)
+    if TANGENT:
+        gB = _grid_node_dB(kind, B, n, ngeo, 0)
+        for c in range(m):
+            dR[c] = gB * dB[c]
+    if kind == APEX or (HISTORY and kind == CONTACT):
+        st = _apex_series(mp, R, s, p if kind == APEX else 0.0, e2, y, D, hist)
         if st != OK:
             return st
+        if TANGENT:
+            for i in range(5):
+                for c in range(m):
+                    Y[i, c] = D[i, 0] * ds[c] + D[i, 1] * dp[c] + D[i, 2] * de2[c]
     else:
-        if not (0.0 < B < 1.0):
-            return BAD_START
         y[0] = s * B
         y[1] = 0.0
         y[2] = 0.0
         y[3] = s
         y[4] = 0.0
+        if TANGENT:
+            for c in range(m):
+                Y[0, c] = B * ds[c] + s * dB[c]
+                Y[3, c] = ds[c]
+    if HISTORY:
+        Rh, G, dG, lq = hist
+        # the disc of a CONTACT start: no pressure on it (the punch carries it), theta = 0
+        n_disc = _disc_steps(n) - 1 if kind == CONTACT else -1
+        b_edge = s * B
+        want_l = lq.shape[0] > 0
+        yp = np.empty(5)
+        kp = np.empty(5)
+        iq = 0
+        mq = Rh.size
+        Rp = R
     min_s1 = np.inf
     min_s2 = np.inf
     min_s11 = np.inf
@@ -208,50 +636,159 @@ def integrate_impl(mp, kind, s, p, e2, B, n, ngeo, out, prof):
     max_l1 = 0.0
     max_l2 = 0.0
     store = prof.shape[0] > 0
-    last = node_count(kind, n, ngeo) - 1
+    last = _node_count(kind, n, ngeo) - 1
     for i in range(last + 1):
-        st = _rhs(mp, R, y[0], y[1], y[2], y[3], p, e2, k1, fields)
+        pn = p
+        if HISTORY:
+            if i < n_disc:
+                pn = 0.0
+            if i == n_disc:
+                b_edge = y[0]
+        st, lo = _rhs(mp, R, y[0], y[2], y[3], pn, e2, k, first_stage, fields, Am, hist, lo)
         # fields at the node, for the extremes (the last node is evaluated too)
-        if fields[0] < min_s1:
+        e_s1 = fields[0] < min_s1
+        e_s2 = fields[1] < min_s2
+        e_s11 = fields[2] < min_s11
+        e_areal = y[3] * fields[3] > max_areal
+        e_l1 = y[3] > max_l1
+        e_l2 = fields[3] > max_l2
+        if e_s1:
             min_s1 = fields[0]
-        if fields[1] < min_s2:
+        if e_s2:
             min_s2 = fields[1]
-        if fields[2] < min_s11:
+        if e_s11:
             min_s11 = fields[2]
-        if y[3] * fields[3] > max_areal:
+        if e_areal:
             max_areal = y[3] * fields[3]
-        if y[3] > max_l1:
+        if e_l1:
             max_l1 = y[3]
-        if fields[3] > max_l2:
+        if e_l2:
             max_l2 = fields[3]
+        if TANGENT:
+            if want_ext:
+                _node_field_tangent(fields, y[3], e2, R, Y, dR, de2, e_s1, e_s2, e_s11, e_areal,
+                                    e_l1, e_l2, dext)
         if store:
             prof[i, 0] = R
             for j in range(5):
                 prof[i, j + 1] = y[j]
         if st != OK:
             return st
+        if HISTORY:
+            if want_l:
+                # history points up to this node: the start value before the first node,
+                # else the cubic Hermite of r and l1 on the step just taken
+                while iq < mq and (Rh[iq] <= R * (1.0 + 1e-13) or (i == last and iq < mq)):
+                    Rq = Rh[iq]
+                    if i == 0 or Rq <= Rp:
+                        lq[0, iq] = y[3]
+                        lq[1, iq] = y[0] / R
+                    else:
+                        rq = _hermite_step(Rq, Rp, yp, kp, R, y, k[0], 0)
+                        lq[0, iq] = _hermite_step(Rq, Rp, yp, kp, R, y, k[0], 3)
+                        lq[1, iq] = rq / Rq
+                    iq += 1
+                Rp = R
+                for j in range(5):
+                    yp[j] = y[j]
+                    kp[j] = k[0, j]
         if i == last:
             break
-        Rn = grid_node(kind, B, n, ngeo, i + 1)
+        Rn = _grid_node(kind, B, n, ngeo, i + 1)
         h = Rn - R
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + 0.5 * h * k1[j]
-        st = _rhs(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k2, fields)
-        if st != OK:
-            return st
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + 0.5 * h * k2[j]
-        st = _rhs(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k3, fields)
-        if st != OK:
-            return st
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + h * k3[j]
-        st = _rhs(mp, Rn, yt[0], yt[1], yt[2], yt[3], p, e2, k4, fields)
+        if TANGENT:
+            gB = _grid_node_dB(kind, B, n, ngeo, i + 1)
+            for c in range(m):
+                dRn[c] = gB * dB[c]
+                dh[c] = dRn[c] - dR[c]
+            _apply_tl(Am, Y, dp, de2, dR, Kt, 0)
+        # the stages, unrolled: a row is (c, factor, a_0 .. a_{a-1}) for stage a
+        # the stages. A row's sum skips the tableau's zeros and starts from its first term
+        # (not 0.0 + it), in the order of the tableau; it runs over the whole row (a fixed
+        # count: unrolled), or is the one term of a row that has one (classic RK4's rows:
+        # no loop in the tangent's columns)
+        for a in range(1, ns):
+            if st == OK:
+                fa = STAGE_FACTOR[a]
+                fh = fa * h
+                one = STAGE_ONE[a]
+                for j in _STAGE_ROWS:
+                    if one >= 0:
+                        acc = STAGE_A[a, one] * k[one, j]
+                    else:
+                        acc = 0.0
+                        first = True
+                        for q in range(ns):
+                            w = STAGE_A[a, q]
+                            if w != 0.0:
+                                if first:
+                                    acc = w * k[q, j]
+                                    first = False
+                                else:
+                                    acc += w * k[q, j]
+                    yt[j] = y[j] + fh * acc
+                    if TANGENT:
+                        # the derivative of y + (factor h) acc, column by column
+                        for c in range(m):
+                            if one >= 0:
+                                dacc = STAGE_A[a, one] * Kt[one, j, c]
+                            else:
+                                dacc = 0.0
+                                first = True
+                                for q in range(ns):
+                                    w = STAGE_A[a, q]
+                                    if w != 0.0:
+                                        if first:
+                                            dacc = w * Kt[q, j, c]
+                                            first = False
+                                        else:
+                                            dacc += w * Kt[q, j, c]
+                            if fa == 1.0:
+                                Yt[j, c] = Y[j, c] + dh[c] * acc + h * dacc
+                            else:
+                                Yt[j, c] = Y[j, c] + fa * (dh[c] * acc + h * dacc)
+                Rs = Rn if STAGE_C[a] == 1.0 else R + STAGE_C[a] * h
+                st, lo = _rhs(mp, Rs, yt[0], yt[2], yt[3], pn, e2, k, a, fields, Am, hist, lo)
+                if TANGENT:
+                    if st == OK:
+                        if STAGE_C[a] == 1.0:
+                            for c in range(m):
+                                dRs[c] = dRn[c]
+                        else:
+                            for c in range(m):
+                                dRs[c] = dR[c] + STAGE_C[a] * dh[c]
+                        _apply_tl(Am, Yt, dp, de2, dRs, Kt, a)
         if st != OK:
             return st
         for j in range(5):
-            y[j] += h * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]) / 6.0
+            incr = 0.0
+            first = True
+            for a in range(ns):
+                w = WEIGHTS[a]
+                if w != 0.0:
+                    if first:
+                        incr = w * k[a, j]
+                        first = False
+                    else:
+                        incr += w * k[a, j]
+            if TANGENT:
+                for c in range(m):
+                    dincr = 0.0
+                    first = True
+                    for a in range(ns):
+                        w = WEIGHTS[a]
+                        if w != 0.0:
+                            if first:
+                                dincr = w * Kt[a, j, c]
+                                first = False
+                            else:
+                                dincr += w * Kt[a, j, c]
+                    Y[j, c] += (dh[c] * incr + h * dincr) / DENOMINATOR
+            y[j] += h * incr / DENOMINATOR
         R = Rn
+        if TANGENT:
+            for c in range(m):
+                dR[c] = dRn[c]
         if not (math.isfinite(y[0]) and math.isfinite(y[2]) and math.isfinite(y[3])):
             return NOT_FINITE
         if y[0] <= 0.0 or y[3] <= 0.0:
@@ -264,29 +801,49 @@ def integrate_impl(mp, kind, s, p, e2, B, n, ngeo, out, prof):
     out[MAX_AREAL] = max_areal
     out[MAX_L1] = max_l1
     out[MAX_L2] = max_l2
+    if TANGENT:
+        for j in range(5):
+            for c in range(m):
+                jac[j, c] = Y[j, c]
+        if want_ext:
+            for j in range(6):
+                for c in range(m):
+                    jac[5 + j, c] = dext[j, c]
+    if HISTORY:
+        if out.size > N_OUT:
+            out[N_OUT] = b_edge if kind != APEX else 0.0
     return OK
 
 
-@njit(cache=True, error_model="numpy")
-def shoot_impl(mp, kind, x, n, want, central, out, jac, A, b, c):
-    """One shot at parameters x = (s, p, e2, B) and its finite-difference Jacobian.
+# --- the entry points --------------------------------------------------------------------------
+#
+# A variant's entry points are _march (its state kernel: "integrate"; with TANGENT, "tangent")
+# and _shoot_fd (finite differences, "shoot"), each compiled as it is: a wrapper would be
+# compiled (and optimised) once more around the whole march.
+
+@njit(error_model="numpy")
+def _shoot_fd(mp, kind, x, n, want, central, out, jac, hist=None):
+    """One shot at x = (s, p, e2, B) and its finite-difference Jacobian, by INTEGRATE.
 
     ``want`` lists the parameter indices (0..3) to differentiate; column j of
     ``jac`` (5 x len(want)) holds d(r, z, theta, l1, V)(R = 1) / d x[want[j]].
     The grid topology (number of doubling steps) is frozen at the base point
-    so that the map stays smooth in B. (A, b, c) is the scheme's tableau (empty: RK4).
+    so that the map stays smooth in B.
     """
-    empty = np.empty((0, 6))
-    if kind == PUNCH and not (0.0 < x[3] < 1.0):
-        for j in range(N_OUT):
+    if kind != APEX and not (0.0 < x[3] < 1.0):
+        for j in range(out.size):
             out[j] = np.nan
         return BAD_START
-    ngeo = geometric_start_steps(kind, x[3], n)
-    st = _integrate_scheme(mp, kind, x[0], x[1], x[2], x[3], n, ngeo, A, b, c, out, empty)
+    ngeo = _geometric_start_steps(kind, x[3], n)
+    empty = np.empty((0, 6))  # the profile argument of a shot from Python: one specialisation
+    # the history after the tangent's two arguments, as from Python
+    # (:func:`hcde.membrane.history_kernel.integrate_history_impl`): one specialisation
+    extra = (None, None, hist) if HISTORY else ()
+    st = INTEGRATE(mp, kind, x[0], x[1], x[2], x[3], n, ngeo, out, empty, *extra)
     if st != OK:
         return st
-    tmp = np.empty(N_OUT)
-    tmp2 = np.empty(N_OUT)
+    tmp = np.empty(out.size)
+    tmp2 = np.empty(out.size)
     xp = x.copy()
     for j in range(want.size):
         w = want[j]
@@ -303,14 +860,12 @@ def shoot_impl(mp, kind, x, n, want, central, out, jac, A, b, c):
         for q in range(4):
             xp[q] = x[q]
         xp[w] = x[w] + d
-        st = _integrate_scheme(mp, kind, xp[0], xp[1], xp[2], xp[3], n, ngeo, A, b, c, tmp, empty)
+        st = INTEGRATE(mp, kind, xp[0], xp[1], xp[2], xp[3], n, ngeo, tmp, empty, *extra)
         if st != OK:
             return st
         if central:
             xp[w] = x[w] - d
-            st = _integrate_scheme(
-                mp, kind, xp[0], xp[1], xp[2], xp[3], n, ngeo, A, b, c, tmp2, empty
-            )
+            st = INTEGRATE(mp, kind, xp[0], xp[1], xp[2], xp[3], n, ngeo, tmp2, empty, *extra)
             if st != OK:
                 return st
             for q in range(5):
@@ -321,680 +876,120 @@ def shoot_impl(mp, kind, x, n, want, central, out, jac, A, b, c):
     return OK
 
 
-# --- exact Jacobians: the tangent-linear of the discrete map -------------------------------
-#
-# The derivative of a shot with respect to its start parameters is carried beside the
-# state through every RK4 stage (forward-mode differentiation of the scheme itself, not of
-# the ODE), so it is the derivative of the discrete map to round-off: Newton on the
-# discrete equations stays quadratic, and the slopes dp/dV are those of the computed
-# characteristic. The state is computed by the same expressions as integrate_impl, so a
-# shot with a Jacobian returns the same out values, bit for bit, as one without.
-
 @njit(cache=True, error_model="numpy")
-def grid_node_dB(kind, B, n, ngeo, i):
-    """dR/dB of node i of the grid (zero for the apex grid), with the topology ngeo frozen."""
-    if kind == APEX:
-        return 0.0
-    if i <= ngeo:
-        return 2.0**i
-    u = (i - ngeo) / n
-    return 2.0**ngeo * (1.0 - u * u)
-
-
-#: columns of the partial-derivative matrix of the right-hand side (see _rhs_tl)
-_DR, _DTH, _DL1, _DP, _DE2, _DRR = 0, 1, 2, 3, 4, 5
-
-
-@njit(cache=True, error_model="numpy")
-def _rhs_tl(mp, R, r, z, th, l1, p, e2, dy, A, fields):
-    """:func:`_rhs` and its partial derivatives A[i, :] = d dy[i] / d(r, theta, l1, p, e2, R).
-
-    z and V do not enter the right-hand side. ``fields`` receives (s1, s2, s11, l2, s12,
-    s22, ds11/dl1, ds11/dl2) for the extremes and their derivatives. (Measured: the
-    matrix, applied to the tangent columns by :func:`_apply_tl`, is faster than the
-    same products written out here.)
-    """
-    i_R = 1.0 / R
-    l2 = r * i_R
-    w1, w2, w11, w12, w22, w111, w112, w122 = material_derivs3(l1, l2, mp)
-    s1 = w1 - e2 * l1 * l2 * l2
-    s2 = w2 - e2 * l1 * l1 * l2
-    s11 = w11 - e2 * l2 * l2
-    s12 = w12 - 2.0 * e2 * l1 * l2
-    s22 = w22 - e2 * l1 * l1
-    s111 = w111  # d s11 / d l1
-    s112 = w112 - 2.0 * e2 * l2  # d s11 / d l2 = d s12 / d l1
-    s122 = w122 - 2.0 * e2 * l1  # d s12 / d l2
-    fields[0] = s1
-    fields[1] = s2
-    fields[2] = s11
-    fields[3] = l2
-    fields[4] = s12
-    fields[5] = s22
-    fields[6] = s111
-    fields[7] = s112
-    if not (math.isfinite(w1) and math.isfinite(w11) and math.isfinite(w12)):
-        return STRETCH_LIMIT
-    if s11 <= 0.0:
-        return MATERIAL_INSTABILITY
-    if s1 <= 0.0:
-        return LOSS_OF_TENSION
-    i_s1 = 1.0 / s1
-    i_s11 = 1.0 / s11
-    c = math.cos(th)
-    sn = math.sin(th)
-    dy[0] = l1 * c
-    dy[1] = -l1 * sn
-    dy[2] = (l1 * l2 * p - s2 * sn * i_R) * i_s1
-    dy[3] = (s2 * c - s1 - s12 * (l1 * c - l2)) * (i_R * i_s11)
-    dy[4] = math.pi * r * r * l1 * sn
-    pr = math.pi * r
-    # the entries that are zero whatever the state are neither written nor read (_apply_tl)
-    A[0, _DTH] = -l1 * sn
-    A[0, _DL1] = c
-    A[1, _DTH] = -l1 * c
-    A[1, _DL1] = -sn
-    A[4, _DR] = 2.0 * pr * l1 * sn
-    A[4, _DTH] = pr * r * l1 * c
-    A[4, _DL1] = pr * r * sn
-    # theta' = t(l1, l2, theta, p, e2, R): l2 = r/R is first taken as independent, then
-    # chained: d/dr = (1/R) d/dl2, and d/dR gains -(l2/R) d/dl2
-    t = dy[2]
-    t_s1 = -t * i_s1
-    t_s2 = -sn * i_s1 * i_R
-    t_l1 = l2 * p * i_s1 + t_s1 * s11 + t_s2 * s12
-    t_l2 = l1 * p * i_s1 + t_s1 * s12 + t_s2 * s22
-    A[2, _DR] = t_l2 * i_R
-    A[2, _DTH] = -s2 * c * i_s1 * i_R
-    A[2, _DL1] = t_l1
-    A[2, _DP] = l1 * l2 * i_s1
-    A[2, _DE2] = -(t_s1 * l1 * l2 * l2 + t_s2 * l1 * l1 * l2)
-    A[2, _DRR] = -(t_s2 * s2 + t_l2 * l2) * i_R  # explicit s2 sn / (s1 R^2), then the chain
-    # l1' = u = numerator / (R s11)
-    u = dy[3]
-    q = l1 * c - l2
-    u_n = i_R * i_s11
-    u_s11 = -u * i_s11
-    n_l1 = -s11 - q * s112  # the explicit -s12 c cancels c ds2/dl1 = c s12
-    n_l2 = c * s22 - q * s122  # the explicit +s12 cancels -ds1/dl2
-    n_e2 = l1 * l2 * l2 - c * l1 * l1 * l2 + 2.0 * q * l1 * l2
-    u_l2 = u_n * n_l2 + u_s11 * s112
-    A[3, _DR] = u_l2 * i_R
-    A[3, _DTH] = u_n * (s12 * l1 - s2) * sn
-    A[3, _DL1] = u_n * n_l1 + u_s11 * s111
-    A[3, _DE2] = u_n * n_e2 - u_s11 * l2 * l2
-    A[3, _DRR] = -(u + u_l2 * l2) * i_R
-    return OK
-
-
-@njit(cache=True, error_model="numpy")
-def _apply_tl(A, Y, dp, de2, dR, Kt):
-    """Kt[:, c] = A (dr, dtheta, dl1, dp, de2, dR) for each tangent column c.
-
-    Only the entries of A that can be nonzero enter (z and V enter no right-hand side,
-    r' and z' depend on theta and l1 alone, V' on r, theta, l1, l1' not on p): 18
-    products in place of 30, in the same order, so the sums have the same values (a
-    structurally zero derivative may come out as -0.0 where the dropped +0 terms made it 0.0).
-    """
-    for c in range(Y.shape[1]):
-        a = Y[0, c]
-        b = Y[2, c]
-        d = Y[3, c]
-        Kt[0, c] = A[0, 1] * b + A[0, 2] * d
-        Kt[1, c] = A[1, 1] * b + A[1, 2] * d
-        Kt[2, c] = (A[2, 0] * a + A[2, 1] * b + A[2, 2] * d + A[2, 3] * dp[c]
-                    + A[2, 4] * de2[c] + A[2, 5] * dR[c])
-        Kt[3, c] = (A[3, 0] * a + A[3, 1] * b + A[3, 2] * d + A[3, 4] * de2[c]
-                    + A[3, 5] * dR[c])
-        Kt[4, c] = A[4, 0] * a + A[4, 1] * b + A[4, 2] * d
-
-
-@njit(cache=True, error_model="numpy")
-def _apex_series_tl(mp, R, l0, p, e2, y, D):
-    """:func:`_apex_series` and D[i, :] = d y[i] / d(l0, p, e2), term by term."""
-    w1, _, w11, w12, _, w111, w112, w122 = material_derivs3(l0, l0, mp)
-    s0 = w1 - e2 * l0**3
-    alpha = w11 - e2 * l0 * l0
-    beta = w12 - 2.0 * e2 * l0 * l0
-    if not (math.isfinite(s0) and math.isfinite(alpha)):
-        return STRETCH_LIMIT
-    if alpha <= 0.0:
-        return MATERIAL_INSTABILITY
-    if s0 <= 0.0:
-        return LOSS_OF_TENSION
-    # along l1 = l2 = l0 the total derivative of W_a is W_a1 + W_a2
-    dl0 = np.array([1.0, 0.0, 0.0])
-    ds0 = np.array([w11 + w12 - 3.0 * e2 * l0 * l0, 0.0, -(l0**3)])
-    dalpha = np.array([w111 + w112 - 2.0 * e2 * l0, 0.0, -l0 * l0])
-    dbeta = np.array([w112 + w122 - 4.0 * e2 * l0, 0.0, -2.0 * l0 * l0])
-    k = l0 * l0 * p / (2.0 * s0)
-    dk = np.array([l0 * p / s0, l0 * l0 / (2.0 * s0), 0.0]) - (k / s0) * ds0
-    g = (3.0 * beta - alpha) * l0 * k * k / 6.0 - s0 * k * k / 2.0
-    dg = ((3.0 * dbeta - dalpha) * l0 * k * k / 6.0
-          + (3.0 * beta - alpha) * (dl0 * k * k + 2.0 * l0 * k * dk) / 6.0
-          - ds0 * k * k / 2.0 - s0 * k * dk)
-    a = 3.0 / (8.0 * alpha) * g
-    da = 3.0 / (8.0 * alpha) * dg - (a / alpha) * dalpha
-    b = a / 3.0 - l0 * k * k / 6.0
-    db = da / 3.0 - (dl0 * k * k + 2.0 * l0 * k * dk) / 6.0
-    sig1 = alpha * a + beta * b
-    sig2 = beta * a + alpha * b
-    dsig = (dalpha + dbeta) * (a + b) + (alpha + beta) * (da + db)  # d(sig1 + sig2)
-    ssum = sig1 + sig2
-    c = (2.0 * k * (a + b) / l0 + k**3 / 6.0 - k * ssum / s0) / 4.0
-    dc = (2.0 * dk * (a + b) / l0 + 2.0 * k * (da + db) / l0 - 2.0 * k * (a + b) / (l0 * l0) * dl0
-          + 0.5 * k * k * dk - dk * ssum / s0 - k * dsig / s0 + k * ssum / (s0 * s0) * ds0) / 4.0
-    R2 = R * R
-    y[0] = l0 * R + b * R2 * R
-    y[1] = -(l0 * k * R2 / 2.0 + (a * k + l0 * (c - k**3 / 6.0)) * R2 * R2 / 4.0)
-    y[2] = k * R + c * R2 * R
-    y[3] = l0 + a * R2
-    y[4] = math.pi * l0**3 * k * R2 * R2 / 4.0
-    d1 = -(R2 / 2.0 * (dl0 * k + l0 * dk)
-           + R2 * R2 / 4.0 * (da * k + a * dk + dl0 * (c - k**3 / 6.0)
-                              + l0 * (dc - 0.5 * k * k * dk)))
-    d4 = math.pi * R2 * R2 / 4.0 * (3.0 * l0 * l0 * k * dl0 + l0**3 * dk)
-    for j in range(3):
-        D[0, j] = dl0[j] * R + db[j] * R2 * R
-        D[1, j] = d1[j]
-        D[2, j] = dk[j] * R + dc[j] * R2 * R
-        D[3, j] = dl0[j] + da[j] * R2
-        D[4, j] = d4[j]
-    return OK
-
-
-@njit(cache=True, error_model="numpy")
-def _node_field_tangent(fields, l1, e2, R, Y, dR, de2, ext, dext):
-    """Derivatives of the node's fields (s1, s2, s11, l1 l2, l1, l2) for the extremes.
-
-    ``ext`` flags (6 booleans) which extreme was set at this node; its row of
-    ``dext`` receives the derivative (an extreme over nodes is differentiable where
-    the extreme node does not change, which is where Newton needs it).
-    """
-    s11 = fields[2]
-    l2 = fields[3]
-    s12 = fields[4]
-    s22 = fields[5]
-    s111 = fields[6]
-    s112 = fields[7]
-    for c in range(Y.shape[1]):
-        dl1 = Y[3, c]
-        dl2 = (Y[0, c] - l2 * dR[c]) / R
-        if ext[0]:
-            dext[0, c] = s11 * dl1 + s12 * dl2 - l1 * l2 * l2 * de2[c]
-        if ext[1]:
-            dext[1, c] = s12 * dl1 + s22 * dl2 - l1 * l1 * l2 * de2[c]
-        if ext[2]:
-            dext[2, c] = s111 * dl1 + s112 * dl2 - l2 * l2 * de2[c]
-        if ext[3]:
-            dext[3, c] = l2 * dl1 + l1 * dl2
-        if ext[4]:
-            dext[4, c] = dl1
-        if ext[5]:
-            dext[5, c] = dl2
-
-
-@njit(cache=True, error_model="numpy")
-def tangent_impl(mp, kind, x, n, want, out, jac):
-    """One shot at x = (s, p, e2, B) with its exact Jacobian (the discrete map's derivative).
-
-    Column j of ``jac`` holds d out / d x[want[j]]: rows 0..4 are (r, z, theta, l1, V)
-    at R = 1; if ``jac`` has N_OUT rows, rows 5.. are the derivatives of the extremes,
-    taken at the node where each extreme lies. The grid topology (number of doubling
-    steps) is that of the base point, as in :func:`shoot_impl`.
-    """
-    for j in range(N_OUT):
-        out[j] = np.nan
-    s = x[0]
-    p = x[1]
-    e2 = x[2]
-    B = x[3]
-    if not (s > 0.0 and math.isfinite(p) and math.isfinite(e2)):
-        return BAD_START
-    if kind == PUNCH and not (0.0 < B < 1.0):
-        return BAD_START
-    m = want.size
-    ds = np.zeros(m)
-    dp = np.zeros(m)
-    de2 = np.zeros(m)
-    dB = np.zeros(m)
-    for c in range(m):
-        w = want[c]
-        if w == 0:
-            ds[c] = 1.0
-        elif w == 1:
-            dp[c] = 1.0
-        elif w == 2:
-            de2[c] = 1.0
-        else:
-            dB[c] = 1.0
-    ngeo = geometric_start_steps(kind, B, n)
-    y = np.empty(5)
-    yt = np.empty(5)
-    k1 = np.empty(5)
-    k2 = np.empty(5)
-    k3 = np.empty(5)
-    k4 = np.empty(5)
-    Y = np.zeros((5, m))
-    Yt = np.empty((5, m))
-    K1 = np.empty((5, m))
-    K2 = np.empty((5, m))
-    K3 = np.empty((5, m))
-    K4 = np.empty((5, m))
-    dR = np.empty(m)
-    dRm = np.empty(m)
-    dRn = np.empty(m)
-    dh = np.empty(m)
-    fields = np.empty(8)
-    A = np.empty((5, 6))
-    want_ext = jac.shape[0] >= N_OUT
-    ext = np.zeros(6, dtype=np.bool_)
-    dext = np.zeros((6, m))
-    R = grid_node(kind, B, n, ngeo, 0)
-    gB = grid_node_dB(kind, B, n, ngeo, 0)
-    for c in range(m):
-        dR[c] = gB * dB[c]
-    if kind == APEX:
-        D = np.empty((5, 3))
-        st = _apex_series_tl(mp, R, s, p, e2, y, D)
-        if st != OK:
-            return st
-        for i in range(5):
-            for c in range(m):
-                Y[i, c] = D[i, 0] * ds[c] + D[i, 1] * dp[c] + D[i, 2] * de2[c]
-    else:
-        y[0] = s * B
-        y[1] = 0.0
-        y[2] = 0.0
-        y[3] = s
-        y[4] = 0.0
-        for c in range(m):
-            Y[0, c] = B * ds[c] + s * dB[c]
-            Y[3, c] = ds[c]
-    min_s1 = np.inf
-    min_s2 = np.inf
-    min_s11 = np.inf
-    max_areal = 0.0
-    max_l1 = 0.0
-    max_l2 = 0.0
-    last = node_count(kind, n, ngeo) - 1
-    for i in range(last + 1):
-        st = _rhs_tl(mp, R, y[0], y[1], y[2], y[3], p, e2, k1, A, fields)
-        ext[0] = fields[0] < min_s1
-        ext[1] = fields[1] < min_s2
-        ext[2] = fields[2] < min_s11
-        ext[3] = y[3] * fields[3] > max_areal
-        ext[4] = y[3] > max_l1
-        ext[5] = fields[3] > max_l2
-        if ext[0]:
-            min_s1 = fields[0]
-        if ext[1]:
-            min_s2 = fields[1]
-        if ext[2]:
-            min_s11 = fields[2]
-        if ext[3]:
-            max_areal = y[3] * fields[3]
-        if ext[4]:
-            max_l1 = y[3]
-        if ext[5]:
-            max_l2 = fields[3]
-        if want_ext:
-            _node_field_tangent(fields, y[3], e2, R, Y, dR, de2, ext, dext)
-        if st != OK:
-            return st
-        if i == last:
-            break
-        Rn = grid_node(kind, B, n, ngeo, i + 1)
-        gB = grid_node_dB(kind, B, n, ngeo, i + 1)
-        h = Rn - R
-        for c in range(m):
-            dRn[c] = gB * dB[c]
-            dh[c] = dRn[c] - dR[c]
-            dRm[c] = dR[c] + 0.5 * dh[c]
-        _apply_tl(A, Y, dp, de2, dR, K1)
-        # only r, theta and l1 enter the right-hand side: z and V of a stage are never read
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + 0.5 * h * k1[j]
-            for c in range(m):
-                Yt[j, c] = Y[j, c] + 0.5 * (dh[c] * k1[j] + h * K1[j, c])
-        st = _rhs_tl(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k2, A, fields)
-        if st != OK:
-            return st
-        _apply_tl(A, Yt, dp, de2, dRm, K2)
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + 0.5 * h * k2[j]
-            for c in range(m):
-                Yt[j, c] = Y[j, c] + 0.5 * (dh[c] * k2[j] + h * K2[j, c])
-        st = _rhs_tl(mp, R + 0.5 * h, yt[0], yt[1], yt[2], yt[3], p, e2, k3, A, fields)
-        if st != OK:
-            return st
-        _apply_tl(A, Yt, dp, de2, dRm, K3)
-        for j in _STAGE_ROWS:
-            yt[j] = y[j] + h * k3[j]
-            for c in range(m):
-                Yt[j, c] = Y[j, c] + dh[c] * k3[j] + h * K3[j, c]
-        st = _rhs_tl(mp, Rn, yt[0], yt[1], yt[2], yt[3], p, e2, k4, A, fields)
-        if st != OK:
-            return st
-        _apply_tl(A, Yt, dp, de2, dRn, K4)
-        for j in range(5):
-            incr = k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]
-            for c in range(m):
-                Y[j, c] += (dh[c] * incr
-                            + h * (K1[j, c] + 2.0 * K2[j, c] + 2.0 * K3[j, c] + K4[j, c])) / 6.0
-            y[j] += h * incr / 6.0
-        R = Rn
-        for c in range(m):
-            dR[c] = dRn[c]
-        if not (math.isfinite(y[0]) and math.isfinite(y[2]) and math.isfinite(y[3])):
-            return NOT_FINITE
-        if y[0] <= 0.0 or y[3] <= 0.0:
-            return NOT_FINITE
+def rhs(mp, R, r, z, th, l1, p, e2, dy, fields):
+    """The right-hand side of the built-in laws at a point, for alternative schemes
+    (benchmarks): dy, and (s1, s2, s11, l2) into ``fields``; returns a status."""
+    k = np.empty((1, 5))
+    st = _rhs(mp, R, r, th, l1, p, e2, k, 0, fields, _NO_JAC, None, 0)[0]
     for j in range(5):
-        out[j] = y[j]
-        for c in range(m):
-            jac[j, c] = Y[j, c]
-    out[MIN_S1] = min_s1
-    out[MIN_S2] = min_s2
-    out[MIN_S11] = min_s11
-    out[MAX_AREAL] = max_areal
-    out[MAX_L1] = max_l1
-    out[MAX_L2] = max_l2
-    if want_ext:
-        for j in range(6):
-            for c in range(m):
-                jac[5 + j, c] = dext[j, c]
-    return OK
-
-
-# --- a higher-order scheme on the same grids -------------------------------------------------
-#
-# Butcher's explicit sixth-order, seven-stage Runge-Kutta method (Butcher 1964). On the
-# graded grid it reaches 1e-8 in every converged quantity with 30 steps (210 evaluations of
-# the right-hand side against the default RK4's 480; a free membrane needs only 12 to 20,
-# benchmarks/bench_steps.py), and keeps the map smooth in its parameters (a fixed grid).
-# The tableau is passed in as arrays, so that one generic pair of kernels (state; state
-# and tangent) serves any explicit tableau.
-
-RK6_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [1.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [0.0, 2.0 / 3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
-    [1.0 / 12.0, 1.0 / 3.0, -1.0 / 12.0, 0.0, 0.0, 0.0, 0.0],
-    [-1.0 / 16.0, 9.0 / 8.0, -3.0 / 16.0, -3.0 / 8.0, 0.0, 0.0, 0.0],
-    [0.0, 9.0 / 8.0, -3.0 / 8.0, -3.0 / 4.0, 1.0 / 2.0, 0.0, 0.0],
-    [9.0 / 44.0, -9.0 / 11.0, 63.0 / 44.0, 18.0 / 11.0, 0.0, -16.0 / 11.0, 0.0],
-])
-RK6_B = np.array([11.0 / 120.0, 0.0, 27.0 / 40.0, 27.0 / 40.0, -4.0 / 15.0, -4.0 / 15.0,
-                  11.0 / 120.0])
-RK6_C = np.array([0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 2.0, 1.0 / 2.0, 1.0])
-#: no tableau: the hand-written classic RK4 of integrate_impl and tangent_impl
-RK4_TABLEAU = (np.zeros((0, 0)), np.zeros(0), np.zeros(0))
-#: integration schemes by name: (A, b, c) of an explicit Runge-Kutta tableau
-SCHEMES = {"rk4": RK4_TABLEAU, "rk6": (RK6_A, RK6_B, RK6_C)}
+        dy[j] = k[0, j]
+    return st
 
 
 @njit(cache=True, error_model="numpy")
-def integrate_tab_impl(mp, kind, s, p, e2, B, n, ngeo, A, b, c, out, prof):
-    """:func:`integrate_impl` with the explicit Runge-Kutta tableau (A, b, c)."""
-    ns = b.size
-    y = np.empty(5)
-    yt = np.empty(5)
-    k = np.empty((ns, 5))
-    fields = np.empty(4)
-    for j in range(N_OUT):
-        out[j] = np.nan
-    if not (s > 0.0 and math.isfinite(p) and math.isfinite(e2)):
-        return BAD_START
-    R = grid_node(kind, B, n, ngeo, 0)
-    if kind == APEX:
-        st = _apex_series(mp, R, s, p, e2, y)
-        if st != OK:
-            return st
-    else:
-        if not (0.0 < B < 1.0):
-            return BAD_START
-        y[0] = s * B
-        y[1] = 0.0
-        y[2] = 0.0
-        y[3] = s
-        y[4] = 0.0
-    min_s1 = np.inf
-    min_s2 = np.inf
-    min_s11 = np.inf
-    max_areal = 0.0
-    max_l1 = 0.0
-    max_l2 = 0.0
-    store = prof.shape[0] > 0
-    last = node_count(kind, n, ngeo) - 1
-    for i in range(last + 1):
-        st = _rhs(mp, R, y[0], y[1], y[2], y[3], p, e2, k[0], fields)
-        if fields[0] < min_s1:
-            min_s1 = fields[0]
-        if fields[1] < min_s2:
-            min_s2 = fields[1]
-        if fields[2] < min_s11:
-            min_s11 = fields[2]
-        if y[3] * fields[3] > max_areal:
-            max_areal = y[3] * fields[3]
-        if y[3] > max_l1:
-            max_l1 = y[3]
-        if fields[3] > max_l2:
-            max_l2 = fields[3]
-        if store:
-            prof[i, 0] = R
-            for j in range(5):
-                prof[i, j + 1] = y[j]
-        if st != OK:
-            return st
-        if i == last:
-            break
-        Rn = grid_node(kind, B, n, ngeo, i + 1)
-        h = Rn - R
-        for a in range(1, ns):
-            for j in range(5):
-                acc = 0.0
-                for q in range(a):
-                    acc += A[a, q] * k[q, j]
-                yt[j] = y[j] + h * acc
-            st = _rhs(mp, R + c[a] * h, yt[0], yt[1], yt[2], yt[3], p, e2, k[a], fields)
-            if st != OK:
-                return st
-        for j in range(5):
-            acc = 0.0
-            for a in range(ns):
-                acc += b[a] * k[a, j]
-            y[j] += h * acc
-        R = Rn
-        if not (math.isfinite(y[0]) and math.isfinite(y[2]) and math.isfinite(y[3])):
-            return NOT_FINITE
-        if y[0] <= 0.0 or y[3] <= 0.0:
-            return NOT_FINITE
-    for j in range(5):
-        out[j] = y[j]
-    out[MIN_S1] = min_s1
-    out[MIN_S2] = min_s2
-    out[MIN_S11] = min_s11
-    out[MAX_AREAL] = max_areal
-    out[MAX_L1] = max_l1
-    out[MAX_L2] = max_l2
-    return OK
+def apex_series(mp, R, l0, p, e2, y):
+    """The apex series of the built-in laws at R into y; returns a status."""
+    return _apex_series(mp, R, l0, p, e2, y, _NO_JAC, None)
 
 
-@njit(cache=True, error_model="numpy")
-def tangent_tab_impl(mp, kind, x, n, want, A, b, c, out, jac):
-    """:func:`tangent_impl` with the explicit Runge-Kutta tableau (A, b, c)."""
-    for j in range(N_OUT):
-        out[j] = np.nan
-    s = x[0]
-    p = x[1]
-    e2 = x[2]
-    B = x[3]
-    if not (s > 0.0 and math.isfinite(p) and math.isfinite(e2)):
-        return BAD_START
-    if kind == PUNCH and not (0.0 < B < 1.0):
-        return BAD_START
-    m = want.size
-    ns = b.size
-    ds = np.zeros(m)
-    dp = np.zeros(m)
-    de2 = np.zeros(m)
-    dB = np.zeros(m)
-    for q in range(m):
-        w = want[q]
-        if w == 0:
-            ds[q] = 1.0
-        elif w == 1:
-            dp[q] = 1.0
-        elif w == 2:
-            de2[q] = 1.0
-        else:
-            dB[q] = 1.0
-    ngeo = geometric_start_steps(kind, B, n)
-    y = np.empty(5)
-    yt = np.empty(5)
-    k = np.empty((ns, 5))
-    Y = np.zeros((5, m))
-    Yt = np.empty((5, m))
-    Kt = np.empty((ns, 5, m))
-    Am = np.empty((5, 6))
-    dR = np.empty(m)
-    dRs = np.empty(m)
-    dRn = np.empty(m)
-    dh = np.empty(m)
-    fields = np.empty(8)
-    want_ext = jac.shape[0] >= N_OUT
-    ext = np.zeros(6, dtype=np.bool_)
-    dext = np.zeros((6, m))
-    R = grid_node(kind, B, n, ngeo, 0)
-    gB = grid_node_dB(kind, B, n, ngeo, 0)
-    for q in range(m):
-        dR[q] = gB * dB[q]
-    if kind == APEX:
-        D = np.empty((5, 3))
-        st = _apex_series_tl(mp, R, s, p, e2, y, D)
-        if st != OK:
-            return st
-        for i in range(5):
-            for q in range(m):
-                Y[i, q] = D[i, 0] * ds[q] + D[i, 1] * dp[q] + D[i, 2] * de2[q]
-    else:
-        y[0] = s * B
-        y[1] = 0.0
-        y[2] = 0.0
-        y[3] = s
-        y[4] = 0.0
-        for q in range(m):
-            Y[0, q] = B * ds[q] + s * dB[q]
-            Y[3, q] = ds[q]
-    min_s1 = np.inf
-    min_s2 = np.inf
-    min_s11 = np.inf
-    max_areal = 0.0
-    max_l1 = 0.0
-    max_l2 = 0.0
-    last = node_count(kind, n, ngeo) - 1
-    for i in range(last + 1):
-        st = _rhs_tl(mp, R, y[0], y[1], y[2], y[3], p, e2, k[0], Am, fields)
-        ext[0] = fields[0] < min_s1
-        ext[1] = fields[1] < min_s2
-        ext[2] = fields[2] < min_s11
-        ext[3] = y[3] * fields[3] > max_areal
-        ext[4] = y[3] > max_l1
-        ext[5] = fields[3] > max_l2
-        if ext[0]:
-            min_s1 = fields[0]
-        if ext[1]:
-            min_s2 = fields[1]
-        if ext[2]:
-            min_s11 = fields[2]
-        if ext[3]:
-            max_areal = y[3] * fields[3]
-        if ext[4]:
-            max_l1 = y[3]
-        if ext[5]:
-            max_l2 = fields[3]
-        if want_ext:
-            _node_field_tangent(fields, y[3], e2, R, Y, dR, de2, ext, dext)
-        if st != OK:
-            return st
-        if i == last:
-            break
-        Rn = grid_node(kind, B, n, ngeo, i + 1)
-        gB = grid_node_dB(kind, B, n, ngeo, i + 1)
-        h = Rn - R
-        for q in range(m):
-            dRn[q] = gB * dB[q]
-            dh[q] = dRn[q] - dR[q]
-        _apply_tl(Am, Y, dp, de2, dR, Kt[0])
-        for a in range(1, ns):
-            for j in range(5):
-                acc = 0.0
-                for r in range(a):
-                    acc += A[a, r] * k[r, j]
-                yt[j] = y[j] + h * acc
-                for q in range(m):
-                    dacc = 0.0
-                    for r in range(a):
-                        dacc += A[a, r] * Kt[r, j, q]
-                    Yt[j, q] = Y[j, q] + dh[q] * acc + h * dacc
-            for q in range(m):
-                dRs[q] = dR[q] + c[a] * dh[q]
-            st = _rhs_tl(mp, R + c[a] * h, yt[0], yt[1], yt[2], yt[3], p, e2, k[a], Am, fields)
-            if st != OK:
-                return st
-            _apply_tl(Am, Yt, dp, de2, dRs, Kt[a])
-        for j in range(5):
-            acc = 0.0
-            for a in range(ns):
-                acc += b[a] * k[a, j]
-            for q in range(m):
-                dacc = 0.0
-                for a in range(ns):
-                    dacc += b[a] * Kt[a, j, q]
-                Y[j, q] += dh[q] * acc + h * dacc
-            y[j] += h * acc
-        R = Rn
-        for q in range(m):
-            dR[q] = dRn[q]
-        if not (math.isfinite(y[0]) and math.isfinite(y[2]) and math.isfinite(y[3])):
-            return NOT_FINITE
-        if y[0] <= 0.0 or y[3] <= 0.0:
-            return NOT_FINITE
-    for j in range(5):
-        out[j] = y[j]
-        for q in range(m):
-            jac[j, q] = Y[j, q]
-    out[MIN_S1] = min_s1
-    out[MIN_S2] = min_s2
-    out[MIN_S11] = min_s11
-    out[MAX_AREAL] = max_areal
-    out[MAX_L1] = max_l1
-    out[MAX_L2] = max_l2
-    if want_ext:
-        for j in range(6):
-            for q in range(m):
-                jac[5 + j, q] = dext[j, q]
-    return OK
+# --- one compiled copy per variant ------------------------------------------------------------
+
+#: the functions that read the bound names, cloned into each variant
+_BOUND = ("_rhs", "_apex_series", "_march", "_shoot_fd")
+_PY = {name: globals()[name].py_func for name in _BOUND}
 
 
-@njit(cache=True, error_model="numpy")
-def _integrate_scheme(mp, kind, s, p, e2, B, n, ngeo, A, b, c, out, prof):
-    if b.size == 0:
-        return integrate_impl(mp, kind, s, p, e2, B, n, ngeo, out, prof)
-    return integrate_tab_impl(mp, kind, s, p, e2, B, n, ngeo, A, b, c, out, prof)
+def source_stamp(*files: str) -> str:
+    """A digest of the kernels' source and of ``files``, for the cached clones' names:
+    numba checks only a cached function's own file, and a clone embeds the laws."""
+    digest = hashlib.sha1(Path(__file__).read_bytes() + Path(MK.__file__).read_bytes())
+    for name in files:
+        digest.update(Path(name).read_bytes())
+    return digest.hexdigest()[:12]
 
 
-def start_steps(kind, B, n) -> int:
-    """:func:`geometric_start_steps` from Python without a compiled call (0 for a bad B)."""
-    if kind != PUNCH or not (0.0 < B < 1.0):
-        return 0
-    return geometric_start_steps.py_func(kind, B, n)
+_STAMP: list = []
 
 
-#: the right-hand side and the apex series, public for alternative schemes (benchmarks)
-rhs = _rhs
-apex_series = _apex_series
+def _stamp() -> str:
+    if not _STAMP:
+        _STAMP.append(source_stamp())
+    return _STAMP[0]
+
+
+def _tableau(scheme):
+    try:
+        return SCHEMES[scheme]
+    except KeyError:
+        raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}") from None
+
+
+def _scheme_constants(scheme):
+    """The names of a scheme bound in its variants: the stage rows as arrays (row 0, the
+    first stage, is unused), the weights and their denominator."""
+    stages, weights, denominator = _tableau(scheme)
+    ns = len(weights)
+    c = np.zeros(ns)
+    factor = np.ones(ns)
+    a = np.zeros((ns, ns))
+    for i, row in enumerate(stages, start=1):
+        c[i], factor[i] = row[0], row[1]
+        a[i, :i] = row[2:]
+    # the column of a row's one nonzero coefficient, -1 for a row of several
+    one = np.array([int(np.flatnonzero(row)[0]) if np.count_nonzero(row) == 1 else -1 for row in a])
+    return {"STAGE_C": c, "STAGE_FACTOR": factor, "STAGE_A": a,
+            "STAGE_ONE": one, "WEIGHTS": np.array(weights), "DENOMINATOR": denominator,
+            "NSTAGES": ns}
+
+
+def clone_kernels(*, four, three=None, scheme="rk4", tangent=False, history=False,
+                  suffix=None) -> dict:
+    """The entry points of one variant: the law ``four`` (W1, W2, W11, W12) (and ``three``,
+    its eight values, for the tangent), the scheme's name, and the flags.
+
+    The names that the kernels read are bound in a private namespace, so one source
+    serves every variant. Returns {"integrate" or "tangent": the march, "shoot": its
+    finite differences (None with the tangent)}; nothing is compiled before its first
+    call. With a ``suffix`` the entry points get their own qualified names (with the
+    source's stamp) and are cached on disk like the module's functions (the built-in
+    laws: compiled once, not on every start); a user's law is compiled in each process.
+    """
+    if tangent and history:
+        raise ValueError("the history kernel has no tangent-linear")
+    namespace = dict(globals())
+    namespace.update(_scheme_constants(scheme))
+    namespace.update(material_derivs=four, material_derivs3=three, TANGENT=tangent,
+                     HISTORY=history)
+
+    def compiled(name, role=None):
+        py = _PY[name]
+        fn = types.FunctionType(py.__code__, namespace, name, py.__defaults__, py.__closure__)
+        if role is None or suffix is None:
+            return njit(fn, error_model="numpy")
+        fn.__qualname__ = f"{role}__{suffix}__{_stamp()}"  # its own cache file
+        return njit(fn, cache=True, error_model="numpy")
+
+    # compiled into the entry points (linked there), not called from Python
+    namespace["_rhs"] = compiled("_rhs")
+    namespace["_apex_series"] = compiled("_apex_series")
+    march = compiled("_march", "tangent" if tangent else "integrate")
+    if tangent:
+        return {"tangent": march, "shoot": None}
+    namespace["INTEGRATE"] = march
+    return {"integrate": march, "shoot": compiled("_shoot_fd", "shoot")}
+
+
+def _law_set(four, three, scheme, suffix):
+    """The kernels of a law and a scheme: state, finite differences, and the tangent
+    (None without third derivatives)."""
+    tag = None if suffix is None else f"{suffix}_{scheme}"
+    fns = clone_kernels(four=four, scheme=scheme, suffix=tag)
+    fns["tangent"] = None
+    if three is not None:
+        fns["tangent"] = clone_kernels(four=four, three=three, scheme=scheme, tangent=True,
+                                       suffix=tag)["tangent"]
+    return fns
 
 
 def _first_four(derivs3):
@@ -1013,52 +1008,6 @@ def law_values(derivs, mp) -> int:
     return len(derivs(1.2, 1.1, mp))
 
 
-def _clone_kernels(four, three, suffix=None):
-    """The kernels rebuilt from their code with the law ``four`` (and ``three``) bound.
-
-    ``material_derivs`` (and ``material_derivs3``) are bound in a private namespace,
-    so one source serves every material. Without third derivatives (``three`` None)
-    only the state kernels are built. With a ``suffix`` the clones get their own
-    qualified names and are cached on disk like the module's functions (the built-in
-    laws: compiled once per law, not on every start); a user's law is compiled in
-    each process.
-    """
-    namespace = dict(globals())
-    namespace["material_derivs"] = four
-    namespace["material_derivs3"] = three
-    names = ["_rhs", "_apex_series", "integrate_impl", "integrate_tab_impl", "_integrate_scheme",
-             "shoot_impl"]
-    if three is not None:
-        names += ["_rhs_tl", "_apex_series_tl", "tangent_impl", "tangent_tab_impl"]
-    for name in names:
-        py = globals()[name].py_func
-        clone = types.FunctionType(py.__code__, namespace, name, py.__defaults__, py.__closure__)
-        if suffix is None:
-            namespace[name] = njit(clone, error_model="numpy")
-        else:
-            clone.__qualname__ = f"{name}__{suffix}"  # its own cache file
-            namespace[name] = njit(clone, cache=True, error_model="numpy")
-    return {
-        "integrate": namespace["integrate_impl"],
-        "integrate_tab": namespace["integrate_tab_impl"],
-        "shoot": namespace["shoot_impl"],
-        "tangent": namespace["tangent_impl"] if three is not None else None,
-        "tangent_tab": namespace["tangent_tab_impl"] if three is not None else None,
-    }
-
-
-def _specialise(derivs, mp):
-    """The kernels for a user's compiled law.
-
-    A law that returns four values has no third derivatives: its shots take their
-    Jacobians by finite differences. A law that returns eight (W1, W2, W11, W12,
-    W22, W111, W112, W122) gets the exact Jacobians.
-    """
-    if law_values(derivs, mp) == 8:
-        return _clone_kernels(_first_four(derivs), derivs)
-    return _clone_kernels(derivs, None)
-
-
 #: the built-in laws by code: (four values, eight values, suffix of the cached kernels).
 #: One set of kernels per law, not one that dispatches on the law at every evaluation:
 #: the dispatch costs a third of an exact shot (measured: 49 -> 32 us, 2 columns).
@@ -1068,71 +1017,84 @@ _LAWS = {
     MK.MOONEY_RIVLIN: (MK.mooney_rivlin_derivs, MK.mooney_rivlin_derivs3, "mooney_rivlin"),
     MK.OGDEN: (MK.ogden_derivs, MK.ogden_derivs3, "ogden"),
 }
-_BUILTIN: dict = {}
-_SPECIALISED: dict = {}
+_KERNELS: dict = {}
 
 
-def _kernels_for(derivs, mp):
-    if derivs is None:
-        code = int(mp[0])
-        if code not in _BUILTIN:
-            four, three, suffix = _LAWS[code]
-            _BUILTIN[code] = _clone_kernels(four, three, suffix)
-        return _BUILTIN[code]
-    if derivs not in _SPECIALISED:
-        _SPECIALISED[derivs] = _specialise(derivs, mp)
-    return _SPECIALISED[derivs]
+def kernels(derivs, mp, scheme: str = "rk4") -> dict:
+    """The compiled kernels of a law (None: the built-in law coded in ``mp[0]``) and a scheme.
+
+    Returns
+    -------
+    dict
+        ``integrate`` (mp, kind, s, p, e2, B, n, ngeo, out, prof), ``tangent``
+        (mp, kind, s, p, e2, B, n, ngeo, out, prof, want, jac), None for a law without
+        third derivatives (see :func:`_march`), ``shoot`` (mp, kind, x, n, want,
+        central, out, jac) by finite differences (:func:`_shoot_fd`),
+        and ``suffix``: the name under which clones of them are cached on disk, or
+        None for a user's law (compiled in each process). Nothing is compiled before
+        its first call.
+    """
+    _tableau(scheme)
+    key = (int(mp[0]) if derivs is None else derivs, scheme)
+    fns = _KERNELS.get(key)
+    if fns is None:
+        if derivs is None:
+            four, three, suffix = _LAWS[key[0]]
+        else:
+            suffix = None
+            if law_values(derivs, mp) == 8:  # third derivatives: exact Jacobians
+                four, three = _first_four(derivs), derivs
+            else:
+                four, three = derivs, None
+        fns = _KERNELS[key] = {**_law_set(four, three, scheme, suffix), "suffix": suffix}
+    return fns
 
 
 def law_kernels(derivs, mp) -> dict:
-    """The compiled kernels of a law (None: the built-in law coded in ``mp[0]``), with
-    ``"suffix"``: the name under which clones of them are cached on disk, or None for a
-    user's law (compiled in each process)."""
-    fns = dict(_kernels_for(derivs, mp))
-    fns["suffix"] = _LAWS[int(mp[0])][2] if derivs is None else None
-    return fns
+    """The compiled RK4 kernels of a law (see :func:`kernels`)."""
+    return dict(kernels(derivs, mp))
 
 
 def has_exact_jacobian(derivs, mp) -> bool:
     """Whether shots of this law (None: the built-in laws) get exact Jacobians."""
-    return _kernels_for(derivs, mp)["tangent"] is not None
-
-
-def _tableau(scheme):
-    try:
-        return SCHEMES[scheme]
-    except KeyError:
-        raise ValueError(f"scheme must be one of {', '.join(SCHEMES)}, got {scheme!r}") from None
+    return kernels(derivs, mp)["tangent"] is not None
 
 
 def integrate(derivs, mp, kind, s, p, e2, B, n, ngeo, out, prof, *, scheme="rk4"):
-    """Run :func:`integrate_impl` (or, for ``scheme`` "rk6", :func:`integrate_tab_impl`)
-    for the built-in laws (derivs None) or a user's law."""
-    fns = _kernels_for(derivs, mp)
-    if scheme == "rk4":
-        return fns["integrate"](mp, kind, s, p, e2, B, n, ngeo, out, prof)
-    A, b, c = _tableau(scheme)
-    return fns["integrate_tab"](mp, kind, s, p, e2, B, n, ngeo, A, b, c, out, prof)
+    """Run the state kernel of the scheme for the built-in laws (derivs None) or a
+    user's law; see :func:`_march`."""
+    return kernels(derivs, mp, scheme)["integrate"](mp, kind, s, p, e2, B, n, ngeo, out, prof)
 
 
 def shoot(derivs, mp, kind, x, n, want, central, out, jac, *, exact=False, scheme="rk4"):
     """One shot and its Jacobian ``jac`` (5 x len(want), or N_OUT x len(want) with the extremes).
 
-    With ``exact`` the Jacobian is exact for the discrete map (:func:`tangent_impl`)
+    With ``exact`` the Jacobian is exact for the discrete map (:func:`_march` with TANGENT)
     whenever the law has third derivatives (every built-in law; a user's law that
     returns eight values); ``central`` then has no effect. Otherwise (the default,
     as before ``exact`` existed) it comes from forward (or, with ``central``,
-    central) differences (:func:`shoot_impl`), and the rows of the extremes, if
+    central) differences (:func:`_shoot_fd`), and the rows of the extremes, if
     asked for, are NaN. ``scheme`` names the integration
     scheme (see :data:`SCHEMES`).
     """
-    fns = _kernels_for(derivs, mp)
-    A, b, c = _tableau(scheme)
+    fns = kernels(derivs, mp, scheme)
     if exact and fns["tangent"] is not None and want.size:
-        if scheme == "rk4":
-            return fns["tangent"](mp, kind, x, n, want, out, jac)
-        return fns["tangent_tab"](mp, kind, x, n, want, A, b, c, out, jac)
+        ngeo = start_steps(kind, x[3], n)
+        return fns["tangent"](mp, kind, x[0], x[1], x[2], x[3], n, ngeo, out, _NO_PROFILE, want,
+                              jac)
     if jac.shape[0] > 5:
         jac[5:] = np.nan
-    return fns["shoot"](mp, kind, x, n, want, central, out, jac[:5] if jac.shape[0] > 5 else jac,
-                        A, b, c)
+    return fns["shoot"](mp, kind, x, n, want, central, out, jac[:5] if jac.shape[0] > 5 else jac)
+
+
+_HISTORY: dict = {}
+
+
+def history_kernels() -> dict:
+    """The history membrane's kernels (RK4, the built-in laws dispatched on ``mp[0]``):
+    ``integrate`` (mp, kind, s, p, e2, B, n, ngeo, out, prof, None, None, (Rh, G, dG, lq))
+    and ``shoot`` (mp, kind, x, n, want, central, out, jac, (Rh, G, dG, lq)); see
+    :func:`_march` and :func:`_shoot_fd`."""
+    if not _HISTORY:
+        _HISTORY.update(clone_kernels(four=MK.builtin_derivs, history=True, suffix="history"))
+    return _HISTORY

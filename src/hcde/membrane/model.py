@@ -194,17 +194,11 @@ class Membrane:
         object.__setattr__(self, "_mp", self.material.parameters())
         object.__setattr__(self, "_derivs", self.material.kernel_derivs)
         # a shot without Jacobian (most of them: Newton's trial points) goes straight to its
-        # kernel, with the scheme's tableau looked up once: a few microseconds of Python
-        # around a kernel of 6 to 13 us
-        fns = K._kernels_for(self._derivs, self._mp)
-        tab = K.SCHEMES[self.scheme]
-        object.__setattr__(self, "_plain", (fns["integrate"], None) if self.scheme == "rk4"
-                           else (fns["integrate_tab"], tab))
+        # kernel, looked up once: a few microseconds of Python around a kernel of 6 to 13 us
+        fns = K.kernels(self._derivs, self._mp, self.scheme)
+        object.__setattr__(self, "_plain", fns["integrate"])
         # the same for a shot with its exact Jacobian (None: differences, through K.shoot)
-        tangent = None
-        if self.jacobian == "exact" and fns["tangent"] is not None:
-            tangent = (fns["tangent"], None) if self.scheme == "rk4" else (fns["tangent_tab"], tab)
-        object.__setattr__(self, "_tangent", tangent)
+        object.__setattr__(self, "_tangent", fns["tangent"] if self.jacobian == "exact" else None)
         object.__setattr__(self, "_wants", {})
 
     # --- raw kernel access ------------------------------------------------------------
@@ -252,10 +246,8 @@ class Membrane:
         """
         out = np.empty(K.N_OUT)
         if not len(want):
-            fn, tab = self._plain
             ngeo = K.start_steps(kind, B, self.steps) if kind == K.PUNCH else 0
-            st = (fn(self._mp, kind, s, p, e2, B, self.steps, ngeo, out, _NO_PROFILE) if tab is None
-                  else fn(self._mp, kind, s, p, e2, B, self.steps, ngeo, *tab, out, _NO_PROFILE))
+            st = self._plain(self._mp, kind, s, p, e2, B, self.steps, ngeo, out, _NO_PROFILE)
             return Shot(int(st), out, _NO_COLUMNS_EXT if extremes else _NO_COLUMNS)
         if not (isinstance(want, np.ndarray) and want.dtype == np.int64):
             key = tuple(want)
@@ -263,12 +255,13 @@ class Membrane:
             if want is None:
                 want = self._wants.setdefault(key, np.asarray(key, dtype=np.int64))
         jac = np.zeros((K.N_OUT if extremes else 5, want.size))
-        x = np.array([s, p, e2, B], dtype=float)
         if exact is None and self._tangent is not None:
-            fn, tab = self._tangent  # the default exact shot, straight to its kernel
-            st = (fn(self._mp, kind, x, self.steps, want, out, jac) if tab is None
-                  else fn(self._mp, kind, x, self.steps, want, *tab, out, jac))
+            # the default exact shot, straight to its kernel
+            ngeo = K.start_steps(kind, B, self.steps) if kind == K.PUNCH else 0
+            st = self._tangent(self._mp, kind, s, p, e2, B, self.steps, ngeo, out, _NO_PROFILE,
+                               want, jac)
             return Shot(int(st), out, jac)
+        x = np.array([s, p, e2, B], dtype=float)
         if exact is None:
             exact = self.jacobian == "exact"
         st = K.shoot(self._derivs, self._mp, kind, x, self.steps, want, central, out, jac,
