@@ -11,6 +11,10 @@ force. The model is that of Wang, Cai, Carpi and Suo (J. Appl. Mech. 79,
 >>> act.solve(voltage=2500.0).apical_displacement   # [m]
 """
 
+# first: where numba caches, set before any compiled function is defined (see hcde.jit)
+from hcde import jit  # noqa: F401
+
+# isort: split
 from hcde import deprecated
 from hcde.actuator import Actuator
 from hcde.design import ActuatorDesign, MembraneDesign, table1_design

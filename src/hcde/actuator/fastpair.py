@@ -4,8 +4,9 @@ A state of a sweep, of a ramp or on a traced branch starts within ~1e-5 of its a
 Newton then takes one exact Jacobian and one residual, and the kernel's shots are most of
 the cost only when the iteration around them is compiled too. :func:`free_pair_newton`
 runs the undamped iteration of :class:`~hcde.actuator.pair.PairProblem` (``st, p, sb``;
-both clamps and the fluid volume) on the membranes' own compiled kernels, one compiled
-function per pair of laws (cached on disk for the built-in laws). Anything but a quick,
+both clamps and the fluid volume) on the membranes' own compiled kernels, called by their
+addresses (:func:`hcde.membrane.compiled.call_tangent`): one compiled function for every
+pair of laws, cached on disk. Anything but a quick,
 monotone convergence (a failed shot, a growing residual, a step beyond the Newton's
 caps, more than a few iterations) hands the problem back to the damped Newton of
 :func:`hcde.solvers.newton.newton`, which starts over: the answer is the same equilibrium
@@ -14,31 +15,40 @@ to the solver's tolerance either way.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 
 import numpy as np
 from numba import njit
 
-from hcde.membrane.compiled import CONVERGED, GAVE_UP, compile_clone, source_stamp
+from hcde.membrane.compiled import (
+    CONVERGED,
+    GAVE_UP,
+    call_integrate,
+    call_tangent,
+    compile_clone,
+    kernel_addresses,
+    source_stamp,
+)
 from hcde.solvers.newton import gauss_solve
 
-#: the source of everything the clones embed (the kernels, this iteration, the compiled
-#: linear solve, the statuses), in the cached functions' names
-_KERNEL_STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.newton").__file__,
-                             importlib.import_module("hcde.membrane.compiled").__file__)
-
-#: the membranes' kernels, bound per pair of laws in each compiled clone of the iteration
-#: (and the iteration itself, in the ramp's clone)
-TOP_TANGENT = TOP_INTEGRATE = BOTTOM_TANGENT = BOTTOM_INTEGRATE = PAIR_NEWTON = None
+#: the source of everything the compiled functions embed (this iteration, the compiled
+#: linear solve, the kernel calls), in the cached functions' names
+_STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.newton").__file__,
+                      importlib.import_module("hcde.membrane.compiled").__file__)
 
 #: info slots: status, iterations, residual at x, x of the Jacobian (3)
 INFO_SIZE = 6
 
 
-def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2, same,
-                           field_column, x, tol, maxiter, out_t, out_b, jac_t, jac_b, info):
+def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale,
+                           e2, same, field_column, x, tol, maxiter, out_t, out_b, jac_t, jac_b,
+                           info):
     """Undamped Newton on (st, p, sb) in place in ``x``; see the module docstring.
+
+    ``kernels`` holds the addresses of the membranes' kernels (top tangent, top
+    integrate, bottom tangent, bottom integrate; :func:`kernel_addresses`).
 
     The volume equation is divided by ``vscale`` (1, or the large volume's scale: see
     :data:`hcde.actuator.pair.VOLUME_SCALE_FROM`). ``same``: the two membranes are one (an
@@ -63,8 +73,8 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
     xb[2] = e2
     info[0] = GAVE_UP
     info[1] = 0
-    st = _pair_tangents(mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t, out_b,
-                        jac_t, jac_b)
+    st = _pair_tangents(kernels, mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t,
+                        out_b, jac_t, jac_b)
     if st != 0:
         info[0] = st
         return
@@ -85,6 +95,7 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
     ot = np.empty(out_t.size)
     ob = np.empty(out_b.size)
     prof = np.empty((0, 6))
+    apex = np.int64(0)  # APEX, and the doubling steps of an apex grid: int64, not literals
     fresh = True
     for it in range(maxiter + 1):
         if norm < tol:
@@ -112,13 +123,15 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
             xn[i] = x[i] - dx[i]
         if xn[0] <= 1e-3 or xn[2] <= 1e-3:
             return
-        st = TOP_INTEGRATE(mp_t, 0, xn[0], xn[1], 0.0, 0.0, n_t, 0, ot, prof)
+        st = call_integrate(kernels[1], (mp_t, apex, xn[0], xn[1], 0.0, 0.0, n_t, apex, ot, prof))
         if st != 0:
             return
         if same and e2 == 0.0 and xn[2] == xn[0]:
-            ob[:] = ot
+            for j in range(ot.size):
+                ob[j] = ot[j]
         else:
-            st = BOTTOM_INTEGRATE(mp_b, 0, xn[2], kp * xn[1], e2, 0.0, n_b, 0, ob, prof)
+            st = call_integrate(kernels[3], (mp_b, apex, xn[2], kp * xn[1], e2, 0.0, n_b, apex, ob,
+                                             prof))
             if st != 0:
                 return
         Fn[0] = ot[0] - lam_t
@@ -144,8 +157,8 @@ def _free_pair_newton_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vs
             xt[1] = x[1]
             xb[0] = x[2]
             xb[1] = kp * x[1]
-            st = _pair_tangents(mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t,
-                                out_b, jac_t, jac_b)
+            st = _pair_tangents(kernels, mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b,
+                                out_t, out_b, jac_t, jac_b)
             if st != 0:
                 return
             info[3] = x[0]
@@ -193,9 +206,9 @@ def ramp_goes_on(x, guess, last_x, n_done, d, d_last):
     return not off > 0.5 * step + 1e-9
 
 
-def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same, levels,
-                    done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, guesses, outs_t, outs_b,
-                    jacs_t, jacs_b, infos, ended):
+def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same,
+                    levels, done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, guesses, outs_t,
+                    outs_b, jacs_t, jacs_b, infos, ended):
     """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
     from :func:`ramp_prediction` through the last ``n_done`` (<= 3) solutions ``done_e``,
     ``done_x`` (updated in place).
@@ -212,8 +225,9 @@ def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, s
         for k in range(3):
             x[k] = guesses[i, k]
         # the ramp predicts from its solutions alone: no field column
-        PAIR_NEWTON(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2, same, False, x,
-                    tol, maxiter, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i], infos[i])
+        _free_pair_newton(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, e2,
+                          same, False, x, tol, maxiter, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i],
+                          infos[i])
         if infos[i, 0] != CONVERGED:
             ended[0] = RAMP_HANDOVER
             return i
@@ -238,20 +252,27 @@ def _pair_ramp_impl(mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, s
     return levels.size
 
 
-def _pair_tangents(mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t, out_b, jac_t,
-                   jac_b):
+def _pair_tangents(kernels, mp_t, mp_b, n_t, n_b, e2, same, x, xt, xb, want, want_b, out_t,
+                   out_b, jac_t, jac_b):
     """Both membranes' shots with their Jacobians at x (xt, xb hold its start values); an
     identical pair from one point (no field, st = sb) shoots once, with the bottom's columns."""
     prof = np.empty((0, 6))
+    apex = np.int64(0)
     if same and e2 == 0.0 and x[2] == x[0]:
-        st = TOP_TANGENT(mp_t, 0, xt[0], xt[1], xt[2], 0.0, n_t, 0, out_t, prof, want_b, jac_b)
-        out_b[:] = out_t
-        jac_t[:, :] = jac_b[:, :2]
+        st = call_tangent(kernels[0], (mp_t, apex, xt[0], xt[1], xt[2], 0.0, n_t, apex, out_t, prof,
+                                       want_b, jac_b))
+        for j in range(out_t.size):
+            out_b[j] = out_t[j]
+        for i in range(jac_t.shape[0]):
+            for j in range(2):
+                jac_t[i, j] = jac_b[i, j]
         return st
-    st = TOP_TANGENT(mp_t, 0, xt[0], xt[1], xt[2], 0.0, n_t, 0, out_t, prof, want, jac_t)
+    st = call_tangent(kernels[0], (mp_t, apex, xt[0], xt[1], xt[2], 0.0, n_t, apex, out_t, prof,
+                                   want, jac_t))
     if st != 0:
         return st
-    return BOTTOM_TANGENT(mp_b, 0, xb[0], xb[1], xb[2], 0.0, n_b, 0, out_b, prof, want_b, jac_b)
+    return call_tangent(kernels[2], (mp_b, apex, xb[0], xb[1], xb[2], 0.0, n_b, apex, out_b, prof,
+                                     want_b, jac_b))
 
 
 @njit(cache=True)
@@ -262,7 +283,10 @@ def _solve3(J, F, dx):
     return math.isfinite(dx[0]) and math.isfinite(dx[1]) and math.isfinite(dx[2])
 
 
-_COMPILED: dict = {}
+_pair_tangents = njit(_pair_tangents, error_model="numpy")  # compiled into the iteration
+_free_pair_newton = compile_clone(_free_pair_newton_impl, "free_pair_newton", _STAMP)
+_free_pair_ramp = compile_clone(_pair_ramp_impl, "pair_ramp", _STAMP)
+_BOUND: dict = {}
 
 
 def _compiled(top, bottom, what: str):
@@ -272,25 +296,13 @@ def _compiled(top, bottom, what: str):
     kt, kb = top.compiled_kernels(), bottom.compiled_kernels()
     if kt is None or kb is None:
         return None
-    key = (kt["tangent"], kb["tangent"])
-    fns = _COMPILED.get(key)
-    if fns is None:
-        namespace = dict(globals())
-        namespace.update(TOP_TANGENT=kt["tangent"], TOP_INTEGRATE=kt["integrate"],
-                         BOTTOM_TANGENT=kb["tangent"], BOTTOM_INTEGRATE=kb["integrate"])
-        fns = _COMPILED[key] = {"namespace": namespace, "suffixes": (kt["suffix"], kb["suffix"])}
-    if what not in fns:
-        namespace, suffixes = fns["namespace"], fns["suffixes"]
-        if "newton" not in fns:
-            namespace["_pair_tangents"] = compile_clone(_pair_tangents, namespace,
-                                                        "pair_tangents", suffixes, _KERNEL_STAMP)
-            fns["newton"] = compile_clone(_free_pair_newton_impl, namespace, "free_pair_newton",
-                                          suffixes, _KERNEL_STAMP)
-        if what == "ramp":
-            namespace["PAIR_NEWTON"] = fns["newton"]
-            fns["ramp"] = compile_clone(_pair_ramp_impl, namespace, "pair_ramp", suffixes,
-                                        _KERNEL_STAMP)
-    return fns[what]
+    key = (kt["tangent"], kb["tangent"], what)
+    fn = _BOUND.get(key)
+    if fn is None:
+        addresses = np.array(kernel_addresses(kt) + kernel_addresses(kb), dtype=np.int64)
+        fn = _BOUND[key] = functools.partial(
+            _free_pair_newton if what == "newton" else _free_pair_ramp, addresses)
+    return fn
 
 
 def free_pair_newton(top, bottom):

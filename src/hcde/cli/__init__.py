@@ -67,10 +67,14 @@ def run() -> None:
     left to stop) may say so (:func:`hcde.cli.common.allow_quick_exit`): the process then
     ends without Python's teardown of its modules, which with numba, matplotlib and pandas
     loaded takes ~0.4 s after the last output. ``main`` itself never exits (it is called
-    in-process by tests and scripts).
+    in-process by tests and scripts). On a terminal, a run that compiles the kernels (the
+    first one) says so as it starts compiling (:func:`hcde.jit.announce_compiling`).
     """
     from hcde.cli import common
+    from hcde.jit import announce_compiling
 
+    if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
+        announce_compiling()
     code = main()
     if code == 0 and common.quick_exit_allowed():
         import os

@@ -6,8 +6,12 @@ code, the rest its dimensionless constants); energies are normalised by the
 small-strain shear modulus mu. A stretch beyond the law's limit returns NaN,
 which the membrane kernel reports as a stretch-limit failure.
 
-:func:`builtin_derivs` dispatches on the code so that one compiled membrane
-kernel (cached on disk) serves every built-in law.
+:func:`builtin_derivs` dispatches on the code: in compiled code (the history
+membrane's kernel, one for every built-in law), and from Python without
+compiling anything (the law's own Python function). The elastic kernels bind
+the law itself (:mod:`hcde.membrane.kernel`), and the arrays of values that
+Python asks for (:func:`builtin_derivs_array`) come from a compiled loop per
+law, compiled for the laws in use only.
 
 The exact Jacobian of a shot (the tangent-linear of the discrete RK4 map)
 differentiates the right-hand side of the membrane equations, which already
@@ -20,8 +24,11 @@ state carried beside the tangent is the state of a plain shot.
 
 from __future__ import annotations
 
+import types
+
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 NEO_HOOKEAN = 0
 GENT = 1
@@ -108,16 +115,29 @@ def ogden_derivs(l1, l2, mp):
     return w1, w2, w11, w12
 
 
-@njit(cache=True, error_model="numpy", inline="always")
 def builtin_derivs(l1, l2, mp):
-    code = int(mp[0])
-    if code == NEO_HOOKEAN:
-        return neo_hookean_derivs(l1, l2, mp)
-    if code == GENT:
-        return gent_derivs(l1, l2, mp)
-    if code == MOONEY_RIVLIN:
-        return mooney_rivlin_derivs(l1, l2, mp)
-    return ogden_derivs(l1, l2, mp)
+    """(W1, W2, W11, W12) of the built-in law coded in ``mp[0]`` at the stretches (l1, l2).
+
+    From Python: the law's own Python function, the same arithmetic as the compiled one
+    (nothing to compile for a few calls). In compiled code: a dispatch on the code
+    (:func:`_compiled_builtin_derivs`).
+    """
+    return LAWS[int(mp[0])][0].py_func(l1, l2, mp)
+
+
+@overload(builtin_derivs, inline="always", jit_options={"error_model": "numpy"})
+def _compiled_builtin_derivs(l1, l2, mp):
+    def dispatch(l1, l2, mp):
+        code = int(mp[0])
+        if code == NEO_HOOKEAN:
+            return neo_hookean_derivs(l1, l2, mp)
+        if code == GENT:
+            return gent_derivs(l1, l2, mp)
+        if code == MOONEY_RIVLIN:
+            return mooney_rivlin_derivs(l1, l2, mp)
+        return ogden_derivs(l1, l2, mp)
+
+    return dispatch
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -203,38 +223,70 @@ def ogden_derivs3(l1, l2, mp):
     return w1, w2, w11, w12, w22, w111, w112, w122
 
 
-@njit(cache=True, error_model="numpy", inline="always")
 def builtin_derivs3(l1, l2, mp):
-    code = int(mp[0])
-    if code == NEO_HOOKEAN:
-        return neo_hookean_derivs3(l1, l2, mp)
-    if code == GENT:
-        return gent_derivs3(l1, l2, mp)
-    if code == MOONEY_RIVLIN:
-        return mooney_rivlin_derivs3(l1, l2, mp)
-    return ogden_derivs3(l1, l2, mp)
+    """The eight values of the built-in law coded in ``mp[0]`` (as :func:`builtin_derivs`)."""
+    return LAWS[int(mp[0])][1].py_func(l1, l2, mp)
 
 
-@njit(cache=True, error_model="numpy")
-def builtin_derivs3_array(l1, l2, mp):
-    """(8, n) array of :func:`builtin_derivs3` at each pair of stretches."""
+@overload(builtin_derivs3, inline="always", jit_options={"error_model": "numpy"})
+def _compiled_builtin_derivs3(l1, l2, mp):
+    def dispatch(l1, l2, mp):
+        code = int(mp[0])
+        if code == NEO_HOOKEAN:
+            return neo_hookean_derivs3(l1, l2, mp)
+        if code == GENT:
+            return gent_derivs3(l1, l2, mp)
+        if code == MOONEY_RIVLIN:
+            return mooney_rivlin_derivs3(l1, l2, mp)
+        return ogden_derivs3(l1, l2, mp)
+
+    return dispatch
+
+
+#: the built-in laws by code: (four values, eight values, name)
+LAWS = {
+    NEO_HOOKEAN: (neo_hookean_derivs, neo_hookean_derivs3, "neo_hookean"),
+    GENT: (gent_derivs, gent_derivs3, "gent"),
+    MOONEY_RIVLIN: (mooney_rivlin_derivs, mooney_rivlin_derivs3, "mooney_rivlin"),
+    OGDEN: (ogden_derivs, ogden_derivs3, "ogden"),
+}
+
+# the law and its number of values, bound in each compiled copy of _values_array
+LAW = None
+VALUES = 0
+
+
+def _values_array(l1, l2, mp):
     n = l1.size
-    out = np.empty((8, n))
+    out = np.empty((VALUES, n))
     for i in range(n):
-        vals = builtin_derivs3(l1[i], l2[i], mp)
-        for j in range(8):
+        vals = LAW(l1[i], l2[i], mp)
+        for j in range(VALUES):
             out[j, i] = vals[j]
     return out
 
 
-@njit(cache=True, error_model="numpy")
+_ARRAYS: dict = {}
+
+
+def _array_function(code: int, eight: bool):
+    """The compiled loop of :func:`_values_array` for one law, cached on disk."""
+    key = (code, eight)
+    fn = _ARRAYS.get(key)
+    if fn is None:
+        four, three, name = LAWS[code]
+        namespace = dict(globals(), LAW=three if eight else four, VALUES=8 if eight else 4)
+        py = types.FunctionType(_values_array.__code__, namespace, "_values_array")
+        py.__qualname__ = f"values_array__{name}__{8 if eight else 4}"  # its own cache file
+        fn = _ARRAYS[key] = njit(py, cache=True, error_model="numpy")
+    return fn
+
+
 def builtin_derivs_array(l1, l2, mp):
-    n = l1.size
-    out = np.empty((4, n))
-    for i in range(n):
-        a, b, c, d = builtin_derivs(l1[i], l2[i], mp)
-        out[0, i] = a
-        out[1, i] = b
-        out[2, i] = c
-        out[3, i] = d
-    return out
+    """(4, n) array of :func:`builtin_derivs` at each pair of stretches (1-d float arrays)."""
+    return _array_function(int(mp[0]), False)(l1, l2, mp)
+
+
+def builtin_derivs3_array(l1, l2, mp):
+    """(8, n) array of :func:`builtin_derivs3` at each pair of stretches."""
+    return _array_function(int(mp[0]), True)(l1, l2, mp)

@@ -1,11 +1,12 @@
-"""Newton iterations compiled around a law's kernels, for starts close to their answer.
+"""Newton iterations compiled with the kernels they call, for starts close to their answer.
 
 A Newton iteration that calls the compiled kernels from Python pays tens of microseconds
-of Python per iteration around a shot of 18 to 50 us. Compiled with the kernels it calls,
-it costs its shots. A compiled iteration is written once, in Python, against module-level
-names for the kernels (``TANGENT``, ``INTEGRATE``, ...); :func:`compile_clone` makes a clone
-of it that sees one law's kernels under those names (numba reads globals when it
-compiles), cached on disk for the built-in laws.
+of Python per iteration around a shot of 18 to 50 us. Compiled, it costs its shots. A
+compiled iteration calls the kernels by their addresses (:func:`call_tangent`,
+:func:`call_integrate`, :func:`kernel_address`), passed in as integers: it is compiled once
+for every law (cached on disk), and the kernels' code is not compiled again inside it (a
+call of a compiled function from another one links its code in and optimises it again,
+inlined at every call site: that made a third of a first run's compile time).
 
 :func:`free_membrane_newton` is the free membrane's iteration (apex stretch and pressure
 from a volume or an apex height); :mod:`hcde.actuator.fastpair` holds the pair's. Each
@@ -15,6 +16,7 @@ leaving the damped Newton of :func:`hcde.solvers.newton.newton` to start over.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 import types
@@ -22,8 +24,11 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit
+from numba import types as nbt
+from numba.core import cgutils
+from numba.core.errors import TypingError
+from numba.extending import intrinsic
 
-from hcde.materials import kernels as MK
 from hcde.membrane import kernel as K
 
 #: statuses of a compiled iteration besides the kernel's own
@@ -37,24 +42,89 @@ COARSE_STEPS = 30
 #: tolerance of the coarse pre-solve: well below the grids' difference
 COARSE_TOL = 1e-9
 
+_F1, _F2, _I1 = nbt.float64[::1], nbt.float64[:, ::1], nbt.int64[::1]
+_OMITTED = nbt.Omitted(None)
+#: the argument types of a state kernel's calls (mp, kind, s, p, e2, B, n, ngeo, out, prof),
+#: those of a call from Python (:meth:`hcde.membrane.Membrane.shot`): one specialisation.
+#: The march's last arguments (want, jac, hist) are left to their defaults.
+INTEGRATE_ARGS = (_F1, nbt.int64, nbt.float64, nbt.float64, nbt.float64, nbt.float64,
+                  nbt.int64, nbt.int64, _F1, _F2, _OMITTED, _OMITTED, _OMITTED)
+#: and a tangent kernel's (..., want, jac)
+TANGENT_ARGS = INTEGRATE_ARGS[:10] + (_I1, _F2, _OMITTED)
+
+
+def kernel_address(kernel, args) -> int:
+    """The address of ``kernel`` (a compiled kernel, see :func:`hcde.membrane.kernel.kernels`)
+    compiled (or loaded from the cache) for the argument types ``args``, for
+    :func:`call_tangent` or :func:`call_integrate`. The kernel must stay referenced while
+    its address is in use (the law's kernels are kept for the process)."""
+    kernel.compile(args)
+    cres = kernel.overloads[args]
+    if cres.signature.return_type != nbt.int64:
+        raise TypeError(f"a kernel returns an int64 status, not {cres.signature.return_type}")
+    return cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+
+
+def _kernel_caller(expected):
+    """An intrinsic ``call(addr, args)``: the kernel at ``addr`` (of argument types
+    ``expected``) called with the tuple ``args``; returns its int64 status."""
+
+    passed = tuple(t for t in expected if not isinstance(t, nbt.Omitted))
+
+    @intrinsic
+    def call(typingctx, addr, args):
+        if not isinstance(addr, nbt.Integer) or not isinstance(args, nbt.BaseTuple):
+            return None
+        given = tuple(args.types)
+        if len(given) != len(passed) or not all(
+                typingctx.can_convert(g, e) for g, e in zip(given, passed)):
+            raise TypingError(f"a kernel of arguments {passed} called with {given}")
+
+        def codegen(context, builder, sig, llargs):
+            fnty = context.call_conv.get_function_type(nbt.int64, expected)
+            fn = builder.inttoptr(llargs[0], fnty.as_pointer())
+            values = [context.cast(builder, builder.extract_value(llargs[1], i), g, e)
+                      for i, (g, e) in enumerate(zip(given, passed))]
+            # the arguments left to their defaults (no data)
+            values += [cgutils.get_null_value(context.get_value_type(t))
+                       for t in expected[len(passed):]]
+            status, res = context.call_conv.call_function(builder, fn, nbt.int64, expected,
+                                                          values)
+            with cgutils.if_unlikely(builder, status.is_error):
+                context.call_conv.return_status_propagate(builder, status)
+            return res
+
+        return nbt.int64(addr, args), codegen
+
+    return call
+
+
+#: call_integrate(addr, (mp, kind, s, p, e2, B, n, ngeo, out, prof)) -> status
+call_integrate = _kernel_caller(INTEGRATE_ARGS)
+#: call_tangent(addr, (mp, kind, s, p, e2, B, n, ngeo, out, prof, want, jac)) -> status
+call_tangent = _kernel_caller(TANGENT_ARGS)
+
+
+def kernel_addresses(kernels: dict) -> tuple[int, int]:
+    """(tangent, integrate) addresses of a law's RK4 kernels (:func:`kernel_address`)."""
+    return (kernel_address(kernels["tangent"], TANGENT_ARGS),
+            kernel_address(kernels["integrate"], INTEGRATE_ARGS))
+
 
 def source_stamp(*files: str) -> str:
-    """A digest of the kernels' source and of ``files``, for the cached clones' names:
-    numba checks only a cached function's own file, and a clone embeds the kernels."""
-    digest = hashlib.sha1(Path(K.__file__).read_bytes() + Path(MK.__file__).read_bytes())
+    """A digest of ``files``, for the names of cached functions that embed code from other
+    files: numba checks only a cached function's own file."""
+    digest = hashlib.sha1()
     for name in files:
         digest.update(Path(name).read_bytes())
     return digest.hexdigest()[:12]
 
 
-def compile_clone(py, namespace: dict, name: str, suffixes, stamp: str):
-    """``py`` compiled with ``namespace`` as its globals (the kernels it calls bound there),
-    cached on disk under ``name``, the laws' ``suffixes`` and ``stamp`` when every suffix
-    is known (the built-in laws); a user's law is compiled in each process."""
-    clone = types.FunctionType(py.__code__, namespace, py.__name__, py.__defaults__)
-    if any(s is None for s in suffixes):
-        return njit(clone, error_model="numpy")
-    clone.__qualname__ = "__".join([name, *suffixes, stamp])
+def compile_clone(py, name: str, stamp: str):
+    """``py`` compiled and cached on disk under ``name`` and ``stamp`` (its own cache file,
+    renewed when the code it embeds changes)."""
+    clone = types.FunctionType(py.__code__, py.__globals__, py.__name__, py.__defaults__)
+    clone.__qualname__ = f"{name}__{stamp}"
     return njit(clone, cache=True, error_model="numpy")
 
 
@@ -70,11 +140,6 @@ def coarse_start(run, x, steps: int, far: bool):
     return x
 
 
-_STAMP = source_stamp(__file__)  # the clone embeds the kernels and this file's iteration
-
-#: the law's kernels, bound in each compiled clone of the iteration
-TANGENT = INTEGRATE = None
-
 #: info slots of the free membrane's iteration: status, iterations, residual at x
 FREE_INFO_SIZE = 3
 #: iterations after which |F| above 1e-6 ends the iteration (the damped Newton's
@@ -82,9 +147,10 @@ FREE_INFO_SIZE = 3
 SLOW_AFTER = 6
 
 
-def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxiter, out, jac,
-                               info):
-    """Undamped Newton on (s, p) in place in ``x``: r(1) = lam and sign * out[row] = target.
+def _free_membrane_newton_impl(tangent, integrate, mp, n, lam, row, sign, target, e2, x, tol,
+                               maxiter, out, jac, info):
+    """Undamped Newton on (s, p) in place in ``x``: r(1) = lam and sign * out[row] = target,
+    by the law's kernels at the addresses ``tangent`` and ``integrate``.
 
     On return ``out`` holds the shot at x and ``jac`` the 5 x 2 Jacobian (columns s, p) of
     the last iterate where one was taken; info[0] is CONVERGED, GAVE_UP or a kernel status,
@@ -98,7 +164,9 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
     info[0] = GAVE_UP
     info[1] = 0
     prof = np.empty((0, 6))
-    st = TANGENT(mp, 0, xs[0], xs[1], xs[2], 0.0, n, 0, out, prof, want, jac)
+    apex = np.int64(K.APEX)  # int64, not literals: the kernels' own specialisations
+    zero = np.int64(0)
+    st = call_tangent(tangent, (mp, apex, xs[0], xs[1], xs[2], 0.0, n, zero, out, prof, want, jac))
     if st != 0:
         info[0] = st
         return
@@ -130,7 +198,7 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
         s_new, p_new = x[0] - ds, x[1] - dp
         if s_new <= 1e-3:
             return
-        st = INTEGRATE(mp, 0, s_new, p_new, e2, 0.0, n, 0, trial, prof)
+        st = call_integrate(integrate, (mp, apex, s_new, p_new, e2, 0.0, n, zero, trial, prof))
         if st != 0:
             return
         g0 = trial[0] - lam
@@ -143,34 +211,40 @@ def _free_membrane_newton_impl(mp, n, lam, row, sign, target, e2, x, tol, maxite
         contraction = nn / norm
         x[0], x[1] = s_new, p_new
         f0, f1, norm = g0, g1, nn
-        out[:] = trial
+        for j in range(out.size):
+            out[j] = trial[j]
         info[2] = norm
         fresh = False
         if norm >= tol and contraction >= 1e-3:
             # not yet in the quadratic regime: a new Jacobian here (its shot is x's too)
             xs[0] = x[0]
             xs[1] = x[1]
-            st = TANGENT(mp, 0, xs[0], xs[1], xs[2], 0.0, n, 0, out, prof, want, jac)
+            st = call_tangent(tangent, (mp, apex, xs[0], xs[1], xs[2], 0.0, n, zero, out, prof,
+                                        want, jac))
             if st != 0:
                 return
             fresh = True
 
 
-_COMPILED: dict = {}
+_free_membrane_newton = compile_clone(_free_membrane_newton_impl, "free_membrane_newton",
+                                     source_stamp(__file__))
+
+
+_BOUND: dict = {}
 
 
 def free_membrane_newton(kernels: dict):
     """The compiled free-membrane iteration for a law's ``kernels``
-    (:meth:`hcde.membrane.Membrane.compiled_kernels`)."""
-    fn = _COMPILED.get(kernels["tangent"])
+    (:meth:`hcde.membrane.Membrane.compiled_kernels`): :func:`_free_membrane_newton_impl`
+    with the kernels' addresses bound."""
+    fn = _BOUND.get(kernels["tangent"])
     if fn is None:
-        namespace = dict(globals())
-        namespace.update(TANGENT=kernels["tangent"], INTEGRATE=kernels["integrate"])
-        fn = compile_clone(_free_membrane_newton_impl, namespace, "free_membrane_newton",
-                           (kernels["suffix"],), _STAMP)
-        _COMPILED[kernels["tangent"]] = fn
+        fn = _BOUND[kernels["tangent"]] = functools.partial(_free_membrane_newton,
+                                                            *kernel_addresses(kernels))
     return fn
 
 
 __all__ = ["COARSE_STEPS", "COARSE_TOL", "CONVERGED", "FREE_INFO_SIZE", "GAVE_UP",
-           "coarse_start", "compile_clone", "free_membrane_newton", "source_stamp"]
+           "INTEGRATE_ARGS", "TANGENT_ARGS", "call_integrate", "call_tangent", "coarse_start",
+           "compile_clone", "free_membrane_newton", "kernel_address", "kernel_addresses",
+           "source_stamp"]

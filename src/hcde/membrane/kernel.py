@@ -1008,15 +1008,10 @@ def law_values(derivs, mp) -> int:
     return len(derivs(1.2, 1.1, mp))
 
 
-#: the built-in laws by code: (four values, eight values, suffix of the cached kernels).
-#: One set of kernels per law, not one that dispatches on the law at every evaluation:
-#: the dispatch costs a third of an exact shot (measured: 49 -> 32 us, 2 columns).
-_LAWS = {
-    MK.NEO_HOOKEAN: (MK.neo_hookean_derivs, MK.neo_hookean_derivs3, "neo_hookean"),
-    MK.GENT: (MK.gent_derivs, MK.gent_derivs3, "gent"),
-    MK.MOONEY_RIVLIN: (MK.mooney_rivlin_derivs, MK.mooney_rivlin_derivs3, "mooney_rivlin"),
-    MK.OGDEN: (MK.ogden_derivs, MK.ogden_derivs3, "ogden"),
-}
+#: One set of kernels per built-in law (:data:`hcde.materials.kernels.LAWS`: the four
+#: values, the eight, the name under which they are cached), not one that dispatches on
+#: the law at every evaluation: the dispatch costs a third of an exact shot (measured:
+#: 49 -> 32 us, 2 columns).
 _KERNELS: dict = {}
 
 
@@ -1039,7 +1034,7 @@ def kernels(derivs, mp, scheme: str = "rk4") -> dict:
     fns = _KERNELS.get(key)
     if fns is None:
         if derivs is None:
-            four, three, suffix = _LAWS[key[0]]
+            four, three, suffix = MK.LAWS[key[0]]
         else:
             suffix = None
             if law_values(derivs, mp) == 8:  # third derivatives: exact Jacobians

@@ -1,0 +1,90 @@
+"""Where hcde's compiled code is cached, and what a first run says while it compiles.
+
+The kernels are compiled by numba on their first call and cached on disk: next to their
+source (``__pycache__``) where that is writable, else in numba's user-wide cache directory
+(``~/.cache/numba`` on Linux); ``NUMBA_CACHE_DIR`` overrides both. A later run loads them
+(a first run of ``hcde reproduce`` compiles for several seconds, a later one loads in a
+fraction of a second).
+
+:func:`ensure_cache_dir` runs when this module is imported (hcde imports it first,
+before any compiled function is defined): with neither directory writable (a read-only
+install and no writable home) numba refuses to define a cached function at all, so hcde
+then caches in a directory of its own under the system's temporary directory.
+:func:`announce_compiling` prints one line on the first compilation of a process (the
+command line calls it).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+#: what a first run prints, once, when it starts compiling
+COMPILING_MESSAGE = "hcde: compiling the numerical kernels (first run only, ~10 s)..."
+
+
+def _writable(path: Path) -> bool:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError:
+        return False
+    return True
+
+
+def ensure_cache_dir() -> str | None:
+    """Make sure numba can cache hcde's functions; returns the directory set, or None.
+
+    Nothing is changed where ``NUMBA_CACHE_DIR`` is set, where the package's
+    ``__pycache__`` is writable or where numba's user-wide cache directory is. Otherwise
+    (numba would raise on the first cached function) numba's cache directory is set to
+    ``hcde-numba-cache-<user>`` in the temporary directory.
+    """
+    from numba import config
+
+    if config.CACHE_DIR or _writable(Path(__file__).parent / "__pycache__"):
+        return None
+    from numba.misc.appdirs import AppDirs
+
+    if _writable(Path(AppDirs(appname="numba", appauthor=False).user_cache_dir)):
+        return None
+    user = str(os.getuid()) if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
+    fallback = Path(tempfile.gettempdir()) / f"hcde-numba-cache-{user}"
+    if not _writable(fallback):
+        return None  # nowhere to cache: numba says so
+    config.CACHE_DIR = str(fallback)
+    return config.CACHE_DIR
+
+
+_STATE = {"listening": False, "announced": False}
+
+
+def announce_compiling(stream=None, message: str = COMPILING_MESSAGE):
+    """Print ``message`` to ``stream`` (stderr) when this process first compiles.
+
+    numba signals a compilation only when it compiles (not when it loads a function
+    from its cache), so a run that finds everything cached prints nothing. Returns the
+    numba event listener (None if one listens already).
+    """
+    if _STATE["listening"]:
+        return None
+    from numba.core import event
+
+    class _FirstCompile(event.Listener):
+        def on_start(self, ev):
+            if not _STATE["announced"]:
+                _STATE["announced"] = True
+                print(message, file=sys.stderr if stream is None else stream, flush=True)
+
+        def on_end(self, ev):
+            pass
+
+    listener = _FirstCompile()
+    event.register("numba:compile", listener)
+    _STATE["listening"] = True
+    return listener
+
+
+ensure_cache_dir()

@@ -1,0 +1,89 @@
+"""Where the compiled code is cached and what a first run says (hcde.jit), and the compiled
+iterations' calls of the kernels by address (hcde.membrane.compiled)."""
+
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numba import config, njit
+from numba.core import event
+from numba.core.errors import TypingError
+
+from hcde import jit
+from hcde.membrane import compiled as C
+from hcde.membrane import kernel as K
+from hcde.membrane.model import Membrane
+
+
+def test_no_writable_cache_directory_falls_back_to_the_temporary_directory(monkeypatch, tmp_path):
+    # a read-only install and no writable home: numba would refuse to define cached functions
+    monkeypatch.setattr(config, "CACHE_DIR", "")
+    monkeypatch.setattr(jit.tempfile, "gettempdir", lambda: str(tmp_path))
+    real = jit._writable
+    monkeypatch.setattr(jit, "_writable", lambda path: str(path).startswith(str(tmp_path))
+                        and real(path))
+    chosen = jit.ensure_cache_dir()
+    assert chosen is not None and Path(chosen).parent == tmp_path
+    assert config.CACHE_DIR == chosen and Path(chosen).is_dir()
+
+
+def test_a_writable_package_or_a_set_cache_directory_is_left_alone(monkeypatch, tmp_path):
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    assert jit.ensure_cache_dir() is None and config.CACHE_DIR == str(tmp_path)
+    monkeypatch.setattr(config, "CACHE_DIR", "")
+    monkeypatch.setattr(jit, "_writable", lambda path: True)
+    assert jit.ensure_cache_dir() is None and config.CACHE_DIR == ""
+
+
+def test_the_first_compilation_is_announced_once(monkeypatch):
+    monkeypatch.setattr(jit, "_STATE", {"listening": False, "announced": False})
+    stream = io.StringIO()
+    listener = jit.announce_compiling(stream, "compiling...")
+    assert jit.announce_compiling(stream, "compiling...") is None  # one listener, one line
+
+    @njit
+    def twice(x):
+        return 2 * x
+
+    @njit
+    def thrice(x):
+        return 3 * x
+
+    try:
+        assert twice(2) == 4 and thrice(2) == 6
+    finally:
+        event.unregister("numba:compile", listener)
+    assert stream.getvalue() == "compiling...\n"
+
+
+def test_kernels_called_by_address_give_the_kernels_own_shots():
+    m = Membrane()
+    fns = m.compiled_kernels()
+    tangent, integrate = C.kernel_addresses(fns)
+
+    @njit
+    def by_address(t, i, mp, out_t, jac, out_i):
+        prof = np.empty((0, 6))
+        want = np.array([0, 1], dtype=np.int64)
+        apex = np.int64(0)
+        a = C.call_tangent(t, (mp, apex, 4.3, 0.6, 0.05, 0.0, 120, apex, out_t, prof, want, jac))
+        b = C.call_integrate(i, (mp, apex, 4.3, 0.6, 0.05, 0.0, 120, apex, out_i, prof))
+        return a, b
+
+    out_t, out_i, jac = np.empty(K.N_OUT), np.empty(K.N_OUT), np.zeros((5, 2))
+    assert by_address(tangent, integrate, m.kernel_parameters, out_t, jac, out_i) == (0, 0)
+    direct = m.shot(K.APEX, 4.3, 0.6, 0.05, 0.0, (0, 1))
+    np.testing.assert_array_equal(out_t, direct.out)
+    np.testing.assert_array_equal(out_i, direct.out)
+    np.testing.assert_array_equal(jac, direct.jac)
+
+
+def test_a_kernel_called_with_arguments_of_other_types_does_not_compile():
+    @njit
+    def wrong(t, mp, out):
+        prof = np.empty((0, 6), dtype=np.float32)  # not the kernel's float64 profile
+        return C.call_integrate(t, (mp, 0, 4.3, 0.6, 0.0, 0.0, 120, 0, out, prof))
+
+    with pytest.raises(TypingError, match="called with"):
+        wrong(0, np.zeros(2), np.empty(K.N_OUT))
