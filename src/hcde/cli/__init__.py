@@ -19,6 +19,7 @@ import sys
 from hcde import __version__
 from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed
 from hcde.errors import HCDEError
+from hcde.jit import announce_compiling
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
 #: command is the module's name with dashes (snap_map: ``hcde snap-map``)
@@ -84,8 +85,11 @@ def run() -> None:
     left to stop) may say so (:func:`hcde.cli.common.allow_quick_exit`): the process then
     ends without Python's teardown of its modules, which with numba, matplotlib and pandas
     loaded takes ~0.4 s after the last output. ``main`` itself never exits (it is called
-    in-process by tests and scripts).
+    in-process by tests and scripts). On a terminal, a run that compiles the kernels (the
+    first one) says so as it starts compiling (:func:`hcde.jit.announce_compiling`).
     """
+    if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
+        announce_compiling()
     code = main()
     if code == 0 and quick_exit_allowed():
         try:
