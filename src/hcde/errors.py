@@ -62,6 +62,37 @@ class FoldPassed(NoEquilibrium):
         self.limit_name = limit_name
 
 
+class Infeasible(NoEquilibrium):
+    """The design cannot do what is asked (no equilibrium holds its fluid, its branch does not
+    reach the load): an answer about the design, not a failure of the solver."""
+
+
+class StrokeNotReached(Infeasible):
+    """The voltage branch from rest ends before the stroke asked for.
+
+    Parameters
+    ----------
+    message : str
+        The stroke asked for, the largest the branch reaches and why it ends there.
+    largest_stroke : float, optional
+        The largest apical displacement along the branch from rest [m].
+    reason : str, default ""
+        Why the branch goes no further (e.g. "max_displacement", "loss_of_tension").
+
+    Attributes
+    ----------
+    largest_stroke : float or None
+        The largest apical displacement along the branch from rest [m].
+    reason : str
+        Why the branch goes no further.
+    """
+
+    def __init__(self, message: str, *, largest_stroke: float | None = None, reason: str = ""):
+        super().__init__(message)
+        self.largest_stroke = largest_stroke
+        self.reason = reason
+
+
 class ResourceLimit(SolverError):
     """A bound on the work (nodes of a trace, points of a survey) was reached: not a physical end."""
 

@@ -2,8 +2,10 @@
 
 The fluid is given by the top membrane's rest apex height or by its volume. By height,
 the top membrane's free state at that height fixes the pressure, and the bottom
-membrane, inflated from flat, must hold it: a pressure above the bottom's pressure
-maximum is refused with the two numbers. By volume, the pair is filled from flat to it
+membrane, inflated from flat, must hold it: a pressure above the largest the bottom's
+inflation reaches (its pressure maximum, found once per membrane and kept:
+:func:`~hcde.membrane.characteristics.rising_inflation`) is refused at once, with the two
+numbers, after the few shots of the top's state. By volume, the pair is filled from flat to it
 (:func:`filled_to_volume`): the state the filling reaches is the rest. Either way the
 answer is polished as one problem of the pair and built with its verdict.
 """
@@ -15,7 +17,7 @@ import numpy as np
 from hcde.actuator.pair import PairProblem
 from hcde.actuator.problems import bottom_at_pressure, family_function, free_problem
 from hcde.actuator.states import build_state, solve_point
-from hcde.errors import HCDEError, NoEquilibrium
+from hcde.errors import HCDEError, Infeasible, NoEquilibrium
 from hcde.membrane import kernel as K
 from hcde.membrane.characteristics import (
     CHARACTERISTIC_NODES,
@@ -23,6 +25,7 @@ from hcde.membrane.characteristics import (
     inflated_to_pressure,
     membrane_scales,
     pressure_maximum,
+    rising_inflation,
 )
 from hcde.membrane.outputs import KERNEL_ENDS
 from hcde.results import State
@@ -56,6 +59,72 @@ def largest_pressure(membrane):
     return pm.pressure, pm.apex_height
 
 
+#: ends of a rising inflation past which no pressure above its largest can be held
+_CLOSED_ENDS = ("pressure_maximum", "stretch_limit")
+
+
+def bottom_at_rest(design, pair, top) -> float:
+    """The bottom membrane's apex stretch at rest, where its inflation from flat first
+    reaches the pressure the top needs at its apex height (``top``: the top's free state).
+
+    Raises
+    ------
+    hcde.errors.Infeasible
+        If that pressure is above the largest the bottom's inflation reaches.
+    hcde.errors.NoEquilibrium
+        If the bottom finds no equilibrium at that pressure otherwise.
+    """
+    d = design
+    needed = pair.kp * top.pressure  # bottom units
+    prob = bottom_at_pressure(pair, top.apex_stretch, top.pressure)
+    try:
+        inflation = rising_inflation(pair.bottom)
+    except HCDEError:
+        inflation = None
+    if inflation is not None and inflation.end in _CLOSED_ENDS and needed > inflation.largest:
+        p_max = inflation.largest * d.bottom.pressure_unit
+        what = ("its pressure maximum" if inflation.end == "pressure_maximum"
+                else "where its inflation reaches the stretch limit of its material")
+        raise Infeasible(
+            f"rest state: no equilibrium can hold this fluid: the top membrane at apex_height "
+            f"{d.apex_height:g} m needs a fluid pressure of "
+            f"{top.pressure * d.top.pressure_unit:.6g} Pa, but the bottom membrane holds at "
+            f"most {p_max:.6g} Pa ({what}, at apex height "
+            f"{inflation.apex_height * d.bottom.length_unit:.6g} m); lower the apex height or "
+            "stiffen the bottom membrane")
+    if inflation is not None and needed <= inflation.largest:
+        # on the rising part the pressure is met once: Newton from the interpolated stretch
+        try:
+            sb = solve_point(prob, [inflation.stretch_at(needed)],
+                             "rest state (bottom membrane)").x[0]
+            if sb <= inflation.apex_stretch * (1 + 1e-9):
+                return float(sb)
+        except HCDEError:
+            pass
+    # a law whose inflation has no located maximum: the bottom inflated from flat, traced
+    try:
+        reached = inflated_to_pressure(pair.bottom, needed)
+        if reached is None:
+            raise NoEquilibrium("its inflation ends below that pressure")
+        return float(solve_point(prob, [reached[0]], "rest state (bottom membrane)").x[0])
+    except HCDEError as exc:
+        p_si = top.pressure * d.top.pressure_unit
+        limit = largest_pressure(pair.bottom)
+        if limit is not None and limit[0] < needed:
+            p_max = limit[0] * d.bottom.pressure_unit
+            raise Infeasible(
+                f"rest state: no equilibrium can hold this fluid: the top membrane at "
+                f"apex_height {d.apex_height:g} m needs a fluid pressure of {p_si:.6g} Pa, but "
+                f"the bottom membrane holds at most {p_max:.6g} Pa (its pressure maximum, at "
+                f"apex height {limit[1] * d.bottom.length_unit:.6g} m); lower the apex height "
+                "or stiffen the bottom membrane") from None
+        raise NoEquilibrium(
+            f"rest state: with the top membrane at apex_height {d.apex_height:g} m the fluid "
+            f"pressure is {p_si:.6g} Pa, and the bottom membrane finds no equilibrium at that "
+            f"pressure (above its pressure maximum, or on another branch); give the fluid by "
+            f"volume instead ({exc})") from None
+
+
 def rest_state(design, pair, steps: int) -> tuple[State, PairProblem, float]:
     """The rest state of a design: (state, its problem with its Jacobian, total volume).
 
@@ -71,33 +140,7 @@ def rest_state(design, pair, steps: int) -> tuple[State, PairProblem, float]:
     if d.apex_height is not None:
         h0 = d.apex_height / d.top.length_unit
         top = pair.top.free_state(apex_height=h0)
-        if pair.identical:
-            sb = top.apex_stretch
-        else:
-            prob = bottom_at_pressure(pair, top.apex_stretch, top.pressure)
-            try:
-                # the bottom membrane inflated from flat to the pressure the top needs
-                reached = inflated_to_pressure(pair.bottom, pair.kp * top.pressure)
-                if reached is None:
-                    raise NoEquilibrium("its inflation ends below that pressure")
-                sb = solve_point(prob, [reached[0]], "rest state (bottom membrane)").x[0]
-            except HCDEError as exc:
-                p_si = top.pressure * d.top.pressure_unit
-                limit = largest_pressure(pair.bottom)
-                if limit is not None and limit[0] < top.pressure * pair.kp:
-                    p_max = limit[0] * d.bottom.pressure_unit
-                    raise NoEquilibrium(
-                        f"rest state: no equilibrium can hold this fluid: the top membrane at "
-                        f"apex_height {d.apex_height:g} m needs a fluid pressure of "
-                        f"{p_si:.6g} Pa, but the bottom membrane holds at most {p_max:.6g} "
-                        f"Pa (its pressure maximum, at apex height "
-                        f"{limit[1] * d.bottom.length_unit:.6g} m); lower the apex height "
-                        "or stiffen the bottom membrane") from None
-                raise NoEquilibrium(
-                    f"rest state: with the top membrane at apex_height {d.apex_height:g} m the "
-                    f"fluid pressure is {p_si:.6g} Pa, and the bottom membrane finds no "
-                    f"equilibrium at that pressure (above its pressure maximum, or on another "
-                    f"branch); give the fluid by volume instead ({exc})") from None
+        sb = top.apex_stretch if pair.identical else bottom_at_rest(design, pair, top)
         # an identical pair: the bottom is the top's mirror image (the same shot)
         bottom_volume = (top.volume if pair.identical
                          else pair.bottom.shot(K.APEX, sb, pair.kp * top.pressure).volume)
@@ -129,4 +172,4 @@ def rest_at_volume(design, pair, steps: int, total: float, guess, what: str) -> 
     return build_state(pair, design, steps, prob, pt, "rest", rest_height=None)
 
 
-__all__ = ["filled_to_volume", "largest_pressure", "rest_at_volume", "rest_state"]
+__all__ = ["bottom_at_rest", "filled_to_volume", "largest_pressure", "rest_at_volume", "rest_state"]

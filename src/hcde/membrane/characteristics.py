@@ -8,10 +8,17 @@ boundaries and at the material's stretch limit, and read for what the actuator n
 where an inflation first reaches a pressure (:func:`inflated_to_pressure`) and where its
 pressure is largest (:func:`pressure_maximum`). Everything is in the membrane's own
 normalised units (lengths / A, pressure / (mu H / A), volume / A^3).
+
+The largest pressure an inflation from flat can reach is what decides whether a fluid can
+be held at all (:func:`rising_inflation`): it is found in a few tens of shots by
+following the rising part of the characteristic in the apex stretch, and kept per
+membrane, so that every design sharing a membrane (a survey over thicknesses, rings and
+fluids: the normalised membrane is the same) asks for it once.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -189,9 +196,182 @@ def past_max(x, aux, seen):
     return p < seen["pmax"] * (1 - 1e-3) and "past the pressure maximum"
 
 
+#: apex stretch / prestretch beyond which a rising inflation counts as without a maximum
+RISING_STRETCH_LIMIT = 40.0
+#: rising inflations kept (per membrane and field); the oldest are dropped beyond
+RISING_CACHE_SIZE = 256
+
+
+@dataclass(frozen=True)
+class Inflation:
+    """A free membrane inflated from flat up to its largest pressure (own units).
+
+    The rising part of the characteristic, from the flat membrane (apex stretch lambda,
+    p = 0) to the first maximum of the pressure, or to where the inflation ends first (a
+    stretch limit, a boundary of the equations). Along it the pressure grows with the apex
+    stretch, so a pressure below :attr:`largest` is met there exactly once.
+    """
+
+    stretch: np.ndarray  #: apex stretches of the nodes, from lambda up [-]
+    pressure: np.ndarray  #: their pressures [mu H / A], rising
+    largest: float  #: the largest pressure the inflation reaches [mu H / A]
+    apex_stretch: float  #: the apex stretch there [-]
+    apex_height: float  #: the apex height there [A]
+    volume: float  #: the volume of the bulge there [A^3]
+    end: str  #: "pressure_maximum", or why the inflation ends before one
+    message: str  #: the end in words
+
+    def stretch_at(self, pressure: float) -> float | None:
+        """The apex stretch where the inflation first reaches ``pressure`` (interpolated on
+        the nodes: a start for Newton), or None above :attr:`largest`."""
+        if not pressure <= self.largest:
+            return None
+        return float(np.interp(pressure, self.pressure, self.stretch))
+
+
+_RISING: dict = {}
+
+
+def rising_inflation(membrane, *, e2: float = 0.0) -> Inflation:
+    """The rising part of a free membrane's characteristic and its largest pressure (cached).
+
+    Followed from flat in u = sqrt(s - lambda) (s the apex stretch; p grows like u near
+    flat), each node a Newton in the pressure at fixed s; the first maximum of p(s) is
+    located by Brent's method on dp/ds. Kept per (membrane, e2): a second call costs a
+    lookup. The maximum is that of p(V) as well (the volume grows with s on the rising
+    part), which :func:`pressure_maximum` finds by another route.
+
+    Parameters
+    ----------
+    membrane : hcde.membrane.model.Membrane
+        The membrane (normalised: its material, prestretch and grid).
+    e2 : float, default 0.0
+        Squared nominal field [-].
+
+    Returns
+    -------
+    Inflation
+    """
+    key = (membrane, float(e2))
+    try:
+        hit = _RISING.get(key)
+    except TypeError:  # a membrane whose law cannot be a key: computed each time
+        return _rising_inflation(membrane, float(e2))
+    if hit is None:
+        hit = _rising_inflation(membrane, float(e2))
+        if len(_RISING) >= RISING_CACHE_SIZE:
+            _RISING.pop(next(iter(_RISING)))
+        _RISING[key] = hit
+    return hit
+
+
+def _pressure_at_stretch(membrane, s: float, p: float, e2: float):
+    """(p, dp/ds, shot) of the free membrane at apex stretch s, by Newton in p from ``p``;
+    None where the shots fail or Newton does not converge."""
+    lam = membrane.prestretch
+    for _ in range(30):
+        sh = membrane.shot(K.APEX, s, p, e2, 0.0, (0, 1))
+        if not sh.ok:
+            return None
+        f_s, f_p = float(sh.jac[OUT.r_end, 0]), float(sh.jac[OUT.r_end, 1])
+        if f_p == 0.0 or not math.isfinite(f_p):
+            return None
+        f = float(sh.out[OUT.r_end]) - lam
+        dp = -f / f_p
+        p += dp
+        if abs(dp) <= 1e-12 * max(1.0, abs(p)) or abs(f) <= 1e-14 * lam:
+            # the slope from the Jacobian one (quadratically small) step before
+            return p, -f_s / f_p, sh
+    return None
+
+
+def _rising_inflation(membrane, e2: float) -> Inflation:
+    lam = membrane.prestretch
+    material = membrane.material
+    s1, p1 = membrane.cap_guess(apex_height=0.02 * lam, e2=e2)
+    u = math.sqrt(max(s1 - lam, 1e-12))
+    first = _pressure_at_stretch(membrane, lam + u * u, p1, e2)
+    if first is None:
+        raise NoEquilibrium("the free membrane finds no equilibrium even for a small bulge")
+    nodes = [(0.0, 0.0, math.inf), (u, first[0], first[1] * 2 * u)]  # (u, p, dp/du)
+    shots = {u: first[2]}
+    step = u
+    end, message = "", ""
+    halvings = 0
+    while True:
+        u_last, p_last, slope_last = nodes[-1]
+        u_new = u_last + step
+        s_new = lam + u_new * u_new
+        if s_new > RISING_STRETCH_LIMIT * lam:
+            end, message = "no_maximum", (f"the pressure still rises at apex stretch "
+                                          f"{s_new:.4g} ({RISING_STRETCH_LIMIT:g} lambda)")
+            break
+        if float(material.stretch_margin(s_new, s_new)) < STRETCH_MARGIN:
+            if halvings < 30 and step > 1e-9:
+                step *= 0.5
+                halvings += 1
+                continue
+            end, message = "stretch_limit", "the apex nears the stretch limit of the material"
+            break
+        got = _pressure_at_stretch(membrane, s_new, p_last + slope_last * step
+                                   if math.isfinite(slope_last) else p_last, e2)
+        if got is None:
+            if halvings < 30 and step > 1e-9:
+                step *= 0.5
+                halvings += 1
+                continue
+            end, message = "no_equilibrium", "the inflation finds no equilibrium beyond"
+            break
+        p_new, dpds, sh = got
+        slope = dpds * 2 * u_new
+        if p_new < p_last and slope >= 0.0:
+            # a step that jumped past the maximum and back onto rising ground: shorter
+            step *= 0.5
+            halvings += 1
+            continue
+        nodes.append((u_new, p_new, slope))
+        shots[u_new] = sh
+        if slope <= 0.0:
+            end = "pressure_maximum"
+            break
+        step *= 1.5
+    if end == "pressure_maximum":
+        (ua, pa, _), (ub, _, _) = nodes[-2], nodes[-1]
+        memo = {}
+
+        def slope_at(uu):
+            guess = pa if not memo else memo[min(memo, key=lambda q: abs(q - uu))][0]
+            got = _pressure_at_stretch(membrane, lam + uu * uu, guess, e2)
+            if got is None:
+                raise NoEquilibrium("the pressure maximum could not be located")
+            memo[uu] = got
+            return got[1]
+
+        um = brentq(slope_at, ua, ub, xtol=1e-13, rtol=1e-14)
+        if um not in memo:
+            slope_at(um)
+        p_max, _, sh = memo[um]
+        nodes[-1] = (um, p_max, 0.0)
+        message = "the pressure maximum"
+    else:
+        i = max(range(len(nodes)), key=lambda k: nodes[k][1])
+        nodes = nodes[:i + 1]
+        um, p_max = nodes[-1][0], nodes[-1][1]
+        sh = shots.get(um)
+    us = np.array([n[0] for n in nodes])
+    ps = np.array([n[1] for n in nodes])
+    return Inflation(stretch=lam + us * us, pressure=ps, largest=float(p_max),
+                     apex_stretch=float(lam + um * um),
+                     apex_height=-float(sh.out[OUT.z_end]) if sh is not None else 0.0,
+                     volume=float(sh.out[OUT.volume]) if sh is not None else 0.0,
+                     end=end, message=message)
+
+
 __all__ = [
     "CHARACTERISTIC_NODES",
+    "Inflation",
     "PressureMaximum",
+    "RISING_STRETCH_LIMIT",
     "STRETCH_MARGIN",
     "apex_stretch_monitor",
     "first_crossing",
@@ -200,6 +380,7 @@ __all__ = [
     "membrane_scales",
     "past_max",
     "pressure_maximum",
+    "rising_inflation",
     "status_name",
     "trace_free",
 ]
