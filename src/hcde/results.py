@@ -38,6 +38,29 @@ QUANTITIES = (
 )
 
 
+def overhanging(top_out, bottom_out) -> tuple[str, ...]:
+    """The membranes ("top", "bottom") whose profile reaches outside their ring.
+
+    A meridian arrives at its clamp with slope theta(1); r' = l1 cos(theta), so where
+    theta(1) > 90 degrees the radius falls into the clamp: just inside it the membrane
+    lies farther out than its ring (r > ring radius), and the bulge overhangs its base.
+    The test reads the kernel's end state only (the kernel reports no largest radius):
+    it is exact for meridians whose slope rises monotonically from the apex (every free
+    bulge under pressure in tension, the punched dome), which is what a cell must hold.
+
+    Parameters
+    ----------
+    top_out, bottom_out : numpy.ndarray
+        The kernel's outputs at the end of each membrane's shot.
+
+    Returns
+    -------
+    tuple of str
+    """
+    return tuple(name for name, out in (("top", top_out), ("bottom", bottom_out))
+                 if float(out[OUT.theta_end]) > 0.5 * math.pi)
+
+
 #: The verdicts a state can carry: verdict -> (exit status, meaning).
 #:
 #: The exit status is that of ``hcde solve`` (and of every command that reports one
@@ -244,6 +267,17 @@ class State:
         return {True: "ok", False: "unstable"}.get(self.stable, "undetermined")
 
     @property
+    def overhang(self) -> bool:
+        """Whether a membrane's profile reaches outside its ring (r > ring radius
+        somewhere): the bulge is wider than its base (:func:`overhanging`)."""
+        return bool(overhanging(self.top_out, self.bottom_out))
+
+    @property
+    def overhang_membranes(self) -> tuple[str, ...]:
+        """The membranes ("top", "bottom") that overhang their ring (:func:`overhanging`)."""
+        return overhanging(self.top_out, self.bottom_out)
+
+    @property
     def margins(self) -> dict[str, float]:
         """Normalised extremes along both membranes (min stresses / mu, min ds1/dl1, max stretch)."""
         t, b = self.top_out, self.bottom_out
@@ -262,8 +296,8 @@ class State:
         dict
             For each key of :data:`QUANTITIES` its SI value and ``key + "_normalized"``;
             then ``stable``, ``stability``, ``converged``, ``residual``, ``status``,
-            ``verdict``, ``message``, ``control``, the two stretches and the
-            :attr:`margins`.
+            ``verdict``, ``message``, ``control``, ``overhang`` (:attr:`overhang`), the
+            two stretches and the :attr:`margins`.
         """
         d: dict = {}
         for key, _, _ in QUANTITIES:
@@ -278,6 +312,7 @@ class State:
             verdict=self.verdict,
             message=self.message,
             control=self.control,
+            overhang=self.overhang,
             top_stretch=self.top_stretch,
             bottom_stretch=self.bottom_stretch,
             **self.margins,
@@ -521,7 +556,8 @@ class Path:
         pandas.DataFrame
             One row per state: the columns ``key [unit]`` (SI) and ``key / (unit)``
             (normalised) of every quantity of :data:`QUANTITIES`, then ``stable``,
-            ``stability``, ``status``, ``verdict``, ``residual`` and the margins.
+            ``stability``, ``status``, ``verdict``, ``overhang``, ``residual`` and the
+            margins.
         """
         # lazy: pandas costs ~0.3 s at import, and only tables need it
         import pandas as pd
@@ -534,6 +570,7 @@ class Path:
         cols["stability"] = [s.stability for s in self.states]
         cols["status"] = [s.status for s in self.states]
         cols["verdict"] = [s.verdict for s in self.states]
+        cols["overhang"] = [s.overhang for s in self.states]
         cols["residual"] = [s.residual for s in self.states]
         for k in ("min_s1", "min_s2", "min_ds1_dl1", "max_stretch"):
             cols[k] = [s.margins[k] for s in self.states]

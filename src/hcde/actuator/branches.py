@@ -801,9 +801,10 @@ def punch_state(act, e2: float, *, B=None, height=None, force=None, contact=None
     contact_guess = B if B is not None else float(guess[2])
     if contact_guess < B_RESOLVED:
         # a contact this small changes the state by O(B^2) ~ 1e-12: the free state it is
+        note = (f"punch load below resolution (contact radius < {B_RESOLVED:g} A): the free "
+                "state")
         return replace(free, control=control,
-                       message=f"punch load below resolution (contact radius < {B_RESOLVED:g} "
-                               "A): the free state")
+                       message=f"{note}; {free.message}" if free.message else note)
     prob = act.punch_problem(e2, B=B, height=height, force=force, contact=contact)
     x0 = guess if B is None else np.asarray(guess)[[0, 1, 3]]
     pt = solve_point(prob, x0, f"punch state ({control})")

@@ -19,7 +19,7 @@ from hcde.actuator.verdict import stability_of
 from hcde.errors import NotConverged, SolverError
 from hcde.membrane.model import status_error
 from hcde.membrane.outputs import OUT
-from hcde.results import State
+from hcde.results import State, overhanging
 from hcde.solvers.newton import max_abs
 
 #: residual above which a state is not accepted (normalised units)
@@ -145,6 +145,15 @@ def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint,
             message = f"{message}; {why}" if message else why
             if status == "ok":
                 status = "loss_of_tension"
+    wide = overhanging(pt.top_out, pt.bottom_out)
+    if wide:
+        ring = {"top": design.top.ring_radius, "bottom": design.bottom.ring_radius}
+        why = "; ".join(f"overhang: the {name} membrane bulges outside its ring (radius "
+                        f"{ring[name]:.4g} m): it arrives at its clamp at "
+                        f"{math.degrees(float(out[OUT.theta_end])):.1f} deg, past vertical"
+                        for name, out in (("top", pt.top_out), ("bottom", pt.bottom_out))
+                        if name in wide)
+        message = f"{message}; {why}" if message else why
     return State(
         design=design, control=control, top_stretch=st, pressure_n=p,
         reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,
