@@ -496,13 +496,15 @@ class Actuator:
     def solve(self, *, voltage: float = 0.0, contact_radius: float | None = None,
               reference_contact_radius: float | None = None,
               punch_displacement: float | None = None, force: float | None = None,
-              normalized: bool = False) -> State:
-        """One equilibrium under a voltage and/or a punch load.
+              stroke: float | None = None, normalized: bool = False) -> State:
+        """One equilibrium under a voltage and/or a punch load, or at a stroke.
 
         Loads are SI numbers, strings with units ("2.5 kV", "0.5 mm", "20 mN") or pint
         Quantities; with ``normalized=True`` plain normalised numbers. Give at most
         one punch load; without one the state is the free actuator's, on the stable
-        branch from rest.
+        branch from rest. A ``stroke`` alone gives the state of the voltage branch from
+        rest whose apical displacement it is, the voltage found (past the maximum
+        voltage that state is unstable, as its verdict says).
 
         Parameters
         ----------
@@ -517,6 +519,9 @@ class Actuator:
             height).
         force : float or str or pint.Quantity, optional
             Punch force [N] (or / (mu A H)), >= 0.
+        stroke : float or str or pint.Quantity, optional
+            Apical displacement of the free actuator [m] (or / A), > 0; the voltage is
+            then the unknown (give no voltage and no punch load with it).
         normalized : bool, default False
             The loads are normalised numbers instead of SI.
 
@@ -533,6 +538,9 @@ class Actuator:
         hcde.errors.FoldPassed
             If the voltage is above the maximum voltage (snap-through), or a punch
             load beyond the punch branch's fold.
+        hcde.errors.StrokeNotReached
+            If the voltage branch from rest never reaches the stroke (the message names
+            the largest stroke it reaches and why).
         hcde.errors.NoEquilibrium
             If no equilibrium exists for the load.
         hcde.errors.SolverError
@@ -547,10 +555,12 @@ class Actuator:
         >>> state = act.solve(voltage=2500.0, punch_displacement="0.5 mm")
         >>> round(state.force * 1e3, 3)                                     # [mN]
         1.373
+        >>> round(act.solve(stroke="0.451 mm").voltage)                      # [V]
+        2500
         """
         return solve_load(self, voltage=voltage, contact_radius=contact_radius,
                           reference_contact_radius=reference_contact_radius,
-                          punch_displacement=punch_displacement, force=force,
+                          punch_displacement=punch_displacement, force=force, stroke=stroke,
                           normalized=normalized)
 
     def profiles(self, state: State, *, normalized: bool = False):

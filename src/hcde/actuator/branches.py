@@ -143,7 +143,7 @@ class VoltageBranch:
             u = _monotone_cubic_root(float(a.x[3]), float(b.x[3]), float(a.dx[3]) * h,
                                      float(b.dx[3]) * h, e2)
             if u is not None:
-                return _hermite(a.x, b.x, a.dx * h, b.dx * h, u)
+                return hermite_point(a.x, b.x, a.dx * h, b.dx * h, u)
         _, _, _, inverse, e2s, ys = self._as_arrays()
         if inverse is None or not e2s[0] <= e2 <= e2s[-1]:
             return np.array([np.interp(e2, e2s, ys[:, j]) for j in range(4)])
@@ -175,7 +175,7 @@ class VoltageBranch:
             nxt = nodes[k + 1]
             h = nxt.sigma - ref.sigma
             u = (s - ref.sigma) / h
-            guess = _hermite(ref.x, nxt.x, ref.dx * h, nxt.dx * h, u)
+            guess = hermite_point(ref.x, nxt.x, ref.dx * h, nxt.dx * h, u)
             slope = ((6 * u * u - 6 * u) * (ref.x - nxt.x) + (3 * u * u - 4 * u + 1) * ref.dx * h
                      + (3 * u * u - 2 * u) * nxt.dx * h) / arc.scales
             norm = float(np.linalg.norm(slope))
@@ -199,6 +199,64 @@ class VoltageBranch:
             raise SolverError(f"voltage path: the branch traced through arclength {s:.6g} could not "
                               f"be solved again there (from the node at {ref.sigma:.6g})")
         return node
+
+    def _displacements(self):
+        """(d, dd/dsigma) of the traced nodes: the apical displacement / A_top and its slope."""
+        nodes = self.nodes or ()
+        return ([self.h0 - float(n.aux[1]) for n in nodes],
+                [-float(n.daux[1]) for n in nodes])
+
+    def at_displacement(self, d: float):
+        """(arclength, (st, p, sb, e2)) where the apical displacement first reaches ``d``
+        (/ A_top) along the traced branch, cubic Hermite between its nodes; None where the
+        traced branch never reaches it."""
+        nodes = self.nodes or ()
+        ds, slopes = self._displacements()
+        for i in range(len(nodes) - 1):
+            a, b = nodes[i], nodes[i + 1]
+            h = b.sigma - a.sigma
+            m0, m1 = slopes[i] * h, slopes[i + 1] * h
+            # the cubic stays within 4/27 (|m0| + |m1|) of its chord: skip what cannot hold d
+            if max(ds[i], ds[i + 1]) + 4.0 / 27.0 * (abs(m0) + abs(m1)) < d:
+                continue
+            u = hermite_root(ds[i], ds[i + 1], m0, m1, d)
+            if u is not None:
+                return a.sigma + u * h, hermite_point(a.x, b.x, a.dx * h, b.dx * h, u)
+        return None
+
+    def largest_displacement(self) -> tuple[float, float, bool]:
+        """(largest apical displacement / A_top along the traced branch, the voltage there
+        (normalised, e), whether it lies inside the branch, where the branch turns back in
+        displacement, rather than at its end). An interior maximum is that of the cubic
+        Hermite between the nodes around it."""
+        nodes = self.nodes or ()
+        if not nodes:
+            return 0.0, 0.0, False
+        ds, slopes = self._displacements()
+        i = max(range(len(ds)), key=ds.__getitem__)
+        best = (ds[i], math.sqrt(max(float(nodes[i].x[3]), 0.0)))
+        for j in (i - 1, i):
+            if not 0 <= j < len(nodes) - 1:
+                continue
+            a, b = nodes[j], nodes[j + 1]
+            h = b.sigma - a.sigma
+            for u in _cubic_extrema(ds[j], ds[j + 1], slopes[j] * h, slopes[j + 1] * h):
+                y = float(hermite_point([ds[j]], [ds[j + 1]], [slopes[j] * h],
+                                        [slopes[j + 1] * h], u)[0])
+                if y > best[0]:
+                    x = hermite_point(a.x, b.x, a.dx * h, b.dx * h, u)
+                    best = (y, math.sqrt(max(float(x[3]), 0.0)))
+        return best[0], best[1], i < len(ds) - 1
+
+
+def _cubic_extrema(y0, y1, m0, m1) -> list[float]:
+    """The u in (0, 1) where the cubic Hermite through (y0, m0), (y1, m1) has zero slope."""
+    a = 3 * (2 * y0 + m0 - 2 * y1 + m1)
+    b = 2 * (-3 * y0 - 2 * m0 + 3 * y1 - m1)
+    c = m0
+    roots = np.roots([a, b, c]) if abs(a) > 1e-300 else (np.array([-c / b]) if b else [])
+    return [float(r.real) for r in np.atleast_1d(roots)
+            if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
 
 
 def height_point(act, d, guess):
@@ -255,35 +313,6 @@ def stable_state_by_displacement(act, e2: float, branch: VoltageBranch) -> State
     vprob = act.voltage_problem(e2)
     pt = solve_point(vprob, pt.x[:3], f"voltage state (e2 = {e2:.6g})")
     return act.build_state(vprob, pt, "voltage", before_first_fold=True)
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
-
 
 
 class _Arclength:
@@ -411,10 +440,6 @@ def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-9,
                          fold_node=None if fold_event is None else fold_event.node)
 
 
-
-
-
-
 # --- punch -------------------------------------------------------------------------------
 
 
@@ -458,7 +483,7 @@ class PunchBranch:
         """(st, p, B, sb) by cubic Hermite on the interval i at fraction u."""
         h = self.sigma[i + 1] - self.sigma[i]
         X = np.column_stack([self.x[:, 0], self.x[:, 1], self.B, self.x[:, 2]])
-        return _hermite(X[i], X[i + 1], self.dx[i] * h, self.dx[i + 1] * h, u)
+        return hermite_point(X[i], X[i + 1], self.dx[i] * h, self.dx[i + 1] * h, u)
 
     def at(self, B: float) -> np.ndarray:
         """(st, p, B, sb) where the contact radius first reaches B."""
@@ -491,7 +516,7 @@ class PunchBranch:
             reach = 4.0 / 27.0 * (abs(m0) + abs(m1))
             if lo * hi > 0.0 and min(abs(lo), abs(hi)) > reach:
                 continue
-            u = _hermite_root(ql[i], ql[i + 1], m0, m1, value)
+            u = hermite_root(ql[i], ql[i + 1], m0, m1, value)
             if u is not None:
                 return self._x_at(i, u)
             if lo * hi < 0:
@@ -501,7 +526,7 @@ class PunchBranch:
         return None
 
 
-def _hermite(y0, y1, m0, m1, u):
+def hermite_point(y0, y1, m0, m1, u):
     """The cubic Hermite through (y0, m0) and (y1, m1) at u in [0, 1], for 1-D arrays (in
     floats: numpy's per-call overhead exceeds the arithmetic of a few components)."""
     u2, u3 = u * u, u * u * u
@@ -537,7 +562,7 @@ def _monotone_cubic_root(y0, y1, m0, m1, value) -> float | None:
     return u
 
 
-def _hermite_root(y0, y1, m0, m1, value) -> float | None:
+def hermite_root(y0, y1, m0, m1, value) -> float | None:
     """The first u in [0, 1] where the cubic Hermite through (y0, m0), (y1, m1) equals value."""
     # coefficients of y(u) - value = a u^3 + b u^2 + c u + d
     a = 2 * y0 + m0 - 2 * y1 + m1
@@ -819,6 +844,8 @@ __all__ = [
     "PunchBranch",
     "VoltageBranch",
     "height_point",
+    "hermite_point",
+    "hermite_root",
     "punch_guess",
     "punch_state",
     "stable_state_by_displacement",

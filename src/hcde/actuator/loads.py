@@ -3,13 +3,16 @@
 A voltage and at most one punch load (contact radius, reference contact radius, punch
 displacement or force), each an SI number, a string with units ("2.5 kV", "0.5 mm",
 "20 mN"), a pint Quantity, or with ``normalized`` a normalised number, are checked
-against their ranges here and handed to the free branch or the punch.
+against their ranges here and handed to the free branch or the punch. A stroke alone
+(the apical displacement of the free actuator, its voltage the unknown) goes to the
+voltage branch at that displacement (:mod:`hcde.actuator.strokes`).
 """
 
 from __future__ import annotations
 
 import math
 
+from hcde.actuator.strokes import stroke_state
 from hcde.errors import ConfigError
 from hcde.results import State
 from hcde.units import as_si
@@ -18,7 +21,7 @@ from hcde.units import as_si
 #: options of ``hcde solve`` and the query keys of the explorer)
 LOAD_KINDS = {"voltage": "voltage", "contact_radius": "length",
               "reference_contact_radius": "length", "punch_displacement": "length",
-              "force": "force"}
+              "force": "force", "stroke": "length"}
 
 def finite(name: str, value, *, low: float | None = None, low_open: bool = False) -> float:
     """``value`` as a finite float, >= ``low`` (> with ``low_open``), or a ConfigError."""
@@ -54,8 +57,16 @@ def check_prestretch(design) -> None:
 
 
 def solve_load(act, *, voltage=0.0, contact_radius=None, reference_contact_radius=None,
-               punch_displacement=None, force=None, normalized: bool = False) -> State:
+               punch_displacement=None, force=None, stroke=None,
+               normalized: bool = False) -> State:
     """The equilibrium of :meth:`hcde.Actuator.solve` under these loads (see there)."""
+    if stroke is not None:
+        return _stroke_load(act, stroke, voltage=voltage, normalized=normalized,
+                            others=[k for k, v in (
+                                ("contact_radius", contact_radius),
+                                ("reference_contact_radius", reference_contact_radius),
+                                ("punch_displacement", punch_displacement),
+                                ("force", force)) if v is not None])
     if not normalized:
         # SI numbers, strings with units ("2 kV") and pint Quantities alike
         voltage = as_si(voltage, "voltage", "voltage")
@@ -94,6 +105,24 @@ def solve_load(act, *, voltage=0.0, contact_radius=None, reference_contact_radiu
     if key == "contact_radius":
         return act.solve_punch(e2, contact=vn)
     return act.solve_punch(e2, B=vn)
+
+
+def _stroke_load(act, stroke, *, voltage, normalized: bool, others) -> State:
+    """The state of a stroke: free, its voltage the unknown."""
+    if others:
+        raise ConfigError(f"stroke: the free actuator's apical displacement; give no punch load "
+                          f"with it, got {', '.join(others)}")
+    if voltage is not None and (voltage if normalized else as_si(voltage, "voltage",
+                                                                  "voltage")) != 0.0:
+        raise ConfigError("stroke: the voltage is what a stroke solves for; give either voltage "
+                          "or stroke")
+    v = finite("stroke", stroke if normalized else as_si(stroke, "length", "stroke"))
+    vn = v if normalized else v / act.design.top.length_unit
+    if not vn > 0.0:
+        unit = "A" if normalized else "m"
+        raise ConfigError(f"stroke must be > 0 {unit} (the apical displacement of the free "
+                          f"actuator, downward), got {stroke!r}")
+    return stroke_state(act, vn)
 
 
 __all__ = ["LOAD_KINDS", "check_prestretch", "finite", "solve_load"]

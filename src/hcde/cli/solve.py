@@ -1,4 +1,4 @@
-"""``hcde solve``: one equilibrium state under a voltage and/or a punch load."""
+"""``hcde solve``: one equilibrium state under a voltage and/or a punch load, or at a stroke."""
 
 from __future__ import annotations
 
@@ -18,12 +18,19 @@ _PUNCH = tuple((key, LOAD_KINDS[key], text) for key, text in (
 
 def register(sub) -> None:
     p = sub.add_parser("solve", help=COMMANDS["solve"],
-                       description="Solve one equilibrium of the actuator and print it.")
+                       description="Solve one equilibrium of the actuator and print it: under a "
+                                   "voltage and/or a punch load, or at a stroke (--stroke: the "
+                                   "state of the voltage branch from rest whose apical "
+                                   "displacement it is, the voltage found).")
     common.add_design_argument(p)
     p.add_argument("--voltage", default=None, help="voltage on the bottom membrane (e.g. '3 kV')")
     group = p.add_mutually_exclusive_group()
     for key, _, text in _PUNCH:
         group.add_argument("--" + key.replace("_", "-"), dest=key, default=None, help=text)
+    group.add_argument("--stroke", default=None,
+                       help="apical displacement of the free actuator (e.g. '0.48 mm'): the "
+                            "voltage that reaches it on the branch from rest is solved for "
+                            "(exit 2 if the branch ends first, naming the largest stroke)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins (e.g. '2e8 V/m')")
     common.add_common_options(p)
@@ -40,6 +47,11 @@ def loads_from_args(args) -> dict:
         text = getattr(args, key)
         if text is not None:
             loads[key] = common.quantity(text, kind, "--" + key.replace("_", "-"), normalized=n)
+    if getattr(args, "stroke", None) is not None:
+        if args.voltage is not None:
+            raise ConfigError("--stroke: the voltage is what a stroke solves for; give either "
+                              "--voltage or --stroke")
+        loads["stroke"] = common.quantity(args.stroke, "length", "--stroke", normalized=n)
     return loads
 
 
@@ -56,7 +68,7 @@ def run(args) -> int:
     loads = loads_from_args(args)
     if not loads:
         raise ConfigError("solve: give --voltage and/or one punch load (--punch-displacement, "
-                          "--force, --contact-radius, --reference-contact-radius)")
+                          "--force, --contact-radius, --reference-contact-radius), or --stroke")
     act = common.make_actuator(args)
     state = act.solve(normalized=args.normalized, **loads)
     reports.check_states([state], "solve")
@@ -77,6 +89,7 @@ def run(args) -> int:
         mv = report["max_voltage" + suffix]
         print(f"  {'max_voltage':22s} {mv:.6g} {'' if args.normalized else 'V'}  "
               f"({report['max_voltage_kind']}: {report['max_voltage_reason']})")
+    print(f"  {'overhang':22s} {report['overhang']}")
     print(f"  {'residual':22s} {report['residual']:.2e}")
     verdict = state.verdict
     print(f"  {'status':22s} {verdict}" + (f": {report['message']}" if report["message"] else ""))
