@@ -315,14 +315,15 @@ def test_a_branch_end_is_not_recorded_as_a_snap_through():
     assert "snap-through" not in MetricSpec("vmax", "max_voltage").outputs()["vmax"][1]
 
 
-def test_a_failing_metric_is_recorded_and_the_others_kept():
+def test_an_infeasible_metric_is_recorded_and_the_others_kept():
     design = table1_design()
     vmax = Actuator(design).max_voltage().state.voltage
     metrics = (MetricSpec("stroke_high", "free_stroke", voltage=1.1 * vmax),
                MetricSpec("rest_pressure", "rest_pressure"),
                MetricSpec("force_high", "blocking_force", voltage=1.1 * vmax))
     values, status = evaluate_design(design, metrics)
-    assert status.startswith("stroke_high: FoldPassed:") and "(and 1 more)" in status
+    # above the maximum voltage the design cannot do it: infeasible, not failed
+    assert status.startswith("infeasible: stroke_high: FoldPassed:") and "(and 1 more)" in status
     assert math.isnan(values["stroke_high"]) and math.isnan(values["force_high"])
     assert values["rest_pressure"] == Actuator(design).rest().pressure
 

@@ -31,10 +31,16 @@ a survey file (see hcde.surveys.spec and hcde.surveys.metrics for every key):
   bottom.prestretch = { values = [3.5, 4.0] }
   [sampling]                    # optional: method = "grid" | "latin-hypercube" | "random"
   method = "grid"               # (samplers: samples = N, seed = S)
-  [metrics]                     # free_stroke, max_voltage, blocking_force, work, rest_pressure,
-  free_stroke = { voltage = "3 kV" }        # peak_true_field, field_margin, min_tension,
-  max_voltage = {}                          # max_stretch, min_stiffness
-  blocking_force = { voltage = "3 kV" }     # or { stroke = "0.5 mm" }
+  [metrics]                     # free_stroke, voltage_at_stroke, max_voltage, blocking_force,
+  free_stroke = { voltage = "3 kV" }        # work, rest_pressure, overhang, peak_true_field,
+  max_voltage = {}                          # field_margin, min_tension, max_stretch,
+  blocking_force = { voltage = "3 kV" }     # min_stiffness; or { stroke = "0.5 mm" }
+  voltage_at_stroke = { stroke = "0.48 mm" }          # the voltage that reaches the stroke
+  field_at_stroke = { kind = "peak_true_field", stroke = "0.48 mm" }  # a state metric there
+
+A point is ok, infeasible (the design cannot do what a metric asks: no rest state holds its
+fluid, the branch does not reach the stroke, a voltage above its maximum; its status says
+why) or failed (the computation did not succeed); the summary counts the three apart.
 """
 
 
@@ -108,7 +114,8 @@ def run(args) -> int:
         return 0
     rate = summary["designs_per_second"]
     print(f"survey {survey.name}: {summary['points']} points, {summary['ok']} ok, "
-          f"{summary['failed']} failed ({summary['computed']} computed, {summary['resumed']} "
+          f"{summary['infeasible']} infeasible, {summary['failed']} failed "
+          f"({summary['computed']} computed, {summary['resumed']} "
           f"resumed) on {summary['engine']} x {summary['workers']} in {summary['elapsed']:.1f} s"
           + (f" ({rate:.1f} designs/s)" if rate == rate else ""))
     for key, path in summary["files"].items():

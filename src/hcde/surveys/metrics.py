@@ -3,35 +3,54 @@
 Each metric of a survey file is ``name = { kind = ..., options }`` (``kind``
 defaults to the name). The kinds, their options and their outputs (SI):
 
-============== ============================ ==============================================
-kind            options                      outputs
-============== ============================ ==============================================
-free_stroke     voltage                      NAME: apical displacement at the voltage [m]
-max_voltage     (none)                       NAME: highest voltage of the stable branch
+================= ========================= ==============================================
+kind               options                   outputs
+================= ========================= ==============================================
+free_stroke        voltage                   NAME: apical displacement at the voltage [m]
+voltage_at_stroke  stroke                    NAME: voltage that moves the apex by the stroke,
+                                             on the branch from rest [V];
+                                             NAME_largest_stroke: the largest stroke the
+                                             branch reaches where it falls short [m] (NaN
+                                             where the stroke is reached)
+max_voltage        (none)                    NAME: highest voltage of the stable branch
                                              from rest [V], NAME_stroke: free stroke
                                              there [m], NAME_snap_through: 1 if the
                                              branch ends in a snap-through (the
                                              voltage turns back), 0 if it ends with
                                              the voltage still rising [-]
-blocking_force  voltage | stroke             NAME: force on the punch held at the free-stroke
-                                             position (or at ``stroke``), voltage off [N]
-work            voltage                      NAME: free stroke x blocking force / 2 [J]
+blocking_force     voltage | stroke          NAME: force on the punch held at the free-stroke
+                                             position (or at ``stroke``: the holding force
+                                             there), voltage off [N]
+work               voltage                   NAME: free stroke x blocking force / 2 [J]
                                              (the area under a linear force-stroke line)
-rest_pressure   (none)                       NAME: fluid pressure at rest [Pa]
-peak_true_field voltage (default: the fold)  NAME: highest true field in the active
-                                             membrane [V/m]
-field_margin    voltage, breakdown_field     NAME: breakdown field / peak true field [-]
-min_tension     voltage (default 0)          NAME: least principal nominal stress / mu [-]
-max_stretch     voltage (default 0)          NAME: largest principal stretch [-]
-min_stiffness   voltage (default 0)          NAME: least ds1/dl1 / mu [-] (electromechanical
+rest_pressure      (none)                    NAME: fluid pressure at rest [Pa]
+overhang           voltage | stroke          NAME: 1 where a membrane reaches outside its
+                                             ring at rest or in the state (default: rest
+                                             only), else 0 [-]
+peak_true_field    voltage | stroke          NAME: highest true field in the active
+                   (default: the fold)       membrane [V/m]
+field_margin       voltage | stroke,         NAME: breakdown field / peak true field [-]
+                   breakdown_field
+min_tension        voltage | stroke (def. 0) NAME: least principal nominal stress / mu [-]
+max_stretch        voltage | stroke (def. 0) NAME: largest principal stretch [-]
+min_stiffness      voltage | stroke (def. 0) NAME: least ds1/dl1 / mu [-] (electromechanical
                                              instability at 0)
-objective       objective, voltage, ...      the optimiser's objective and constraint
-                                             violation (see :mod:`hcde.surveys.optimize`)
-============== ============================ ==============================================
+objective          objective, voltage |      the optimiser's objective and constraint
+                   stroke, ...               violation (see :mod:`hcde.surveys.optimize`)
+================= ========================= ==============================================
+
+A state metric given a ``stroke`` is taken at the state of the voltage branch from rest
+whose apical displacement is the stroke (:meth:`hcde.Actuator.solve` with ``stroke``),
+at the voltage that reaches it.
 
 A point of a survey is evaluated by :func:`evaluate_point`: it never raises.
-A metric that fails leaves NaN in its outputs and the point's status says
-which metric failed and why; the others keep their values.
+A metric that cannot be had leaves NaN in its outputs and the point's status says
+which metric and why; the others keep their values. The status tells three outcomes
+apart (:func:`outcome`): ``"ok"``; ``"infeasible: METRIC: ..."`` where the design itself
+cannot do what the metric asks (no rest state holds its fluid, its branch does not reach
+the stroke, the voltage lies above its maximum: :data:`INFEASIBLE`), with the reason and,
+for a stroke, the largest stroke it reaches; and ``"METRIC: Error: ..."`` where the
+computation failed.
 
 The free state at a voltage is found by natural continuation in the squared
 field from the rest state (a few Newton solves, checked for stability and
@@ -53,7 +72,7 @@ import numpy as np
 from hcde.actuator import Actuator
 from hcde.actuator.problems import punch_problem
 from hcde.actuator.ramps import ramp_voltage
-from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
+from hcde.errors import ConfigError, FoldPassed, HCDEError, Infeasible, NoEquilibrium
 from hcde.io.config import KEY_KINDS
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.membrane.outputs import OUT
@@ -63,12 +82,26 @@ from hcde.units import parse_quantity
 #: option -> unit kind of the metric options
 OPTION_KINDS = {
     "voltage": "voltage",
+    "max_voltage": "voltage",
     "stroke": "length",
     "breakdown_field": "field",
     "fold_margin": "dimensionless",
 }
 #: objectives the optimiser knows, with their SI unit
-OBJECTIVES = {"free_stroke": "m", "blocking_force": "N", "work": "J"}
+OBJECTIVES = {"free_stroke": "m", "blocking_force": "N", "work": "J", "holding_force": "N"}
+#: the errors that say a design cannot do what a metric asks (an answer, not a failure)
+INFEASIBLE = (Infeasible, FoldPassed)
+#: the outcomes of a point, as the survey's summary counts them
+OUTCOMES = ("ok", "infeasible", "failed")
+#: the prefix of an infeasible point's status
+INFEASIBLE_PREFIX = "infeasible: "
+
+
+def outcome(status: str) -> str:
+    """"ok", "infeasible" or "failed" of a point's status (see the module docstring)."""
+    if status == "ok":
+        return "ok"
+    return "infeasible" if status.startswith(INFEASIBLE_PREFIX) else "failed"
 
 
 @dataclass(frozen=True)
@@ -83,10 +116,15 @@ class MetricSpec:
     objective: str | None = None  #: for kind "objective"
     fold_margin: float = 0.05  #: for kind "objective": the fold must exceed (1 + margin) V
     stable: bool = True  #: for kind "objective": require stable states
+    max_voltage: float | None = None  #: for kind "objective" at a stroke: the supply [V]
+    overhang: bool = False  #: for kind "objective": allow a membrane outside its ring
 
     def identity(self) -> list:
-        return [self.name, self.kind, _r(self.voltage), _r(self.stroke), _r(self.breakdown_field),
-                self.objective, _r(self.fold_margin), self.stable]
+        out = [self.name, self.kind, _r(self.voltage), _r(self.stroke), _r(self.breakdown_field),
+               self.objective, _r(self.fold_margin), self.stable]
+        if self.max_voltage is not None or self.overhang:
+            out += [_r(self.max_voltage), self.overhang]
+        return out
 
     def outputs(self) -> dict[str, tuple[str, str]]:
         """Output variable name -> (SI unit, description)."""
@@ -101,7 +139,9 @@ class MetricSpec:
                 out[key] = float(v)
         if self.kind == "objective":
             out.update(objective=self.objective, fold_margin=float(self.fold_margin),
-                       stable=int(self.stable))
+                       stable=int(self.stable), overhang=int(self.overhang))
+            if self.max_voltage is not None:
+                out["max_voltage"] = float(self.max_voltage)
         return out
 
 
@@ -165,6 +205,12 @@ class Evaluator:
 
     def free_stroke(self, voltage: float) -> float:
         return self.free(voltage).apical_displacement
+
+    def at_stroke(self, stroke: float):
+        """The state of the voltage branch from rest at apical displacement ``stroke`` [m]
+        (:class:`~hcde.errors.StrokeNotReached` where the branch ends first)."""
+        self.rest()
+        return self._cached(("stroke", float(stroke)), lambda: self.act.solve(stroke=stroke))
 
     def blocked(self, stroke: float):
         """Punch held ``stroke`` [m] below the rest apex height, voltage off."""
@@ -279,7 +325,20 @@ def _rest_pressure(ev: Evaluator, m: MetricSpec):
     return {m.name: ev.rest().pressure}
 
 
+def _voltage_at_stroke(ev: Evaluator, m: MetricSpec):
+    return {m.name: ev.at_stroke(m.stroke).voltage, m.name + "_largest_stroke": math.nan}
+
+
+def _overhang(ev: Evaluator, m: MetricSpec):
+    states = [ev.rest()]
+    if m.voltage is not None or m.stroke is not None:
+        states.append(_state_at(ev, m, "rest"))
+    return {m.name: 1.0 if any(s.overhang for s in states) else 0.0}
+
+
 def _state_at(ev: Evaluator, m: MetricSpec, default: str):
+    if m.stroke is not None:
+        return ev.at_stroke(m.stroke)
     if m.voltage is None:
         return ev.fold().state if default == "fold" else ev.rest()
     return ev.free(m.voltage)
@@ -306,14 +365,39 @@ def _min_stiffness(ev: Evaluator, m: MetricSpec):
     return {m.name: _state_at(ev, m, "rest").margins["min_ds1_dl1"]}
 
 
+#: the constraints of an objective at a stroke, each <= 0 where it holds (outputs
+#: NAME_constraint_KEY): what each bounds
+STROKE_CONSTRAINTS = {
+    "fold": "the maximum voltage is at least (1 + fold_margin) x the voltage at the stroke, "
+            "which the stable branch reaches",
+    "supply": "the voltage at the stroke is at most max_voltage",
+    "field": "the peak true field at the stroke is at most breakdown_field",
+    "overhang": "no membrane reaches outside its ring, at rest or at the stroke",
+    "stable": "the state at the stroke and the held punch are stable",
+}
+
+
+def overhang_violation(states) -> float:
+    """(slope at the clamp - 90 deg) / 90 deg, the largest over the states' membranes: > 0
+    exactly where a membrane overhangs its ring (:func:`hcde.results.overhanging`), and
+    smooth in the design, so that an optimiser can follow it."""
+    return max((float(out[OUT.theta_end]) - 0.5 * math.pi) / (0.5 * math.pi)
+               for s in states for out in (s.top_out, s.bottom_out))
+
+
 def _objective(ev: Evaluator, m: MetricSpec):
     """Objective at the operating voltage and the largest constraint violation (<= 0: feasible).
 
     Constraints: the maximum voltage is at least (1 + fold_margin) times the
     operating voltage (violation 1 - V_max / ((1 + margin) V)); the peak true
     field stays below ``breakdown_field`` (violation E / E_b - 1); with
-    ``stable``, the free and the blocked states are stable (violation 1 if not).
+    ``stable``, the free and the blocked states are stable (violation 1 if not);
+    without ``overhang``, no membrane reaches outside its ring at rest or at the
+    operating voltage (:func:`overhang_violation`). At a ``stroke`` see
+    :func:`_objective_at_stroke`.
     """
+    if m.stroke is not None:
+        return _objective_at_stroke(ev, m)
     name, v_op = m.name, m.voltage
     out = {name: math.nan, name + "_violation": math.nan, name + "_peak_true_field": math.nan}
     violations = []
@@ -334,6 +418,8 @@ def _objective(ev: Evaluator, m: MetricSpec):
     out[name + "_peak_true_field"] = peak
     if m.breakdown_field is not None:
         violations.append(peak / m.breakdown_field - 1.0)
+    if not m.overhang:
+        violations.append(overhang_violation((ev.rest(), free)))
     stable = bool(free.stable)
     stroke = free.apical_displacement
     if m.objective == "free_stroke":
@@ -349,11 +435,83 @@ def _objective(ev: Evaluator, m: MetricSpec):
     return out
 
 
+def _objective_at_stroke(ev: Evaluator, m: MetricSpec):
+    """The holding force at the stroke and the constraints at the voltage that reaches it.
+
+    The objective is the force on the punch held at the stroke, voltage off (the holding
+    force). Each constraint of :data:`STROKE_CONSTRAINTS` is a number <= 0 where it holds,
+    continuous across its boundary: ``fold`` is 1 - V_max / ((1 + margin) V_s) where the
+    stroke lies on the stable branch (d <= d_max at the maximum voltage), and
+    margin / (1 + margin) + (d - d_max) / d beyond (the two agree at d = d_max), so that
+    a design which cannot reach the stroke still says how far it falls short.
+    """
+    name, d = m.name, m.stroke
+    out = {key: math.nan for key in _objective_outputs(m)}
+    cons = {}
+    fold = ev.fold()
+    v_max, d_max = fold.state.voltage, fold.state.apical_displacement
+    margin = m.fold_margin / (1.0 + m.fold_margin)
+    force, blocked = ev.blocking_force(stroke=d)
+    out[name] = force
+    states = [ev.rest(), blocked]
+    stable = blocked.stable is not False
+    if d > d_max:
+        cons["fold"] = margin + (d - d_max) / d
+    else:
+        state = ev.at_stroke(d)
+        states.append(state)
+        v_s = state.voltage
+        out[name + "_voltage"] = v_s
+        out[name + "_peak_true_field"] = state.max_true_field
+        cons["fold"] = 1.0 - v_max / ((1.0 + m.fold_margin) * v_s)
+        if m.max_voltage is not None:
+            cons["supply"] = v_s / m.max_voltage - 1.0
+        if m.breakdown_field is not None:
+            cons["field"] = state.max_true_field / m.breakdown_field - 1.0
+        stable = stable and state.verdict == "ok"
+    if not m.overhang:
+        cons["overhang"] = overhang_violation(states)
+    if m.stable:
+        cons["stable"] = -1.0 if stable else 1.0
+    for key, value in cons.items():
+        out[f"{name}_constraint_{key}"] = value
+    out[name + "_violation"] = max(cons.values())
+    return out
+
+
+def _objective_outputs(m: MetricSpec) -> dict:
+    """The outputs of an objective metric: name -> (unit, description)."""
+    unit = OBJECTIVES.get(m.objective, "1")
+    if m.stroke is None:
+        return {m.name: (unit, f"objective {m.objective} at {m.voltage:g} V"),
+                m.name + "_violation": ("1", "largest constraint violation (<= 0: feasible)"),
+                m.name + "_peak_true_field": ("V/m", f"peak true field at {m.voltage:g} V")}
+    at = f"at the voltage that reaches the stroke {m.stroke:g} m"
+    out = {m.name: (unit, f"holding force: the punch held at the stroke {m.stroke:g} m, "
+                          "voltage off"),
+           m.name + "_violation": ("1", "largest constraint violation (<= 0: feasible)"),
+           m.name + "_voltage": ("V", f"voltage that reaches the stroke {m.stroke:g} m"),
+           m.name + "_peak_true_field": ("V/m", f"peak true field {at}")}
+    for key in stroke_constraints(m):
+        out[f"{m.name}_constraint_{key}"] = ("1", STROKE_CONSTRAINTS[key] + " (<= 0: holds)")
+    return out
+
+
+def stroke_constraints(m: MetricSpec) -> tuple[str, ...]:
+    """The keys of :data:`STROKE_CONSTRAINTS` that an objective at a stroke applies."""
+    return tuple(key for key, on in (
+        ("fold", True), ("supply", m.max_voltage is not None),
+        ("field", m.breakdown_field is not None), ("overhang", not m.overhang),
+        ("stable", m.stable)) if on)
+
+
 def _one(unit, text):
     return lambda m: {m.name: (unit, text(m))}
 
 
 def _at(m: MetricSpec, default="rest") -> str:
+    if m.stroke is not None:
+        return f"at the voltage that reaches the stroke {m.stroke:g} m"
     return f"at {m.voltage:g} V" if m.voltage is not None else (
         "at the maximum voltage" if default == "fold" else "at rest")
 
@@ -361,6 +519,13 @@ def _at(m: MetricSpec, default="rest") -> str:
 KINDS: dict[str, _Kind] = {
     "free_stroke": _Kind(("voltage",), ("voltage",), _free_stroke,
                          _one("m", lambda m: f"free stroke (apical displacement) {_at(m)}")),
+    "voltage_at_stroke": _Kind(("stroke",), ("stroke",), _voltage_at_stroke, lambda m: {
+        m.name: ("V", f"voltage that reaches the stroke {m.stroke:g} m on the branch from rest"),
+        m.name + "_largest_stroke": ("m", "largest stroke of the branch from rest where it "
+                                     "falls short of the target (NaN where it reaches it)")}),
+    "overhang": _Kind(("voltage", "stroke"), (), _overhang, _one("1", lambda m: (
+        "1 where a membrane reaches outside its ring at rest" + (
+            "" if m.voltage is None and m.stroke is None else " or " + _at(m))))),
     "max_voltage": _Kind((), (), _max_voltage, lambda m: {
         m.name: ("V", "highest voltage of the stable branch from rest (see NAME_snap_through)"),
         m.name + "_stroke": ("m", "free stroke at the maximum voltage"),
@@ -373,22 +538,21 @@ KINDS: dict[str, _Kind] = {
     "work": _Kind(("voltage",), ("voltage",), _work,
                   _one("J", lambda m: f"free stroke x blocking force / 2 {_at(m)}")),
     "rest_pressure": _Kind((), (), _rest_pressure, _one("Pa", lambda m: "fluid pressure at rest")),
-    "peak_true_field": _Kind(("voltage",), (), _peak_true_field, _one("V/m", lambda m: (
+    "peak_true_field": _Kind(("voltage", "stroke"), (), _peak_true_field, _one("V/m", lambda m: (
         "peak true field in the active membrane " + _at(m, "fold")))),
-    "field_margin": _Kind(("voltage", "breakdown_field"), ("breakdown_field",), _field_margin,
+    "field_margin": _Kind(("voltage", "stroke", "breakdown_field"), ("breakdown_field",),
+                          _field_margin,
                           _one("1", lambda m: "breakdown field / peak true field " +
                                _at(m, "fold"))),
-    "min_tension": _Kind(("voltage",), (), _min_tension, _one("1", lambda m: (
+    "min_tension": _Kind(("voltage", "stroke"), (), _min_tension, _one("1", lambda m: (
         "least principal nominal stress / shear modulus " + _at(m)))),
-    "max_stretch": _Kind(("voltage",), (), _max_stretch,
+    "max_stretch": _Kind(("voltage", "stroke"), (), _max_stretch,
                          _one("1", lambda m: "largest principal stretch " + _at(m))),
-    "min_stiffness": _Kind(("voltage",), (), _min_stiffness,
+    "min_stiffness": _Kind(("voltage", "stroke"), (), _min_stiffness,
                            _one("1", lambda m: "least ds1/dl1 / shear modulus " + _at(m))),
-    "objective": _Kind(("objective", "voltage", "breakdown_field", "fold_margin", "stable"),
-                       ("objective", "voltage"), _objective, lambda m: {
-        m.name: (OBJECTIVES.get(m.objective, "1"), f"objective {m.objective} at {m.voltage:g} V"),
-        m.name + "_violation": ("1", "largest constraint violation (<= 0: feasible)"),
-        m.name + "_peak_true_field": ("V/m", f"peak true field at {m.voltage:g} V")}),
+    "objective": _Kind(("objective", "voltage", "stroke", "breakdown_field", "fold_margin",
+                        "stable", "max_voltage", "overhang"),
+                       ("objective",), _objective, _objective_outputs),
 }
 
 
@@ -444,9 +608,9 @@ def parse_metric(name: str, options) -> MetricSpec:
                 raise ConfigError(f"{where} objective: must be one of {', '.join(OBJECTIVES)}; "
                                   f"got {raw!r}")
             values[key] = raw
-        elif key == "stable":
+        elif key in ("stable", "overhang"):
             if not isinstance(raw, bool):
-                raise ConfigError(f"{where} stable: must be true or false, got {raw!r}")
+                raise ConfigError(f"{where} {key}: must be true or false, got {raw!r}")
             values[key] = raw
         else:
             values[key] = parse_quantity(raw, OPTION_KINDS[key], f"{where} {key}")
@@ -455,7 +619,12 @@ def parse_metric(name: str, options) -> MetricSpec:
             raise ConfigError(f"{where}: {kind} needs {key!r}")
     if kind == "blocking_force" and ("voltage" in values) == ("stroke" in values):
         raise ConfigError(f"{where}: blocking_force needs exactly one of voltage or stroke")
-    for key in ("voltage", "stroke", "breakdown_field"):
+    if kind == "objective" and ("voltage" in values) == ("stroke" in values):
+        raise ConfigError(f"{where}: objective needs exactly one of voltage or stroke")
+    if "voltage" in values and "stroke" in values:
+        raise ConfigError(f"{where}: give voltage or stroke, not both (a state at a stroke is "
+                          "taken at the voltage that reaches it)")
+    for key in ("voltage", "stroke", "breakdown_field", "max_voltage"):
         if key in values and not values[key] > 0:
             raise ConfigError(f"{where} {key}: must be > 0, got {options[key]!r}")
     if values.get("fold_margin", 0.0) < 0:
@@ -497,30 +666,42 @@ def evaluate_design(design, metrics, *, steps: int | None = None) -> tuple[dict,
     Returns
     -------
     outputs : dict
-        Each output of the metrics (SI; NaN where a metric failed).
+        Each output of the metrics (SI; NaN where a metric could not be had).
     status : str
-        "ok", or ``"METRIC: Error: message"`` for the first metric that failed
-        (``"rest: ..."`` when there is not even a rest state).
+        "ok"; ``"METRIC: Error: message"`` for the first metric that failed
+        (``"rest: ..."`` when there is not even a rest state); or, where no metric
+        failed but the design cannot do what one asks (:data:`INFEASIBLE`),
+        ``"infeasible: METRIC: Error: message"`` (:func:`outcome`).
     """
     values = {key: math.nan for key in output_names(metrics)}
-    failures = []
+    failures, infeasible = [], []
     try:
         ev = Evaluator(design, steps=steps)
         ev.rest()
+    except INFEASIBLE as exc:
+        return values, f"{INFEASIBLE_PREFIX}rest: {reason(exc)}"
     except Exception as exc:  # noqa: BLE001 - one bad design never stops a survey
         return values, f"rest: {reason(exc)}"
     for m in metrics:
         try:
             result = KINDS[m.kind].compute(ev, m)
+        except INFEASIBLE as exc:
+            infeasible.append(f"{m.name}: {reason(exc)}")
+            largest = getattr(exc, "largest_stroke", None)
+            if m.kind == "voltage_at_stroke" and largest is not None:
+                values[m.name + "_largest_stroke"] = float(largest)
+            continue
         except Exception as exc:  # noqa: BLE001
             failures.append(f"{m.name}: {reason(exc)}")
             continue
         for key, value in result.items():
             values[key] = _as_float(value)
-    if not failures:
+    # a failure of the computation says more than an answer about the design
+    listed, prefix = (failures, "") if failures else (infeasible, INFEASIBLE_PREFIX)
+    if not listed:
         return values, "ok"
-    more = f" (and {len(failures) - 1} more)" if len(failures) > 1 else ""
-    return values, failures[0] + more
+    more = f" (and {len(listed) - 1} more)" if len(listed) > 1 else ""
+    return values, prefix + listed[0] + more
 
 
 def _as_float(value) -> float:

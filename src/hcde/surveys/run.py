@@ -40,7 +40,7 @@ from pathlib import Path
 
 from hcde.errors import ConfigError, DataError
 from hcde.surveys._warmup import warm_up
-from hcde.surveys.metrics import evaluate_point, output_names
+from hcde.surveys.metrics import evaluate_point, outcome, output_names
 from hcde.surveys.results import save_results, to_dataset
 from hcde.surveys.spec import Survey
 
@@ -99,10 +99,21 @@ class SurveyResult:
         """True when every point of the survey has a record."""
         return len(self.records) == self.survey.n_points
 
+    def count(self, kind: str) -> int:
+        """Number of points of one outcome: "ok", "infeasible" or "failed"
+        (:func:`hcde.surveys.metrics.outcome`)."""
+        return sum(1 for _, status in self.records.values() if outcome(status) == kind)
+
     @property
     def failed(self) -> int:
-        """Number of points whose status is not "ok"."""
-        return sum(1 for _, status in self.records.values() if status != "ok")
+        """Number of points whose computation failed (neither "ok" nor infeasible)."""
+        return self.count("failed")
+
+    @property
+    def infeasible(self) -> int:
+        """Number of points whose design cannot do what a metric asks (no rest state, the
+        stroke not reached, a voltage above its maximum)."""
+        return self.count("infeasible")
 
     def summary(self) -> dict:
         """What the run did, as plain data (the CLI's JSON).
@@ -110,16 +121,17 @@ class SurveyResult:
         Returns
         -------
         dict
-            ``survey``, ``points``, ``done``, ``ok``, ``failed``, ``computed``,
-            ``resumed``, ``complete``, ``engine``, ``workers``, ``elapsed`` [s],
-            ``designs_per_second`` and ``files``.
+            ``survey``, ``points``, ``done``, ``ok``, ``infeasible``, ``failed``,
+            ``computed``, ``resumed``, ``complete``, ``engine``, ``workers``,
+            ``elapsed`` [s], ``designs_per_second`` and ``files``.
         """
         rate = self.computed / self.elapsed if self.elapsed > 0 else math.nan
         return {
             "survey": self.survey.name,
             "points": self.survey.n_points,
             "done": len(self.records),
-            "ok": len(self.records) - self.failed,
+            "ok": self.count("ok"),
+            "infeasible": self.infeasible,
             "failed": self.failed,
             "computed": self.computed,
             "resumed": self.resumed,
