@@ -9,27 +9,40 @@ parameters, inside the survey's ranges. The problem comes from the
   --objective free_stroke|blocking_force|work   at the operating voltage (work = stroke x
                                                 force / 2; force with the punch at the
                                                 free-stroke position, voltage off)
-  --voltage "2.5 kV"        operating voltage (default: --max-voltage)
+  --objective holding_force --stroke "0.48 mm"  the force of the punch held at the stroke,
+                                                voltage off, where the design reaches the
+                                                stroke; the limits below apply at the
+                                                voltage that reaches it
+  --voltage "2.5 kV"        operating voltage (default: --max-voltage; none with --stroke)
   --max-voltage "4 kV"      voltage limit of the supply
   --breakdown-field "3e8 V/m"  the peak true field must stay below it
   --fold-margin 0.05        the snap-through voltage must exceed (1 + margin) x voltage
   --allow-unstable          do not require stable free and blocked states
+  --allow-overhang          allow a membrane to reach outside its ring (default: refused)
+  --pareto N                at a stroke, refine the front of holding force against the
+                            voltage needed at N supply levels (default 0: the designs met)
 
 Writes DIR/optimum.toml (the best design, a design file), DIR/optimum.json
-(the problem, the best and the starting survey point, the runs) and the
-survey files (DIR/survey.nc, DIR/survey.csv, DIR/checkpoint.jsonl). Use an
---out other than that of ``hcde survey``: the extra metric makes it another
-survey.
+(the problem, the best and the starting survey point, the runs; at a stroke also the
+voltage at the stroke, the peak field, every constraint's value and which are active),
+at a stroke DIR/pareto.csv and DIR/pareto.png (the front of holding force against the
+voltage needed), and the survey files (DIR/survey.nc, DIR/survey.csv,
+DIR/checkpoint.jsonl). Use an --out other than that of ``hcde survey``: the extra metric
+makes it another survey.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from hcde.cli import COMMANDS
 from hcde.cli.common import print_json
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
+from hcde.plotting.surveys import plot_pareto
+from hcde.surveys.metrics import OBJECTIVES
 from hcde.surveys.optimize import optimize, problem_from_survey
+from hcde.surveys.problem import METHODS
 from hcde.surveys.run import terminate_on_sigterm
 from hcde.units import format_quantity
 
@@ -41,8 +54,11 @@ def register(subparsers) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     add_engine_options(parser)
-    parser.add_argument("--objective", choices=("free_stroke", "blocking_force", "work"),
-                        default=None, help="what to maximise (default: [optimize] or free_stroke)")
+    parser.add_argument("--objective", choices=tuple(OBJECTIVES), default=None,
+                        help="what to maximise (default: [optimize], or holding_force with a "
+                             "stroke, else free_stroke)")
+    parser.add_argument("--stroke", default=None, metavar="D",
+                        help='the free stroke the design must reach, e.g. "0.48 mm"')
     parser.add_argument("--voltage", default=None, metavar="V",
                         help='operating voltage with a unit, e.g. "2.5 kV"')
     parser.add_argument("--max-voltage", default=None, metavar="V",
@@ -53,14 +69,18 @@ def register(subparsers) -> None:
                         help="required margin of the snap-through voltage (default 0.05)")
     parser.add_argument("--allow-unstable", action="store_true",
                         help="do not require stable states")
+    parser.add_argument("--allow-overhang", action="store_true",
+                        help="allow a membrane to reach outside its ring")
+    parser.add_argument("--pareto", type=int, default=None, metavar="N",
+                        help="at a stroke: supply levels of a refined Pareto front (default 0)")
     parser.add_argument("--parameters", default=None, metavar="A,B",
                         help="comma-separated parameters to vary (default: all continuous)")
     parser.add_argument("--starts", type=int, default=None,
                         help="best survey points to start from (default 3)")
     parser.add_argument("--maxiter", type=int, default=None,
                         help="evaluations per start (default 200)")
-    parser.add_argument("--method", choices=("nelder-mead", "differential-evolution"),
-                        default=None, help="optimiser (default nelder-mead)")
+    parser.add_argument("--method", choices=METHODS, default=None,
+                        help="optimiser (default: slsqp with a stroke, else nelder-mead)")
     parser.set_defaults(func=run)
 
 
@@ -70,26 +90,52 @@ def run(args) -> int:
         survey, objective=args.objective, voltage=args.voltage, max_voltage=args.max_voltage,
         breakdown_field=args.breakdown_field, fold_margin=args.fold_margin,
         stable=False if args.allow_unstable else None, parameters=args.parameters,
-        starts=args.starts, maxiter=args.maxiter, method=args.method,
+        starts=args.starts, maxiter=args.maxiter, method=args.method, stroke=args.stroke,
+        overhang=True if args.allow_overhang else None, pareto=args.pareto,
     )
     kwargs = engine_kwargs(args)
     with terminate_on_sigterm():  # SIGTERM: workers stopped, the checkpoint kept
         optimum = optimize(survey, problem, args.out, **kwargs)
+    if problem.at_stroke:
+        optimum.files["pareto_png"] = save_pareto_figure(optimum, args.out)
     data = optimum.to_dict()
     if args.json:
         print_json(data)
         return 0
-    kind = {"free_stroke": "length", "blocking_force": "force"}.get(problem.objective)
+    kind = {"free_stroke": "length", "blocking_force": "force",
+            "holding_force": "force"}.get(problem.objective)
 
     def show(value):
         value = float(f"{value:.6g}")
         return format_quantity(value, kind) if kind else f"{value:g} J"
 
-    print(f"optimum of {problem.objective} at {problem.voltage:g} V: "
-          f"{show(optimum.best.objective)} (survey best {show(optimum.survey_best.objective)}, "
-          f"{100 * optimum.improvement:+.1f} %), {optimum.evaluations} evaluations")
+    where = (f"at the stroke {format_quantity(problem.stroke, 'length')}" if problem.at_stroke
+             else f"at {problem.voltage:g} V")
+    sb = optimum.survey_best
+    against = ("no feasible survey point" if sb is None else
+               f"survey best {show(sb.objective)}, {100 * optimum.improvement:+.1f} %")
+    print(f"optimum of {problem.objective} {where}: {show(optimum.best.objective)} "
+          f"({against}), {optimum.evaluations} evaluations")
     for name, value in optimum.best.values.items():
         print(f"  {name} = {value!r}")
+    if problem.at_stroke:
+        best = data["best"]
+        print(f"  voltage at the stroke {best['voltage_at_stroke']:.6g} V, peak true field "
+              f"{best['peak_true_field']:.4g} V/m; active constraints: "
+              f"{', '.join(best['active_constraints']) or 'none'}")
     for key, path in data["files"].items():
         print(f"  {key}: {path}")
     return 0
+
+
+def save_pareto_figure(optimum, out) -> Path:
+    """Draw the optimum's Pareto front to ``OUT/pareto.png``; its path."""
+    rows = optimum.front_table()
+    ax = plot_pareto([r["voltage_at_stroke"] for r in rows], [r["holding_force"] for r in rows],
+                     best=(optimum.best.voltage, optimum.best.objective),
+                     supply=optimum.problem.max_voltage)
+    ax.set_title(f"holding force against voltage at the stroke "
+                 f"{optimum.problem.stroke * 1e3:g} mm", fontsize="small")
+    path = Path(out) / "pareto.png"
+    ax.figure.savefig(path, dpi=110)
+    return path

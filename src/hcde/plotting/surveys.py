@@ -112,6 +112,45 @@ def plot_samples(ds, variable: str, *, x: str, y: str, ax=None, cmap: str = "vir
     return ax
 
 
+def plot_pareto(voltage, force, *, ax=None, best=None, others=None, supply=None):
+    """The Pareto front of the holding force against the voltage that reaches the stroke.
+
+    Parameters
+    ----------
+    voltage, force : array_like
+        The front, by rising voltage: the voltage needed [V] and the holding force [N]
+        (:meth:`hcde.surveys.optimize.Optimum.front_table`, or ``pareto.csv``).
+    ax : matplotlib.axes.Axes, optional
+        Where to draw (default: a new figure).
+    best : (float, float), optional
+        The constrained optimum (voltage [V], force [N]), marked.
+    others : (array_like, array_like), optional
+        Other designs met (voltage [V], force [N]), drawn faintly behind the front.
+    supply : float, optional
+        The supply's limit [V], a vertical line.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+    """
+    ax = _axes(ax)
+    if others is not None:
+        ov, of = (np.asarray(a, float) for a in others)
+        ax.scatter(ov * 1e-3, of * 1e3, s=10, c="0.75", label="designs met", zorder=1)
+    v, f = np.asarray(voltage, float), np.asarray(force, float)
+    ax.step(v * 1e-3, f * 1e3, where="post", color="C0", zorder=2)
+    ax.plot(v * 1e-3, f * 1e3, "o", color="C0", ms=4, label="Pareto front", zorder=3)
+    if best is not None:
+        ax.plot(best[0] * 1e-3, best[1] * 1e3, "*", color="C3", ms=13, label="optimum",
+                zorder=4)
+    if supply is not None:
+        ax.axvline(supply * 1e-3, color="k", ls="--", lw=1, label="supply limit")
+    ax.set_xlabel("voltage that reaches the stroke [kV]")
+    ax.set_ylabel("holding force at the stroke [mN]")
+    ax.legend(fontsize="small")
+    return ax
+
+
 def save_figures(ds, out, *, fmt: str = "png") -> dict:
     """One figure per metric output in ``OUT``: a map, a line plot or a scatter; their paths."""
     out = Path(out)

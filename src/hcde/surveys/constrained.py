@@ -1,0 +1,273 @@
+"""The optimiser's evaluations, scipy's constrained methods over them, and the Pareto front.
+
+A point of the optimiser is a point u of the unit box of the survey's ranges; a
+:class:`Scorer` turns it into a design, evaluates the problem's ``objective`` metric
+(:mod:`hcde.surveys.metrics`) once, and keeps every evaluation as a :class:`Candidate`,
+so that the objective and the constraints of one point cost one evaluation, and the best
+feasible design met can be returned whatever the optimiser's own answer.
+
+At a target stroke each constraint is a number <= 0 where it holds, continuous across its
+boundary (:data:`hcde.surveys.metrics.STROKE_CONSTRAINTS`), so that scipy's constrained
+methods can follow it: SLSQP and trust-constr from the best survey points
+(:func:`constrained_run`), differential evolution with a ``NonlinearConstraint``
+(:func:`evolution_run`). The front of the holding force against the voltage needed
+(:func:`pareto_front`) is that of the designs met which hold every constraint but the
+supply's, refined on request at supply levels by the same constrained search.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hcde.surveys.metrics import evaluate_design, stroke_constraints
+from hcde.surveys.problem import METRIC_NAME
+
+#: constraint value that SLSQP and trust-constr are asked to keep below: a little inside
+#: the boundary, so that their answer holds every constraint, not only to round-off
+INSIDE = 1e-7
+#: finite-difference step of the constrained methods' gradients, in the unit box (the
+#: solutions are smooth to ~1e-9, so the gradients carry ~1e-4 relative error at most)
+FD_STEP = 1e-5
+#: a constraint within this of its bound at the optimum is reported active
+ACTIVE = 1e-3
+
+
+@dataclass
+class Candidate:
+    """One evaluated point: parameter values, objective, constraints and outputs (SI)."""
+
+    values: dict  #: parameter values (SI, material names)
+    objective: float  #: SI
+    violation: float  #: <= 0 feasible
+    status: str = "ok"
+    constraints: dict = field(default_factory=dict)  #: key -> value (<= 0: holds)
+    outputs: dict = field(default_factory=dict)  #: the objective metric's outputs (SI)
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "ok" and math.isfinite(self.objective) and self.violation <= 0.0
+
+    @property
+    def voltage(self) -> float:
+        """The voltage that reaches the stroke [V] (NaN where it is not reached)."""
+        return float(self.outputs.get(METRIC_NAME + "_voltage", math.nan))
+
+    def holds(self, keys, *, supply: float | None = None) -> bool:
+        """Every constraint of ``keys`` holds (the supply's against ``supply`` [V] when
+        given: the voltage at the stroke at most that)."""
+        if self.status != "ok" or not math.isfinite(self.objective):
+            return False
+        for key in keys:
+            if key == "supply" and supply is not None:
+                if not self.voltage <= supply:
+                    return False
+            elif not self.constraints.get(key, math.inf) <= 0.0:
+                return False
+        return True
+
+    @classmethod
+    def from_outputs(cls, values: dict, out: dict, status: str) -> Candidate:
+        prefix = METRIC_NAME + "_constraint_"
+        constraints = {k[len(prefix):]: v for k, v in out.items() if k.startswith(prefix)}
+        return cls(values, out[METRIC_NAME], out[METRIC_NAME + "_violation"], status,
+                   constraints, {k: v for k, v in out.items() if k.startswith(METRIC_NAME)})
+
+
+class BudgetSpent(Exception):
+    """The evaluations allowed to one run of the optimiser are spent."""
+
+
+class Scorer:
+    """The problem at points of the unit box; every evaluation kept (the best one wins)."""
+
+    def __init__(self, survey, problem, params, fixed, *, budget: int | None = None):
+        self.survey, self.problem = survey, problem
+        self.params, self.fixed = params, fixed
+        self.metric = problem.metric()
+        self.scale = 1.0
+        self.cache: dict = {}
+        self.candidates: list[Candidate] = []
+        self.budget = budget
+
+    def values_at(self, u) -> dict:
+        values = dict(self.fixed)
+        for p, uj in zip(self.params, np.clip(u, 0.0, 1.0), strict=True):
+            values[p.name] = float(p.from_unit(uj))
+        return values
+
+    def unit(self, values: dict) -> np.ndarray:
+        return np.array([float(p.to_unit(values[p.name])) for p in self.params])
+
+    def evaluate(self, values: dict) -> Candidate:
+        key = tuple(sorted((k, repr(v)) for k, v in values.items()))
+        if key not in self.cache:
+            if self.budget is not None and len(self.candidates) >= self.budget:
+                raise BudgetSpent
+            try:
+                design = self.survey.design_at(values)
+            except Exception as exc:  # noqa: BLE001 - an impossible design scores badly
+                cand = Candidate(values, math.nan, math.nan, f"design: {exc}")
+            else:
+                out, status = evaluate_design(design, (self.metric,), steps=self.survey.steps)
+                cand = Candidate.from_outputs(values, out, status)
+            self.cache[key] = cand
+            self.candidates.append(cand)
+        return self.cache[key]
+
+    def score(self, cand: Candidate) -> float:
+        """The penalty score: -objective / scale where feasible, 1 + violation elsewhere."""
+        if cand.feasible:
+            return -cand.objective / self.scale
+        v = cand.violation
+        return 1.0 + (v if math.isfinite(v) and v > 0 else 10.0)
+
+    def __call__(self, u) -> float:
+        return self.score(self.evaluate(self.values_at(u)))
+
+    # --- the constrained methods' view: a smooth objective and a vector of constraints
+    def objective_at(self, u) -> float:
+        """-objective / scale (0 where the objective cannot be had)."""
+        cand = self.evaluate(self.values_at(u))
+        return -cand.objective / self.scale if math.isfinite(cand.objective) else 0.0
+
+    def constraints_at(self, u, keys, *, supply: float | None = None) -> np.ndarray:
+        """The constraint values of ``keys`` at u (<= 0: holds; 1 where they cannot be had)."""
+        cand = self.evaluate(self.values_at(u))
+        return constraint_vector(cand, keys, supply=supply)
+
+
+def constraint_vector(cand: Candidate, keys, *, supply: float | None = None) -> np.ndarray:
+    """The constraints of ``keys`` of a candidate (the supply's against ``supply`` [V] when
+    given); 1 for one that cannot be had (a design without a rest state)."""
+    out = []
+    for key in keys:
+        if key == "supply" and supply is not None:
+            v = cand.voltage
+            value = v / supply - 1.0 if math.isfinite(v) else cand.constraints.get("fold", 1.0)
+        else:
+            value = cand.constraints.get(key, math.nan)
+        out.append(value if math.isfinite(value) else 1.0)
+    return np.array(out)
+
+
+def problem_keys(problem, *, supply: float | None = None) -> tuple[str, ...]:
+    """The constraint keys of a stroke problem (with ``supply``, the supply's too)."""
+    keys = list(stroke_constraints(problem.metric()))
+    if supply is not None and "supply" not in keys:
+        keys.insert(1, "supply")
+    return tuple(keys)
+
+
+def constrained_run(scorer: Scorer, u0, method: str, *, supply: float | None = None,
+                    maxiter: int = 100) -> str:
+    """SLSQP or trust-constr from u0 under the problem's constraints; the message.
+
+    The run's evaluations land in ``scorer.candidates``; the caller takes the best
+    feasible one (the optimiser's own answer may sit a round-off outside a constraint).
+    """
+    # lazy: scipy's submodules cost at import, and only this path needs them
+    from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
+    keys = problem_keys(scorer.problem, supply=supply)
+    bounds = Bounds(np.zeros(len(scorer.params)), np.ones(len(scorer.params)))
+
+    def cons(u):
+        return scorer.constraints_at(u, keys, supply=supply)
+
+    try:
+        if method == "slsqp":
+            res = minimize(scorer.objective_at, np.asarray(u0, float), method="SLSQP",
+                           bounds=bounds,
+                           constraints=[{"type": "ineq", "fun": lambda u: -INSIDE - cons(u)}],
+                           options={"maxiter": maxiter, "ftol": 1e-10, "eps": FD_STEP})
+        else:
+            res = minimize(scorer.objective_at, np.asarray(u0, float), method="trust-constr",
+                           bounds=bounds,
+                           constraints=[NonlinearConstraint(cons, -np.inf, -INSIDE)],
+                           options={"maxiter": maxiter, "finite_diff_rel_step": FD_STEP,
+                                    "xtol": 1e-8, "gtol": 1e-8})
+    except BudgetSpent:
+        return "the evaluations allowed to this run are spent"
+    return str(res.message)
+
+
+def evolution_run(scorer: Scorer, population, maxiter: int) -> str:
+    """Differential evolution over the unit box with the constraints as a
+    ``NonlinearConstraint`` (feasible beats infeasible; among infeasible the smaller
+    violation), seeded with ``population``; the message."""
+    # lazy: scipy's submodules cost at import, and only this path needs them
+    from scipy.optimize import NonlinearConstraint, differential_evolution
+
+    keys = problem_keys(scorer.problem)
+    n = len(scorer.params)
+    population = [np.asarray(u, float) for u in population]
+    rng = np.random.default_rng(0)
+    while len(population) < max(5, 2 * n + 1):
+        population.append(rng.random(n))
+    kwargs = {"rng" if "rng" in inspect.signature(differential_evolution).parameters
+              else "seed": 0}
+    generations = max(1, maxiter // len(population) - 1)
+    try:
+        res = differential_evolution(
+            scorer.objective_at, [(0.0, 1.0)] * n, init=np.array(population),
+            constraints=NonlinearConstraint(lambda u: scorer.constraints_at(u, keys), -np.inf,
+                                            0.0),
+            maxiter=generations, polish=False, tol=1e-8, **kwargs)
+    except BudgetSpent:
+        return "the evaluations allowed to this run are spent"
+    return str(res.message)
+
+
+def active_constraints(cand: Candidate) -> list[str]:
+    """The constraints within :data:`ACTIVE` of their bound at a candidate."""
+    return [k for k, v in cand.constraints.items() if math.isfinite(v) and -ACTIVE <= v <= 0.0]
+
+
+#: relative gain in force that a design of the front must bring over the last one (the
+#: optimiser's finite-difference neighbours would otherwise crowd the front)
+FRONT_GAIN = 1e-4
+
+
+def pareto_front(candidates, keys) -> list[Candidate]:
+    """The designs that hold every constraint of ``keys`` and that no other such design
+    beats in both holding force (more) and voltage needed (less), by rising voltage
+    (neighbours within :data:`FRONT_GAIN` of the force of the last one left out)."""
+    pool = sorted((c for c in candidates if c.holds(keys) and math.isfinite(c.voltage)),
+                  key=lambda c: (c.voltage, -c.objective))
+    front = []
+    for cand in pool:
+        if not front or cand.objective > front[-1].objective * (1.0 + FRONT_GAIN):
+            front.append(cand)
+        elif cand.objective > front[-1].objective and front[-1].voltage >= cand.voltage * (
+                1.0 - FRONT_GAIN):
+            front[-1] = cand  # the same voltage to within the gain, a little more force
+    return front
+
+
+def refine_front(scorer_of, front, levels: int, top_voltage: float, *,
+                 maxiter: int = 60) -> list[Candidate]:
+    """The front refined at ``levels`` supply levels between the least voltage of ``front``
+    and ``top_voltage``: at each, SLSQP for the largest holding force with the voltage at
+    most that, from the front's best design below it. ``scorer_of()`` gives a fresh
+    scorer; every design met joins the pool of the front."""
+    if not front or levels <= 0:
+        return []
+    met = []
+    for level in np.linspace(front[0].voltage, top_voltage, levels + 1)[1:]:
+        below = [c for c in front if c.voltage <= level]
+        start = max(below, key=lambda c: c.objective) if below else front[0]
+        scorer = scorer_of()
+        scorer.scale = abs(start.objective) or 1.0
+        constrained_run(scorer, scorer.unit(start.values), "slsqp", supply=float(level),
+                        maxiter=maxiter)
+        met += scorer.candidates
+    return met
+
+
+__all__ = ["ACTIVE", "BudgetSpent", "Candidate", "FD_STEP", "FRONT_GAIN", "INSIDE", "Scorer",
+           "active_constraints", "constrained_run", "constraint_vector", "evolution_run",
+           "pareto_front", "problem_keys", "refine_front"]
