@@ -197,6 +197,11 @@ class ActuatorDesign:
         state.
     filled : float or None, default None
         How long the fill was held after that [s], >= 0.
+    spec : tuple of (str, str), default ()
+        The named specifications the design is held to, as (kind, name) pairs, e.g.
+        (("braille", "standard"),) (:mod:`hcde.specs`; a design file's ``[spec]``
+        table); they say what the design is for, not what it is, so they take no
+        part in ``==``.
 
     Raises
     ------
@@ -219,6 +224,9 @@ class ActuatorDesign:
     #: relaxed at the rest state (the default initial condition)
     prestretched: float | None = None
     filled: float | None = None
+    #: the named specifications the design is held to: ((kind, name), ...), e.g.
+    #: (("braille", "standard"),); no part in ==
+    spec: tuple[tuple[str, str], ...] = field(default=(), compare=False, repr=False)
 
     def __post_init__(self):
         _require("fluid_density", self.fluid_density, 0.0, low_open=False, unit="kg/m^3")

@@ -33,6 +33,7 @@ COMMANDS = {
     "fit": "fit design constants (shear_modulus, ...) to measured data",
     "survey": "map metrics of designs over a grid or a sample of parameters",
     "optimize": "best design of a survey's box for an objective under constraints",
+    "cell": "a Braille cell of the design's dot against a specification (fit, travel, force)",
     "creep": "creep under a step voltage held from t = 0 (viscoelastic membranes)",
     "relax": "force relaxation under a held punch, or stroke creep under a held force",
     "drive": "drive by a voltage waveform: ramp (snap voltage), sine (hysteresis), or a "

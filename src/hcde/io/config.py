@@ -59,6 +59,7 @@ from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
 from hcde.materials.viscous_sets import PARAMETER_SETS
+from hcde.specs import specs_from_table
 from hcde.units import SI_UNITS, format_quantity, parse_quantity
 
 try:  # Python >= 3.11
@@ -128,7 +129,7 @@ FLUID_EXTRA_KEYS: tuple[str, ...] = ("density",)
 HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
 TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
-                                   "history")
+                                   "history", "spec")
 
 #: what every membrane needs (any one key of a group), then the fluid's need
 REQUIRED_MEMBRANE_KEYS: tuple[tuple[str, ...], ...] = (
@@ -280,7 +281,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
         if key not in TOP_LEVEL_KEYS:
             raise ConfigError(
                 f"{key}: unknown top-level key or table; allowed: name, based_on, [membrane], "
-                "[top], [bottom], [fluid], [history]"
+                "[top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
     for table in ("membrane", "top", "bottom", "fluid", "history"):
@@ -325,7 +326,8 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     if name is None:
         unnamed_table1 = replace(design, name=_table1().name) == _table1()
         design = replace(design, name=_table1().name if unnamed_table1 else default_name)
-    return replace(design, inherited=tuple(inherited.items()))
+    spec = specs_from_table(data["spec"]) if "spec" in data else ()
+    return replace(design, inherited=tuple(inherited.items()), spec=spec)
 
 
 def _side_keys(tables: dict, side: str) -> set:
@@ -768,6 +770,8 @@ def design_to_dict(design: ActuatorDesign) -> dict:
                if getattr(design, k) is not None}
     if history:
         out["history"] = history
+    if design.spec:
+        out["spec"] = dict(design.spec)
     return out
 
 
