@@ -232,19 +232,24 @@ def active_constraints(cand: Candidate) -> list[str]:
 FRONT_GAIN = 1e-4
 
 
-def pareto_front(candidates, keys) -> list[Candidate]:
+def pareto_front(candidates, keys, *, keep: Candidate | None = None) -> list[Candidate]:
     """The designs that hold every constraint of ``keys`` and that no other such design
-    beats in both holding force (more) and voltage needed (less), by rising voltage
-    (neighbours within :data:`FRONT_GAIN` of the force of the last one left out)."""
+    beats in both holding force (more) and voltage needed (less), by rising voltage.
+
+    A design joins the front only with a force :data:`FRONT_GAIN` above the last one's
+    (the optimiser's finite-difference neighbours would otherwise crowd it); ``keep`` (the
+    optimum) is on the front whatever its neighbours, those it dominates left out."""
     pool = sorted((c for c in candidates if c.holds(keys) and math.isfinite(c.voltage)),
                   key=lambda c: (c.voltage, -c.objective))
     front = []
     for cand in pool:
         if not front or cand.objective > front[-1].objective * (1.0 + FRONT_GAIN):
             front.append(cand)
-        elif cand.objective > front[-1].objective and front[-1].voltage >= cand.voltage * (
-                1.0 - FRONT_GAIN):
-            front[-1] = cand  # the same voltage to within the gain, a little more force
+    if keep is not None and keep.holds(keys) and math.isfinite(keep.voltage) \
+            and keep not in front:
+        front = [c for c in front if not (c.voltage >= keep.voltage and
+                                          c.objective <= keep.objective * (1.0 + FRONT_GAIN))]
+        front = sorted([*front, keep], key=lambda c: c.voltage)
     return front
 
 

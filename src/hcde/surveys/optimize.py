@@ -302,7 +302,7 @@ def _search(survey, problem, params, feasible, survey_candidates) -> Optimum:
     front = []
     if problem.at_stroke:
         keys = tuple(k for k in problem_keys(problem) if k != "supply")
-        front = pareto_front((*survey_candidates, *met), keys)
+        front = pareto_front((*survey_candidates, *met), keys, keep=best)
         if problem.pareto:
             top_v = problem.max_voltage or (front[-1].voltage if front else math.nan)
             fixed = {k: v for k, v in best.values.items() if k not in problem.parameters}
@@ -310,7 +310,7 @@ def _search(survey, problem, params, feasible, survey_candidates) -> Optimum:
                                                 budget=problem.maxiter),
                                  front, problem.pareto, top_v)
             evaluations += len(extra)
-            front = pareto_front((*survey_candidates, *met, *extra), keys)
+            front = pareto_front((*survey_candidates, *met, *extra), keys, keep=best)
     design = survey.design_at(best.values)
     return Optimum(problem, best, best_survey, design, evaluations, runs,
                    details=_details(design, problem, survey.steps), front=front,
