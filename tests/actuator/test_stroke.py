@@ -215,3 +215,53 @@ def test_a_stroke_beyond_the_branch_names_the_largest_stroke_it_reaches(act):
 def test_bad_stroke_loads_are_one_line_errors(act, loads, words):
     with pytest.raises(ConfigError, match=words):
         act.solve(**loads)
+
+
+def test_on_the_stable_branch_a_stroke_past_the_maximum_voltage_is_not_reached():
+    from hcde.actuator.strokes import DisplacementMarch, stable_stroke_state
+
+    design = loads_design(BRAILLE)
+    traced = Actuator(design)
+    fold = traced.max_voltage()
+    unit = design.top.length_unit
+    d_fold = fold.state.normalized("apical_displacement")
+    # below it, the state of the stable branch is the stroke state, by the march or the trace
+    quick = Actuator(design)
+    below = stable_stroke_state(quick, 0.7 * d_fold)
+    assert quick.known_voltage_branch() is None and below.verdict == "ok"
+    assert below.voltage == pytest.approx(traced.solve(stroke=0.7 * d_fold * unit).voltage,
+                                          rel=1e-9)
+    # past it: not reached under voltage control, the largest stroke the one at the maximum
+    for act in (Actuator(design), traced):
+        with pytest.raises(StrokeNotReached) as err:
+            stable_stroke_state(act, 1.001 * d_fold)
+        assert err.value.reason == "max_voltage"
+        assert err.value.largest_stroke == pytest.approx(fold.state.apical_displacement,
+                                                         rel=1e-8)
+        assert "snaps through under voltage control" in str(err.value)
+    # while the whole branch holds it, unstable
+    assert traced.solve(stroke=1.001 * d_fold * unit).verdict == "unstable"
+    # here the displacement turns back just past the maximum: the march stops short of it
+    # and the traced stable branch decides
+    assert DisplacementMarch(Actuator(design)).extend(1.001 * d_fold,
+                                                      stop_at_turn=True) == "stalled"
+
+
+def test_where_the_march_passes_the_maximum_voltage_it_locates_it_as_the_trace_does():
+    from hcde.actuator.strokes import DisplacementMarch, stable_stroke_state
+    from hcde.io.config import override
+
+    # a tall rest: the displacement turns back well past the maximum voltage
+    design = override(override(Actuator().design, "prestretch", 3.0), "apex_height", 4e-3)
+    fold = Actuator(design).max_voltage()
+    d_fold = fold.state.normalized("apical_displacement")
+    run = DisplacementMarch(Actuator(design))
+    assert run.extend(1.001 * d_fold, stop_at_turn=True) == "turned"
+    q, e2 = run.maximum()
+    assert q == pytest.approx(d_fold, rel=1e-8)
+    assert math.sqrt(e2) == pytest.approx(fold.value, rel=1e-10)
+    act = Actuator(design)
+    with pytest.raises(StrokeNotReached) as err:
+        stable_stroke_state(act, 1.001 * d_fold)
+    assert act.known_voltage_branch() is None  # the march alone answered
+    assert err.value.largest_stroke == pytest.approx(fold.state.apical_displacement, rel=1e-8)

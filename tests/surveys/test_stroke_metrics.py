@@ -85,10 +85,16 @@ def test_a_design_that_falls_short_is_infeasible_with_its_largest_stroke(result,
     assert status.startswith("infeasible: voltage_at_stroke: StrokeNotReached:")
     assert "(and 3 more)" in status  # the field, the tension and the overhang at the stroke
     act = Actuator(survey.design_at({"bottom.thickness": 90e-6, "apex_height": 0.5e-3}))
+    # the largest stroke under voltage control: the one at the maximum voltage
+    fold = act.max_voltage()
+    assert fold.kind == "max_voltage"
+    largest = values["voltage_at_stroke_largest_stroke"]
+    assert largest == pytest.approx(fold.state.apical_displacement, rel=1e-7)
+    assert largest < 0.48e-3 and "snaps through under voltage control" in status
+    # the whole branch (unstable past the maximum) does not reach it either
     with pytest.raises(StrokeNotReached) as err:
         act.solve(stroke="0.48 mm")
-    assert values["voltage_at_stroke_largest_stroke"] == err.value.largest_stroke < 0.48e-3
-    assert f"{err.value.largest_stroke:.6g} m" in status
+    assert largest <= err.value.largest_stroke < 0.48e-3
     assert math.isnan(values["voltage_at_stroke"]) and math.isnan(values["field"])
     # what it can be asked is still there: the holding force at the stroke
     assert values["holding_force"] == pytest.approx(

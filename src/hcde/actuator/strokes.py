@@ -18,13 +18,19 @@ the branch reaches and why it goes no further.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.optimize import brentq
 
 from hcde.actuator.branches import height_point
 from hcde.actuator.ends import inside_branch_ends
+from hcde.actuator.states import solve_point
 from hcde.errors import HCDEError, NoEquilibrium, StrokeNotReached
+from hcde.membrane.outputs import OUT
 from hcde.results import State
-from hcde.solvers.march import REACHED, Abort, march
+from hcde.solvers.march import REACHED, STOPPED, Abort, march
 from hcde.solvers.newton import max_abs
 
 
@@ -65,11 +71,13 @@ def stroke_state(act, d: float) -> State:
 
 
 def traced_stroke_state(act, d: float) -> State:
-    """:func:`stroke_state` from the traced branch (traced up to its maximum voltage first,
-    and on to its end only when the stroke lies beyond)."""
-    branch = act.voltage_branch(whole=False)
-    hit = branch.at_displacement(d)
-    if hit is None and branch.end_status == "stopped":
+    """:func:`stroke_state` from the traced branch: the part traced so far where it holds
+    the stroke, else the whole branch (traced once, when the march from rest has not
+    reached the stroke: it lies near or past the maximum voltage, or beyond the branch)."""
+    known = act.known_voltage_branch()
+    hit = None if known is None else known.at_displacement(d)
+    branch = known
+    if hit is None:
         branch = act.voltage_branch()
         hit = branch.at_displacement(d)
     if hit is None:
@@ -96,9 +104,115 @@ def _not_reached(act, branch, d: float) -> StrokeNotReached:
         largest_stroke=d_max * top.length_unit, reason=reason)
 
 
-def march_to_stroke(act, d: float, *, steps: int = 3, max_halvings: int = 4) -> State | None:
-    """The stroke state by a march in the displacement from rest, or None where the march
-    cannot vouch for it (see the module docstring): the traced branch then decides.
+@dataclass
+class _Point:
+    q: float  #: apical displacement / A_top
+    x: np.ndarray  #: (st, p, sb, e2)
+    tangent: np.ndarray  #: dx/dq
+    problem: object = None  #: the height problem solved (None at rest)
+    solved: object = None  #: its SolvedPoint
+
+
+class DisplacementMarch:
+    """The voltage branch from rest followed in the apical displacement q (top A).
+
+    Each step solves the height problem (the voltage unknown) from the branch's tangent at
+    the last state (dx/dq from the problem's Jacobian there), so that Newton needs two or
+    three iterations; a state is accepted only inside every named end of the branch, with
+    the voltage above zero and near its prediction. The march follows the branch through
+    the maximum voltage (the voltage turns back, q does not) and stops where q would turn
+    back or a named end comes: there the traced branch decides.
+    """
+
+    def __init__(self, act, *, max_halvings: int = 4):
+        self.act = act
+        self.max_halvings = max_halvings
+        rest = act.rest()
+        self.h0 = rest.normalized("top_apex_height")
+        x = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch, 0.0])
+        self.points = [_Point(0.0, x, _tangent(act.height_problem(self.h0), x))]
+        self.rising = True  #: the voltage rose at every accepted state
+
+    def _solve(self, q, guess):
+        try:
+            return height_point(self.act, q, guess)
+        except HCDEError:
+            return None
+
+    def _predict(self, q):
+        last = min(self.points, key=lambda pnt: abs(pnt.q - q))
+        return last.x + (q - last.q) * last.tangent
+
+    def _accept(self, q, answer, guess):
+        prob, pt = answer
+        last = self.points[-1]
+        e2 = float(pt.x[3])
+        if not e2 > 0.0 or not inside_branch_ends(self.act, pt.x, pt.top_out, pt.bottom_out):
+            raise Abort  # at or past a named end of the branch: the traced branch decides
+        if max_abs(pt.x - guess) > 0.5 * max_abs(guess - last.x) + 1e-9:
+            return False  # far from the tangent's prediction: another branch near?
+        try:
+            tangent = _tangent(prob, pt.x)
+        except (HCDEError, np.linalg.LinAlgError):
+            raise Abort from None  # a singular point of the height problem: a turn in q
+        self.rising = self.rising and e2 > float(last.x[3])
+        self.points.append(_Point(q, pt.x, tangent, prob, pt))
+        return True
+
+    @property
+    def turned(self) -> bool:
+        """Whether the voltage has passed its maximum (it falls at the last state)."""
+        return float(self.points[-1].tangent[3]) <= 0.0
+
+    def extend(self, target: float, *, steps: int = 2, stop_at_turn: bool = False) -> str:
+        """March on to q = ``target``: "reached", "turned" (``stop_at_turn``: the voltage
+        passed its maximum first) or "stalled" (the march cannot vouch beyond)."""
+        q0 = self.points[-1].q
+        if stop_at_turn and self.turned:
+            return "turned"
+        run = march(self._solve, self.points[-1].x, q0, target, step=(target - q0) / steps,
+                    grow=1.5, shrink=0.5, max_halvings=self.max_halvings,
+                    predict=lambda points, q: self._predict(q), accept=self._accept, snap=1e-9,
+                    stop=(lambda q, answer: self.turned) if stop_at_turn else None,
+                    solution=lambda answer: answer[1].x)
+        if run.status == REACHED:
+            return "turned" if stop_at_turn and self.turned else "reached"
+        return "turned" if run.status == STOPPED else "stalled"
+
+    def state(self, *, before_first_fold: bool | None = None) -> State:
+        """The State of the last accepted point (control "voltage")."""
+        last = self.points[-1]
+        flag = self.rising if before_first_fold is None else before_first_fold
+        return self.act.build_state(last.problem, last.solved, "voltage", before_first_fold=flag)
+
+    def maximum(self) -> tuple[float, float]:
+        """(q, e2) at the maximum voltage, once :attr:`turned`: the zero of de2/dq between
+        the last state where the voltage rose and the first where it falls (Brent)."""
+        i = next(k for k, pnt in enumerate(self.points) if float(pnt.tangent[3]) <= 0.0)
+        lo, hi = self.points[i - 1], self.points[i]
+        memo = {}
+
+        def slope(q):
+            if q == lo.q:
+                return float(lo.tangent[3])
+            if q == hi.q:
+                return float(hi.tangent[3])
+            near = lo if abs(q - lo.q) <= abs(q - hi.q) else hi
+            got = self._solve(q, near.x + (q - near.q) * near.tangent)
+            if got is None:
+                raise NoEquilibrium("the maximum voltage could not be located on the march")
+            memo[q] = got
+            return float(_tangent(got[0], got[1].x)[3])
+
+        q = brentq(slope, lo.q, hi.q, xtol=1e-12 * max(1.0, hi.q), rtol=1e-13)
+        e2 = (float(memo[q][1].x[3]) if q in memo else
+              float((lo if q == lo.q else hi).x[3]))
+        return q, e2
+
+
+def march_to_stroke(act, d: float, *, steps: int = 2, max_halvings: int = 4) -> State | None:
+    """The stroke state by a march in the displacement from rest (:class:`DisplacementMarch`),
+    or None where the march cannot vouch for it: the traced branch then decides.
 
     Parameters
     ----------
@@ -106,72 +220,181 @@ def march_to_stroke(act, d: float, *, steps: int = 3, max_halvings: int = 4) -> 
         The actuator (its rest state stable).
     d : float
         Apical displacement / A_top, > 0.
-    steps : int, default 3
+    steps : int, default 2
         Equal first steps of the march (lengthened by half after each success).
     max_halvings : int, default 4
-        How many times a step may be halved where Newton fails.
+        How many times a step may be halved where Newton fails or lands off the tangent.
 
     Returns
     -------
     State or None
     """
-    rest = act.rest()
-    h0 = rest.normalized("top_apex_height")
-    x_rest = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch, 0.0])
     try:
-        tangent = _rest_tangent(act, h0, x_rest)
+        run = DisplacementMarch(act, max_halvings=max_halvings)
     except (HCDEError, np.linalg.LinAlgError):
         return None
-    last = {"x": x_rest, "e2": 0.0, "rising": True}
+    if run.extend(d, steps=steps) != "reached":
+        return None
+    return run.state()
 
-    def predict(points, q):
-        if len(points) < 3:
-            q_last, x_last = points[-1]
-            return x_last + (q - q_last) * (tangent if len(points) == 1 else
-                                            (x_last - points[-2][1]) / (q_last - points[-2][0]))
-        (qa, xa), (qb, xb), (qc, xc) = points[-3:]
-        # the quadratic through the last three solutions
-        la = (q - qb) * (q - qc) / ((qa - qb) * (qa - qc))
-        lb = (q - qa) * (q - qc) / ((qb - qa) * (qb - qc))
-        lc = (q - qa) * (q - qb) / ((qc - qa) * (qc - qb))
-        return la * xa + lb * xb + lc * xc
+
+def stable_stroke_state(act, d: float) -> State:
+    """The state at stroke ``d`` [top A] on the stable branch from rest, under voltage control.
+
+    Past the maximum voltage the actuator snaps through, so a stroke there is not reached
+    under voltage control (:func:`stroke_state` gives the unstable state there all the
+    same). The march in the displacement (:class:`DisplacementMarch`) gives the state where
+    the voltage rose at every step; where it passes the maximum first, the maximum is
+    located between its states; where it cannot vouch, the traced stable branch decides.
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator.
+    d : float
+        Apical displacement / A_top, > 0.
+
+    Returns
+    -------
+    State
+
+    Raises
+    ------
+    hcde.errors.StrokeNotReached
+        If the stroke lies past the maximum voltage (or past the end the voltage rises up
+        to): the message and ``largest_stroke`` give the stroke there.
+    hcde.errors.NoEquilibrium
+        If there is no stable branch from rest.
+    """
+    top, bottom = act.design.top, act.design.bottom
+    if act.rest().stable is False:
+        raise NoEquilibrium("no voltage branch from rest: the rest state is unstable (the "
+                            "actuator is bistable at this fluid volume)")
+    limit = None
+    if act.known_voltage_branch() is None:
+        try:
+            run = DisplacementMarch(act)
+            status = run.extend(d, stop_at_turn=True)
+            if status == "reached" and run.rising and not run.turned:
+                return run.state(before_first_fold=True)
+            if status == "turned":
+                q, e2 = run.maximum()
+                limit = (q, math.sqrt(e2) * bottom.voltage_unit, "max_voltage")
+        except (HCDEError, np.linalg.LinAlgError):
+            limit = None
+    if limit is None:
+        branch = act.voltage_branch(whole=False)
+        fold = branch.fold
+        if fold is None:
+            raise NoEquilibrium(f"no stable voltage branch from rest: {branch.end_message}")
+        d_fold = fold.state.normalized("apical_displacement")
+        if d <= d_fold:
+            return traced_stroke_state(act, d)
+        limit = (d_fold, fold.state.voltage,
+                 "max_voltage" if fold.kind == "max_voltage" else fold.reason)
+    q, v, reason = limit
+    why = ("where the actuator snaps through under voltage control" if reason == "max_voltage"
+           else f"where the branch ends ({reason})")
+    raise StrokeNotReached(
+        f"stroke {d * top.length_unit:.6g} m ({d:.6g} A) is not reached on the stable branch "
+        f"from rest: it reaches at most {q * top.length_unit:.6g} m ({q:.6g} A), at its "
+        f"maximum voltage {v:.6g} V, {why}", largest_stroke=q * top.length_unit, reason=reason)
+
+
+def march_punch(act, d: float, *, first: float = 0.02, steps: int = 2,
+                max_halvings: int = 4) -> State | None:
+    """The punch held at displacement ``d`` [top A] below the rest apex, voltage off, by a
+    march from first contact in the displacement; None where it cannot vouch for it.
+
+    A small contact (reference radius ``first`` A) is solved from the rest state; from
+    there the punch face is lowered to h0 - d, each step on the tangent of the punch branch
+    (from the problem's Jacobian), the contact growing at every step (a control in the
+    displacement follows the branch up to its fold in displacement, never past it).
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator (its rest state stable).
+    d : float
+        Punch displacement / A_top, in (0, h0).
+    first : float, default 0.02
+        The reference contact radius of the first punched state / A_top.
+    steps : int, default 2
+        Equal first steps in the displacement.
+    max_halvings : int, default 4
+        How many times a step may be halved.
+
+    Returns
+    -------
+    State or None
+        Control "displacement", or None (the caller's punch path decides).
+    """
+    rest = act.rest()
+    h0 = rest.normalized("top_apex_height")
+    try:
+        prob0 = act.punch_problem(0.0, B=first)
+        pt0 = solve_point(prob0, [rest.top_stretch, rest.pressure_n, rest.bottom_stretch],
+                          "first contact", maxiter=12, slow_after=6)
+    except HCDEError:
+        return None
+    d0 = h0 + float(pt0.top_out[OUT.z_end])
+    if not 0.0 < d0 < d:
+        return None  # the first contact is already past the stroke: the punch path decides
+    x0 = np.array([pt0.x[0], pt0.x[1], first, pt0.x[2]])
+    try:
+        tangent = _tangent(act.punch_problem(0.0, height=h0 - d0), x0)
+    except (HCDEError, np.linalg.LinAlgError):
+        return None
+    last = {"x": x0, "tangent": tangent}
 
     def solve(q, guess):
+        prob = act.punch_problem(0.0, height=h0 - q)
         try:
-            return height_point(act, q, guess)
+            return prob, solve_point(prob, guess, f"punch state (displacement {q:.6g} A)",
+                                     maxiter=10, slow_after=5, max_halvings=4)
         except HCDEError:
             return None
 
     def accept(q, answer, guess):
-        _, pt = answer
-        e2 = float(pt.x[3])
-        if not e2 > 0.0 or not inside_branch_ends(act, pt.x, pt.top_out, pt.bottom_out):
-            raise Abort  # at or past a named end of the branch: the traced branch decides
-        if max_abs(pt.x - guess) > max_abs(guess - last["x"]) + 1e-9:
-            return False  # farther from the prediction than it moved: another branch?
-        last["rising"] = last["rising"] and e2 > last["e2"]
-        last["x"], last["e2"] = pt.x, e2
+        prob, pt = answer
+        B = float(pt.x[2])
+        if not last["x"][2] < B < 1.0:
+            raise Abort  # the contact stops growing: near the fold in displacement
+        if max_abs(pt.x - guess) > 0.5 * max_abs(guess - last["x"]) + 1e-9:
+            return False
+        try:
+            last["tangent"] = _tangent(prob, pt.x)
+        except (HCDEError, np.linalg.LinAlgError):
+            raise Abort from None
+        last["x"] = pt.x
         return True
 
-    run = march(solve, x_rest, 0.0, d, step=d / steps, grow=1.5, shrink=0.5,
-                max_halvings=max_halvings, predict=predict, accept=accept, snap=1e-9,
-                solution=lambda answer: answer[1].x)
+    run = march(solve, x0, d0, d, step=(d - d0) / steps, grow=1.5, shrink=0.5,
+                max_halvings=max_halvings,
+                predict=lambda points, q: points[-1][1] + (q - points[-1][0]) * last["tangent"],
+                accept=accept, snap=1e-9, solution=lambda answer: answer[1].x)
     if run.status != REACHED:
         return None
     prob, pt = run.answer
-    return act.build_state(prob, pt, "voltage", before_first_fold=last["rising"])
+    return act.build_state(prob, pt, "displacement")
 
 
-def _rest_tangent(act, h0: float, x_rest: np.ndarray) -> np.ndarray:
-    """d(st, p, sb, e2)/dd of the branch at rest, from the height problem's Jacobian (the
-    height equation's right-hand side is h0 - d)."""
-    prob = act.height_problem(h0)
-    ev = prob.evaluate(x_rest)
-    if ev.status != 0:
-        raise NoEquilibrium("the rest state cannot be evaluated as a height problem")
-    rhs = np.zeros(len(x_rest))
+def _tangent(prob, x: np.ndarray) -> np.ndarray:
+    """dx/dd along a branch at a solved point x of a problem with a height equation (the
+    free pair's voltage branch, the punch branch): from its last Jacobian when that is at x
+    (to Newton's last step), else from a new one (the height's right-hand side is h0 - d)."""
+    last = prob.last_jacobian
+    if last is None or max_abs(last[0] - x) > 1e-6 * (1.0 + max_abs(x)):
+        ev = prob.evaluate(x)
+        if ev.status != 0:
+            raise NoEquilibrium("the branch cannot be evaluated at its state")
+        J = ev.J
+    else:
+        J = last[1].J
+    rhs = np.zeros(len(x))
     rhs[prob.equations.index("height_t")] = -1.0
-    return np.linalg.solve(ev.J, rhs)
+    return np.linalg.solve(J, rhs)
 
 
-__all__ = ["march_to_stroke", "stroke_state", "traced_stroke_state"]
+__all__ = ["DisplacementMarch", "march_punch", "march_to_stroke", "stable_stroke_state",
+           "stroke_state", "traced_stroke_state"]

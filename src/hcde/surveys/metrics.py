@@ -8,10 +8,10 @@ kind               options                   outputs
 ================= ========================= ==============================================
 free_stroke        voltage                   NAME: apical displacement at the voltage [m]
 voltage_at_stroke  stroke                    NAME: voltage that moves the apex by the stroke,
-                                             on the branch from rest [V];
-                                             NAME_largest_stroke: the largest stroke the
-                                             branch reaches where it falls short [m] (NaN
-                                             where the stroke is reached)
+                                             on the stable branch from rest [V];
+                                             NAME_largest_stroke: the largest stroke it
+                                             reaches where it falls short [m] (NaN where
+                                             the stroke is reached)
 max_voltage        (none)                    NAME: highest voltage of the stable branch
                                              from rest [V], NAME_stroke: free stroke
                                              there [m], NAME_snap_through: 1 if the
@@ -39,9 +39,12 @@ objective          objective, voltage |      the optimiser's objective and const
                    stroke, ...               violation (see :mod:`hcde.surveys.optimize`)
 ================= ========================= ==============================================
 
-A state metric given a ``stroke`` is taken at the state of the voltage branch from rest
-whose apical displacement is the stroke (:meth:`hcde.Actuator.solve` with ``stroke``),
-at the voltage that reaches it.
+A state metric given a ``stroke`` is taken at the state of the stable branch from rest
+whose apical displacement is the stroke, at the voltage that reaches it
+(:func:`hcde.actuator.strokes.stable_stroke_state`). Under voltage control a stroke past
+the maximum voltage is not reached (the actuator snaps through first, though ``hcde solve
+--stroke`` gives the unstable state there): such a design is infeasible, its largest
+stroke the one at its maximum voltage.
 
 A point of a survey is evaluated by :func:`evaluate_point`: it never raises.
 A metric that cannot be had leaves NaN in its outputs and the point's status says
@@ -72,6 +75,7 @@ import numpy as np
 from hcde.actuator import Actuator
 from hcde.actuator.problems import punch_problem
 from hcde.actuator.ramps import ramp_voltage
+from hcde.actuator.strokes import march_punch, stable_stroke_state
 from hcde.errors import ConfigError, FoldPassed, HCDEError, Infeasible, NoEquilibrium
 from hcde.io.config import KEY_KINDS
 from hcde.membrane.model import DEFAULT_STEPS
@@ -207,10 +211,15 @@ class Evaluator:
         return self.free(voltage).apical_displacement
 
     def at_stroke(self, stroke: float):
-        """The state of the voltage branch from rest at apical displacement ``stroke`` [m]
-        (:class:`~hcde.errors.StrokeNotReached` where the branch ends first)."""
+        """The state of the stable branch from rest at apical displacement ``stroke`` [m],
+        the voltage that reaches it under voltage control
+        (:func:`hcde.actuator.strokes.stable_stroke_state`;
+        :class:`~hcde.errors.StrokeNotReached` where the branch reaches its maximum
+        voltage, or its end, first)."""
         self.rest()
-        return self._cached(("stroke", float(stroke)), lambda: self.act.solve(stroke=stroke))
+        d = stroke / self.design.top.length_unit
+        return self._cached(("stroke", float(stroke)),
+                            lambda: stable_stroke_state(self.act, d))
 
     def blocked(self, stroke: float):
         """Punch held ``stroke`` [m] below the rest apex height, voltage off."""
@@ -240,12 +249,20 @@ def free_state(act, voltage: float, *, steps: int = 1, max_halvings: int = 3):
 def blocked_state(act, stroke: float, *, first: float = 0.05, step: float = 0.1):
     """Punch held ``stroke`` [m] below the rest apex height, voltage off (the blocking state).
 
-    A coarse continuation in the contact radius B (from ``first``, in steps of
-    ``step``, / A) brackets the punch height; the state is then solved by the
-    core (:meth:`Actuator.solve_punch` from the interpolated guess). Where the
-    bracket is not found, the core's own punch path is used
-    (:meth:`Actuator.solve` with ``punch_displacement``).
+    The quick march of the actuator from first contact in the punch displacement
+    (:func:`hcde.actuator.strokes.march_punch`) where it vouches for its state; else a
+    coarse continuation in the contact radius B (from ``first``, in steps of ``step``,
+    / A) brackets the punch height, and the state is solved by the core
+    (:meth:`Actuator.solve_punch` from the interpolated guess). Where the bracket is not
+    found, the core's own punch path is used (:meth:`Actuator.solve` with
+    ``punch_displacement``).
     """
+    h0 = act.rest().normalized("top_apex_height")
+    d = stroke / act.design.top.length_unit
+    if 0.0 < d < h0:
+        state = march_punch(act, d)
+        if state is not None:
+            return state
     try:
         guess = _punch_bracket(act, stroke, first, step)
     except (HCDEError, ArithmeticError, np.linalg.LinAlgError):
@@ -520,9 +537,11 @@ KINDS: dict[str, _Kind] = {
     "free_stroke": _Kind(("voltage",), ("voltage",), _free_stroke,
                          _one("m", lambda m: f"free stroke (apical displacement) {_at(m)}")),
     "voltage_at_stroke": _Kind(("stroke",), ("stroke",), _voltage_at_stroke, lambda m: {
-        m.name: ("V", f"voltage that reaches the stroke {m.stroke:g} m on the branch from rest"),
-        m.name + "_largest_stroke": ("m", "largest stroke of the branch from rest where it "
-                                     "falls short of the target (NaN where it reaches it)")}),
+        m.name: ("V", f"voltage that reaches the stroke {m.stroke:g} m on the stable branch "
+                      "from rest"),
+        m.name + "_largest_stroke": ("m", "largest stroke of the stable branch from rest "
+                                     "where it falls short of the target (NaN where it "
+                                     "reaches it)")}),
     "overhang": _Kind(("voltage", "stroke"), (), _overhang, _one("1", lambda m: (
         "1 where a membrane reaches outside its ring at rest" + (
             "" if m.voltage is None and m.stroke is None else " or " + _at(m))))),
