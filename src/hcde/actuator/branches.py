@@ -259,11 +259,12 @@ def _cubic_extrema(y0, y1, m0, m1) -> list[float]:
             if abs(r.imag) < 1e-12 and 0.0 < r.real < 1.0]
 
 
-def height_point(act, d, guess):
-    """Solve the free actuator at apical displacement d (normalised), the voltage unknown."""
+def height_point(act, d, guess, **options):
+    """Solve the free actuator at apical displacement d (normalised), the voltage unknown;
+    ``options`` of Newton (default maxiter 10, slow_after 5, max_halvings 4)."""
     prob = act.height_problem(act.rest().normalized("top_apex_height") - d)
-    return prob, solve_point(prob, guess, f"voltage branch at displacement {d:.6g}",
-                               maxiter=10, slow_after=5, max_halvings=4)
+    newton = {"maxiter": 10, "slow_after": 5, "max_halvings": 4, **options}
+    return prob, solve_point(prob, guess, f"voltage branch at displacement {d:.6g}", **newton)
 
 
 
@@ -438,6 +439,42 @@ def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-9,
                          nodes=tr.nodes, arc=arc,
                          fold_sigma=math.inf if fold_event is None else fold_event.node.sigma,
                          fold_node=None if fold_event is None else fold_event.node)
+
+
+def trace_to_maximum(act, x0, direction, *, max_step: float = 0.2):
+    """The voltage branch from a state x0 = (st, p, sb, e2) on it, traced in ``direction``
+    (dx, the unknowns) to the limit of its stable part: the maximum voltage or a named end.
+
+    The same engine, problem, scales and monitors as :func:`trace_voltage_branch`, started
+    near the limit instead of at rest (where a march in the displacement stopped short of
+    it, :mod:`hcde.actuator.strokes`): ten nodes where the trace from rest takes twenty or
+    more, the limit located as there.
+
+    Returns
+    -------
+    nodes : list of Node
+        The traced nodes, from x0.
+    limit : tuple
+        (name, node): "max_voltage" and the located maximum, or the end's name and node
+        where the branch ends first.
+
+    Raises
+    ------
+    hcde.errors.ResourceLimit
+        If the trace reaches its bound on nodes.
+    """
+    arc = _Arclength(act)
+    tr = trace(arc.fun, np.asarray(x0, float), np.asarray(direction, float), scales=arc.scales,
+               monitors=arc.monitors(),
+               stop=lambda node, events: any(e.name == "max_voltage" for e in events),
+               lower=arc.cont.lower, max_step=max_step, first_step=0.02, min_step=1e-9,
+               max_turn=0.15, **KERNEL_ENDS)
+    if tr.status == "resource_limit":
+        raise ResourceLimit(f"voltage branch: {tr.message}")
+    fold = tr.first("max_voltage")
+    if fold is not None:
+        return tr.nodes, ("max_voltage", fold.node)
+    return tr.nodes, (tr.end.name, tr.end.node)
 
 
 # --- punch -------------------------------------------------------------------------------
@@ -851,5 +888,6 @@ __all__ = [
     "stable_state_by_displacement",
     "stable_voltage_state",
     "trace_punch_branch",
+    "trace_to_maximum",
     "trace_voltage_branch",
 ]

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from hcde.actuator.branches import height_point
+from hcde.actuator.branches import height_point, hermite_point, hermite_root, trace_to_maximum
 from hcde.actuator.ends import inside_branch_ends
 from hcde.actuator.states import solve_point
 from hcde.errors import HCDEError, NoEquilibrium, StrokeNotReached
@@ -134,8 +134,10 @@ class DisplacementMarch:
         self.rising = True  #: the voltage rose at every accepted state
 
     def _solve(self, q, guess):
+        # from the tangent's prediction Newton converges in two or three iterations: one
+        # that does not is near a turn in q, where a shorter step (or the engine) is due
         try:
-            return height_point(self.act, q, guess)
+            return height_point(self.act, q, guess, maxiter=8, slow_after=5, max_halvings=2)
         except HCDEError:
             return None
 
@@ -245,7 +247,9 @@ def stable_stroke_state(act, d: float) -> State:
     under voltage control (:func:`stroke_state` gives the unstable state there all the
     same). The march in the displacement (:class:`DisplacementMarch`) gives the state where
     the voltage rose at every step; where it passes the maximum first, the maximum is
-    located between its states; where it cannot vouch, the traced stable branch decides.
+    located between its states; where it stops short of the stroke, the engine traces on
+    from its last state to the limit (:func:`hcde.actuator.branches.trace_to_maximum`);
+    where neither can tell, the traced stable branch decides.
 
     Parameters
     ----------
@@ -273,13 +277,18 @@ def stable_stroke_state(act, d: float) -> State:
     limit = None
     if act.known_voltage_branch() is None:
         try:
-            run = DisplacementMarch(act)
+            # few halvings: near the maximum the engine takes over sooner than the march
+            run = DisplacementMarch(act, max_halvings=2)
             status = run.extend(d, stop_at_turn=True)
             if status == "reached" and run.rising and not run.turned:
                 return run.state(before_first_fold=True)
             if status == "turned":
                 q, e2 = run.maximum()
                 limit = (q, math.sqrt(e2) * bottom.voltage_unit, "max_voltage")
+            elif run.rising:  # stalled short of the stroke: the engine on to the limit
+                state, limit = _near_the_limit(act, run, d)
+                if state is not None:
+                    return state
         except (HCDEError, np.linalg.LinAlgError):
             limit = None
     if limit is None:
@@ -301,7 +310,31 @@ def stable_stroke_state(act, d: float) -> State:
         f"maximum voltage {v:.6g} V, {why}", largest_stroke=q * top.length_unit, reason=reason)
 
 
-def march_punch(act, d: float, *, first: float = 0.02, steps: int = 2,
+def _near_the_limit(act, run: DisplacementMarch, d: float):
+    """(state at d or None, limit or None): the branch traced by the engine from the
+    march's last state to the limit of its stable part
+    (:func:`hcde.actuator.branches.trace_to_maximum`); the state where the traced part holds
+    d before the limit, else the limit (q, V, name). (None, None) where it cannot tell."""
+    last = run.points[-1]
+    if not float(last.tangent[3]) > 0.0:
+        return None, None
+    nodes, (name, node) = trace_to_maximum(act, last.x, last.tangent)
+    h0 = run.h0
+    limit = (h0 - float(node.aux[1]),
+             math.sqrt(max(float(node.x[3]), 0.0)) * act.design.bottom.voltage_unit, name)
+    if d > limit[0]:
+        return None, limit
+    for a, b in zip(nodes, nodes[1:]):
+        da, db = h0 - float(a.aux[1]), h0 - float(b.aux[1])
+        h = b.sigma - a.sigma
+        u = hermite_root(da, db, -float(a.daux[1]) * h, -float(b.daux[1]) * h, d)
+        if u is not None:
+            prob, pt = height_point(act, d, hermite_point(a.x, b.x, a.dx * h, b.dx * h, u))
+            return act.build_state(prob, pt, "voltage", before_first_fold=True), limit
+    return None, None  # between the last node and the located limit: the whole trace decides
+
+
+def march_punch(act, d: float, *, first: float = 0.1, steps: int = 1,
                 max_halvings: int = 4) -> State | None:
     """The punch held at displacement ``d`` [top A] below the rest apex, voltage off, by a
     march from first contact in the displacement; None where it cannot vouch for it.
@@ -317,10 +350,10 @@ def march_punch(act, d: float, *, first: float = 0.02, steps: int = 2,
         The actuator (its rest state stable).
     d : float
         Punch displacement / A_top, in (0, h0).
-    first : float, default 0.02
+    first : float, default 0.1
         The reference contact radius of the first punched state / A_top.
-    steps : int, default 2
-        Equal first steps in the displacement.
+    steps : int, default 1
+        Equal first steps in the displacement (halved where Newton fails).
     max_halvings : int, default 4
         How many times a step may be halved.
 
