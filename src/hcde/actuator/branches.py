@@ -448,7 +448,8 @@ def trace_to_maximum(act, x0, direction, *, max_step: float = 0.2):
     The same engine, problem, scales and monitors as :func:`trace_voltage_branch`, started
     near the limit instead of at rest (where a march in the displacement stopped short of
     it, :mod:`hcde.actuator.strokes`): ten nodes where the trace from rest takes twenty or
-    more, the limit located as there.
+    more, the limit located as there (with a turn of up to 0.3 rad a step, the engine's
+    own default: the limit is a located event either way, the same to round-off).
 
     Returns
     -------
@@ -468,7 +469,7 @@ def trace_to_maximum(act, x0, direction, *, max_step: float = 0.2):
                monitors=arc.monitors(),
                stop=lambda node, events: any(e.name == "max_voltage" for e in events),
                lower=arc.cont.lower, max_step=max_step, first_step=0.02, min_step=1e-9,
-               max_turn=0.15, **KERNEL_ENDS)
+               max_turn=0.3, **KERNEL_ENDS)
     if tr.status == "resource_limit":
         raise ResourceLimit(f"voltage branch: {tr.message}")
     fold = tr.first("max_voltage")

@@ -265,6 +265,11 @@ def rising_inflation(membrane, *, e2: float = 0.0) -> Inflation:
     return hit
 
 
+def clear_rising_inflations() -> None:
+    """Forget every kept :func:`rising_inflation` (a benchmark's cold start)."""
+    _RISING.clear()
+
+
 def _pressure_at_stretch(membrane, s: float, p: float, e2: float):
     """(p, dp/ds, shot) of the free membrane at apex stretch s, by Newton in p from ``p``;
     None where the shots fail or Newton does not converge."""
@@ -374,6 +379,7 @@ __all__ = [
     "RISING_STRETCH_LIMIT",
     "STRETCH_MARGIN",
     "apex_stretch_monitor",
+    "clear_rising_inflations",
     "first_crossing",
     "free_function",
     "inflated_to_pressure",
