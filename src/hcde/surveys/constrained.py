@@ -238,7 +238,8 @@ def pareto_front(candidates, keys, *, keep: Candidate | None = None) -> list[Can
 
     A design joins the front only with a force :data:`FRONT_GAIN` above the last one's
     (the optimiser's finite-difference neighbours would otherwise crowd it); ``keep`` (the
-    optimum) is on the front whatever its neighbours, those it dominates left out."""
+    optimum) is on the front whatever its neighbours, those it dominates and those within
+    :data:`FRONT_GAIN` of it left out."""
     pool = sorted((c for c in candidates if c.holds(keys) and math.isfinite(c.voltage)),
                   key=lambda c: (c.voltage, -c.objective))
     front = []
@@ -247,8 +248,10 @@ def pareto_front(candidates, keys, *, keep: Candidate | None = None) -> list[Can
             front.append(cand)
     if keep is not None and keep.holds(keys) and math.isfinite(keep.voltage) \
             and keep not in front:
-        front = [c for c in front if not (c.voltage >= keep.voltage and
-                                          c.objective <= keep.objective * (1.0 + FRONT_GAIN))]
+        front = [c for c in front if not (
+            (c.voltage >= keep.voltage and c.objective <= keep.objective * (1.0 + FRONT_GAIN))
+            or (abs(c.voltage / keep.voltage - 1.0) <= FRONT_GAIN  # a neighbour of the optimum
+                and abs(c.objective / keep.objective - 1.0) <= FRONT_GAIN))]
         front = sorted([*front, keep], key=lambda c: c.voltage)
     return front
 
