@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from hcde import limits
 from hcde.actuator.branches import (
     punch_state,
     stable_voltage_state,
     trace_punch_branch,
     trace_voltage_branch,
 )
-from hcde.actuator.loads import check_prestretch, finite, solve_load
+from hcde.actuator.loads import check_prestretch, solve_load
 from hcde.actuator.pair import Pair, PairProblem, SolvedPoint, build_pair, pair_profiles
 from hcde.actuator.problems import free_problem, height_problem, punch_problem
 from hcde.actuator.rest import rest_at_volume, rest_state
@@ -128,7 +129,7 @@ class Actuator:
         hcde.errors.ConfigError
             If ``voltage`` is not a finite number >= 0.
         """
-        v = finite("voltage", voltage, low=0.0)
+        v = limits.check("voltage", voltage)
         e = v if normalized else v / self.design.bottom.voltage_unit
         return e * e
 

@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy.optimize import brentq
 
+from hcde import limits
 from hcde.actuator.problems import family_function, free_problem
 from hcde.analysis.equilibria import (
     Load,
@@ -629,8 +630,7 @@ def hysteresis_cycle(act, to: float, *, points: int = 50, start: State | None = 
     voltage, same fluid volume) to the stable state the fluid flows to; with no
     such state the cycle fails (snap-through to failure).
     """
-    if not isinstance(points, int) or points < 2:
-        raise ConfigError(f"points must be an integer >= 2, got {points!r}")
+    points = limits.check("points", points)
     e2_to = act.e2_of(to, normalized=normalized)
     if e2_to <= 0:
         raise ConfigError("the cycle needs a positive voltage")

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.analysis.bifurcation import sigma_of, voltage_family
 from hcde.analysis.equilibria import Load, design_total_volume, equilibria, stable_rest
 from hcde.errors import ConfigError, HCDEError
@@ -680,8 +681,7 @@ def failure_map(act, *, volumes=None, voltages=None, points: int = 50, breakdown
     """
     if start not in ("up", "down"):
         raise ConfigError(f"start must be 'up' or 'down', got {start!r}")
-    if not isinstance(points, int) or points < 2:
-        raise ConfigError(f"points must be an integer >= 2, got {points!r}")
+    points = limits.check("points", points)
     bf = BreakdownField.of(breakdown_field)
     xl = _check_stretch_limit(stretch_limit)
     if volumes is None:

@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 
+from hcde import limits
 from hcde.actuator.branches import punch_guess
 from hcde.actuator.ramps import ramp_states
 from hcde.errors import ConfigError, NoEquilibrium, SolverError
@@ -74,8 +75,7 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
     >>> [round(v) for v in sweep.array("voltage")]       # [V]
     [0, 1250, 2500]
     """
-    if not isinstance(points, int) or points < 2:
-        raise ConfigError(f"points must be an integer >= 2, got {points!r}")
+    points = limits.check("points", points)
     status, message = "ok", ""
     reported = [0]  # the count a progress bar was given: it never goes back
 
@@ -184,8 +184,7 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
     """
     if (to_displacement is None) == (to_force is None):
         raise ConfigError("punch sweep: give exactly one of to_displacement or to_force")
-    if not isinstance(points, int) or points < 2:
-        raise ConfigError(f"points must be an integer >= 2, got {points!r}")
+    points = limits.check("points", points)
     e2 = act.e2_of(voltage, normalized=normalized)
     top = act.design.top
     free = act.free_at(e2)

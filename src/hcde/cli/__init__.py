@@ -46,7 +46,8 @@ COMMANDS = {
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own usage errors: one line, exit 2
-        self.exit(2, f"hcde: error: {message}\n")
+        # "argument --points: must be ..." reads as the API's "points: must be ..."
+        self.exit(2, f"hcde: error: {message.removeprefix('argument ')}\n")
 
 
 def _command_of(argv: list[str]) -> str | None:
@@ -100,7 +101,12 @@ def run() -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a usage error, said on stderr: its status (--help exits 0)
+        if exc.code in (0, None):
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

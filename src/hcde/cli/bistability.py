@@ -27,9 +27,9 @@ def register(sub) -> None:
                     "DIR/bistability.csv. For a design that is itself bistable, also the "
                     "voltage and the punch force that switch it between its stable states.")
     common.add_design_argument(p)
-    p.add_argument("--out", default=".", metavar="DIR",
+    p.add_argument("--out", default=".", type=common.out_path, metavar="DIR",
                    help="directory for bistability.png and bistability.csv (default: .)")
-    p.add_argument("--points", type=int, default=200,
+    p.add_argument("--points", type=common.limited("points"), default=200,
                    help="fluid volumes of the diagram (default 200)")
     p.add_argument("--no-switching", action="store_true",
                    help="skip the switching voltage and force of a bistable design")

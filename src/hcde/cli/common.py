@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
 
+from hcde import limits
 from hcde.actuator import Actuator
 from hcde.errors import ConfigError
 from hcde.io import output
@@ -41,8 +43,33 @@ def add_common_options(parser, *, json_flag: bool = True, normalized: bool = Tru
     if normalized:
         parser.add_argument("--normalized", action="store_true",
                             help="take and give the paper's normalised values instead of SI")
-    parser.add_argument("--steps", type=int, default=None,
+    parser.add_argument("--steps", type=limited("steps"), default=None,
                         help="RK4 steps per membrane (default 120; error ~ steps^-4)")
+
+
+def limited(key: str):
+    """An argparse ``type``: the option's text as a value in the range of
+    ``hcde.limits.RANGES[key]``, checked as it is parsed. The error is the API's
+    (``--points: must be an integer in [1, 10000], got '0'``), on one line."""
+
+    def parse(text):
+        try:
+            return limits.parse(key, text, "")
+        except ValueError as exc:  # argparse puts "argument --points" before the message
+            raise argparse.ArgumentTypeError(str(exc).removeprefix(": ")) from None
+
+    parse.__name__ = key  # argparse names the type in some messages
+    return parse
+
+
+def out_path(text: str) -> str:
+    """An argparse ``type`` for ``--out``: a file or directory name, never empty (an empty
+    one would write nothing, or into the current directory, without saying so)."""
+    if not str(text).strip():
+        raise argparse.ArgumentTypeError(f"must be a file or directory name, got {text!r}")
+    if any(ord(c) < 32 for c in str(text)):
+        raise argparse.ArgumentTypeError(f"must not hold control characters, got {text!r}")
+    return text
 
 
 def load_design_arg(args):
@@ -97,9 +124,12 @@ def quantity(text, kind: str, name: str, *, normalized: bool = False) -> float:
             raise ConfigError(f"{name}: with --normalized give a plain number, got {text!r}") from None
         if not math.isfinite(v):
             raise ConfigError(f"{name}: must be finite, got {text!r}")
-        return v
-
-    return parse_quantity(text, kind, name)
+    else:
+        v = parse_quantity(text, kind, name)
+    if kind == "voltage" and not v >= 0:  # no sign: the dielectric depends on V^2 (hcde.limits)
+        raise ConfigError(f"{name}: must be {limits.RANGES['voltage'].text()}, got {text!r} "
+                          "(the dielectric depends on the square of the voltage)")
+    return v
 
 
 def kind_of(text: str, kinds: tuple[str, ...], name: str) -> str:

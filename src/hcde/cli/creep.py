@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from hcde import limits
 from hcde.cli import COMMANDS, common
 from hcde.cli.timecommon import finish
-from hcde.errors import ConfigError
 from hcde.plotting.time import plot_creep
 from hcde.time import reports
 
@@ -29,9 +27,9 @@ def register(sub) -> None:
     when.add_argument("--duration", default=None,
                       help="last output time; the outputs are log-spaced over six decades up "
                            "to it")
-    p.add_argument("--points", type=int, default=50,
+    p.add_argument("--points", type=common.limited("time_points"), default=50,
                    help="output times with --duration (default 50)")
-    p.add_argument("--rtol", type=float, default=1e-5,
+    p.add_argument("--rtol", type=common.limited("rtol"), default=1e-5,
                    help="local tolerance of the time stepper (default 1e-5, which holds the "
                         "time course to ~2e-4; the error goes as rtol^(2/3))")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
@@ -39,7 +37,7 @@ def register(sub) -> None:
                         "Euler: first order, a monotone creep stays monotone)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins of the limit states")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for creep.csv and creep.png")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)
@@ -48,15 +46,10 @@ def register(sub) -> None:
 def output_times(args) -> np.ndarray:
     """The output times [s] of --times, or of --duration and --points."""
     if args.times is not None:
-        t = np.array([common.quantity(x, "time", "--times") for x in args.times])
-        if np.any(t <= 0) or np.any(np.diff(t) <= 0):
-            raise ConfigError("--times: give increasing times > 0")
-        return t
-    T = common.quantity(args.duration, "time", "--duration")
-    if not (math.isfinite(T) and T > 0):
-        raise ConfigError(f"--duration: must be a time > 0, got {args.duration!r}")
-    if args.points < 1:
-        raise ConfigError(f"--points must be >= 1, got {args.points}")
+        return limits.check_times([common.quantity(x, "time", "--times") for x in args.times],
+                                  "--times")
+    T = limits.check("duration", common.quantity(args.duration, "time", "--duration"),
+                     "--duration")
     return np.geomspace(T * 1e-6, T, args.points) if args.points > 1 else np.array([T])
 
 
@@ -65,10 +58,6 @@ def creep_report(args, design=None) -> tuple[dict, object]:
     options (:func:`hcde.time.reports.creep_report`)."""
     times = output_times(args)
     voltage = common.quantity(args.voltage, "voltage", "--voltage")
-    if not voltage >= 0:
-        raise ConfigError(f"--voltage must be >= 0, got {args.voltage!r}")
-    if not (math.isfinite(args.rtol) and 0 < args.rtol < 1):
-        raise ConfigError(f"--rtol must be in (0, 1), got {args.rtol!r}")
     design = common.load_design_arg(args) if design is None else design
     bf = (None if args.breakdown_field is None
           else common.quantity(args.breakdown_field, "field", "--breakdown-field"))

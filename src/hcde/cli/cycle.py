@@ -19,11 +19,11 @@ def register(sub) -> None:
                     "Writes DIR/cycle.png and DIR/cycle.csv.")
     common.add_design_argument(p)
     p.add_argument("--to", required=True, help="largest voltage of the cycle (e.g. '3.2 kV')")
-    p.add_argument("--points", type=int, default=50,
+    p.add_argument("--points", type=common.limited("points"), default=50,
                    help="voltage levels each way (default 50)")
     p.add_argument("--start", choices=("up", "down"), default="up",
                    help="rest state of a bistable actuator: higher or lower top apex")
-    p.add_argument("--out", default=".", metavar="DIR",
+    p.add_argument("--out", default=".", type=common.out_path, metavar="DIR",
                    help="directory for cycle.png and cycle.csv (default: .)")
     common.add_common_options(p)
     p.set_defaults(func=run)

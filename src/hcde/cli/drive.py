@@ -7,12 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
+from hcde import limits
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.io.waveform import read_waveform
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import plot_drive, plot_hysteresis, save
+from hcde.time.checks import row_status
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
 from hcde.time.loads import Ramp, Sine
@@ -42,29 +44,32 @@ def register(sub) -> None:
     g.add_argument("--from", dest="start", default="0 V", help="the ramp's voltage at t = 0+")
     g = p.add_argument_group("sine")
     g.add_argument("--amplitude", default=None, help="amplitude (e.g. '1 kV')")
-    g.add_argument("--offset", "--bias", dest="offset", default="0 V", help="the bias voltage")
+    g.add_argument("--offset", "--bias", dest="offset", default=None,
+                   help="the bias voltage, >= --amplitude (default: the amplitude; voltages "
+                        "are >= 0 in hcde)")
     g.add_argument("--frequency", default=None, help="frequency (e.g. '1 Hz')")
-    g.add_argument("--cycles", type=float, default=1.0, help="number of periods (default 1)")
+    g.add_argument("--cycles", type=common.limited("cycles"), default=1.0,
+                   help="number of periods (default 1)")
     g.add_argument("--phase", type=float, default=0.0,
                    help="phase [deg] (default 0; -90 with --offset = --amplitude starts at 0 V)")
     g = p.add_argument_group("table")
-    g.add_argument("--repeat", type=int, default=1,
+    g.add_argument("--repeat", type=common.limited("repeat"), default=1,
                    help="repeat the table this many times (a cycle each; it must end at its "
                         "first voltage)")
-    p.add_argument("--points", type=int, default=None,
+    p.add_argument("--points", type=common.limited("time_points"), default=None,
                    help="output times, evenly over the drive (default 200, or 100 per cycle)")
-    p.add_argument("--steps-per-cycle", type=int, default=200,
+    p.add_argument("--steps-per-cycle", type=common.limited("steps_per_cycle"), default=200,
                    help="the largest time step of a cyclic drive is the period over this "
                         "(default 200: the loop area and the summed dissipation of a cycle "
                         "agree to ~1e-3; the disagreement falls as the step squared)")
-    p.add_argument("--rtol", type=float, default=1e-5, help="local tolerance of the stepper")
+    p.add_argument("--rtol", type=common.limited("rtol"), default=1e-5, help="local tolerance of the stepper")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
                    help="bdf2 (second order, default) or be (backward Euler)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins (e.g. '100 MV/m')")
     p.add_argument("--stretch-limit", type=float, default=None,
                    help="largest allowed principal stretch for the rupture margin")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for drive.csv/png (and hysteresis.csv/png)")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)
@@ -99,9 +104,14 @@ def waveform_of(args, va):
         if args.amplitude is None or args.frequency is None:
             raise ConfigError("--waveform sine needs --amplitude and --frequency")
         f = physical(args.frequency, "Hz", "--frequency")
-        return Sine(common.quantity(args.amplitude, "voltage", "--amplitude"), f,
-                    common.quantity(args.offset, "voltage", "--offset"), args.cycles,
-                    math.radians(args.phase))
+        amplitude = common.quantity(args.amplitude, "voltage", "--amplitude")
+        offset = (amplitude if args.offset is None
+                  else common.quantity(args.offset, "voltage", "--offset"))
+        if offset < amplitude:
+            raise ConfigError(f"--offset: must be >= --amplitude ({args.amplitude}), got "
+                              f"{args.offset!r}: the sine would go below 0 V (voltages are >= 0 "
+                              "in hcde: the dielectric depends on the square of the voltage)")
+        return Sine(amplitude, f, offset, args.cycles, math.radians(args.phase))
     path = Path(kind)
     if path.suffix.lower() != ".csv" and not path.exists():
         raise ConfigError(f"--waveform: expected sine, ramp or a .csv table, got {kind!r}")
@@ -123,20 +133,21 @@ def csv_text(columns: dict) -> str:
 
 
 def run(args) -> int:
-    if not (math.isfinite(args.rtol) and 0 < args.rtol < 1):
-        raise ConfigError(f"--rtol must be in (0, 1), got {args.rtol!r}")
-    if args.steps_per_cycle < 4:
-        raise ConfigError(f"--steps-per-cycle must be >= 4, got {args.steps_per_cycle}")
     design = common.load_design_arg(args)
-    va = ViscoelasticActuator(design, steps=args.steps or DEFAULT_STEPS)
+    va = ViscoelasticActuator(design, steps=DEFAULT_STEPS if args.steps is None else args.steps)
     if va.n_branches == 0:
         raise ConfigError("drive: the design has no viscous branches ([[membrane.branches]] "
                           "or a VHB parameter set as material)")
     wf = waveform_of(args, va)
     cycles = wf.cycles
-    points = args.points or (int(math.ceil(100 * len(cycles))) if cycles else 200)
-    if points < 1:
-        raise ConfigError(f"--points must be >= 1, got {points}")
+    points = args.points
+    if points is None:  # 100 per cycle, within the table's range of output times
+        points = min(int(math.ceil(100 * len(cycles))) if cycles else 200,
+                     int(limits.RANGES["time_points"].high))
+    if cycles:
+        limits.check("time_steps", math.ceil(len(cycles) * args.steps_per_cycle),
+                     f"--cycles x --steps-per-cycle ({len(cycles)} x {args.steps_per_cycle} "
+                     "time steps)")
     bf = (None if args.breakdown_field is None
           else common.quantity(args.breakdown_field, "field", "--breakdown-field"))
     max_step = (cycles[0][1] - cycles[0][0]) / args.steps_per_cycle if cycles else None
@@ -151,7 +162,7 @@ def run(args) -> int:
         "apical_displacement": result.apical_displacement,
         "pressure": result.pressure,
         "max_true_field": result.max_true_field,
-        "status": result.status,
+        "status": row_status(result.status, result.apical_displacement),
         "first_failure": result.first_failure,
         "snap_through_time": result.snap_through_time,
         "snap_through_voltage": result.snap_through_voltage,
@@ -209,10 +220,11 @@ def _print(out, result, design) -> None:
               f"loop area {c.electrical_work:.6g} J, stored change {c.stored_change:.3g} J")
     print(f"  {'time [s]':>12s} {'voltage [V]':>12s} {'displacement [mm]':>18s} {'status':>10s}")
     idx = np.unique(np.linspace(0, len(result.time) - 1, min(len(result.time), 25)).astype(int))
+    status = out["status"]
     for i in idx:
         d = result.apical_displacement[i]
         print(f"  {result.time[i]:12.6g} {result.voltage[i]:12.6g} "
-              f"{d * 1e3 if math.isfinite(d) else float('nan'):18.8g} {result.status[i]:>10s}")
+              f"{d * 1e3 if math.isfinite(d) else float('nan'):18.8g} {status[i]:>10s}")
     if "files" in out:
         print("  wrote " + ", ".join(out["files"].values()))
 

@@ -32,7 +32,7 @@ def register(sub) -> None:
                    help="power of the areal stretch in the breakdown field (default 0)")
     p.add_argument("--stretch-limit", type=float, default=None,
                    help="largest allowed principal stretch (rupture)")
-    p.add_argument("--points", type=int, default=50,
+    p.add_argument("--points", type=common.limited("points"), default=50,
                    help="cells along each axis (default 50)")
     p.add_argument("--volumes", nargs=2, default=None, metavar=("LO", "HI"),
                    help="range of the total fluid volume (e.g. '200 mm^3' '2000 mm^3'); "
@@ -41,10 +41,10 @@ def register(sub) -> None:
                    help="top of the voltage axis (default 1.25 x the largest maximum voltage)")
     p.add_argument("--start", choices=("up", "down"), default="up",
                    help="rest state of a bistable column: higher or lower top apex (default up)")
-    p.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    p.add_argument("--workers", type=common.limited("workers"), default=2, help="processes (default 2)")
     p.add_argument("--x-axis", choices=("volume", "height"), default="volume",
                    help="abscissa of the figure: total fluid volume or rest apex height")
-    p.add_argument("--out", default=".", metavar="DIR",
+    p.add_argument("--out", default=".", type=common.out_path, metavar="DIR",
                    help="directory for the map files (default: .)")
     common.add_common_options(p)
     p.set_defaults(func=run)

@@ -40,9 +40,10 @@ def register(sub) -> None:
     p.add_argument("--to-displacement", default=None,
                    help="deepest punch position of --loaded, below the rest apex (e.g. "
                         "'1.2 mm'; default 3/4 of the rest apex height)")
-    p.add_argument("--points", type=int, default=41,
+    p.add_argument("--points", type=common.limited("points"), default=41,
                    help="states per loaded characteristic (default 41)")
-    p.add_argument("--out", default=None, metavar="DIR", help="write the CSV files and figure here")
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
+                   help="write the CSV files and figure here")
     common.add_common_options(p)
     p.set_defaults(func=run)
 

@@ -22,7 +22,7 @@ def register(sub) -> None:
                     "creep of the current voltage step; GET /api/creep answers with the JSON "
                     "of hcde creep --json. Stop it with Ctrl-C.")
     common.add_design_argument(p)
-    p.add_argument("--port", type=int, default=8765,
+    p.add_argument("--port", type=common.limited("port"), default=8765,
                    help="port on 127.0.0.1 (default 8765; 0 picks a free one)")
     p.add_argument("--no-browser", action="store_true", help="do not open a browser")
     p.add_argument("--verbose", action="store_true", help="log every request on stderr")

@@ -57,10 +57,11 @@ def register(sub) -> None:
                    help="starting values with units, e.g. 'shear_modulus=14kPa', or for a "
                         "time series 'branch_1.relaxation_time=2s,branch_1.shear_modulus=30kPa' "
                         "(default: the design's)")
-    p.add_argument("--out", required=True, metavar="DIR", help="directory for the report files")
-    p.add_argument("--bootstrap", type=int, default=0, metavar="N",
+    p.add_argument("--out", required=True, type=common.out_path, metavar="DIR",
+                   help="directory for the report files")
+    p.add_argument("--bootstrap", type=common.limited("bootstrap"), default=0, metavar="N",
                    help="also percentile intervals from N case-resampled refits")
-    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap (default 0)")
+    p.add_argument("--seed", type=common.limited("seed"), default=0, help="seed of the bootstrap (default 0)")
     p.add_argument("--force-at", choices=("stroke", "voltage"), default="stroke",
                    help="joint data: model each force at the row's measured stroke (the punch "
                         "held where the stroke was read; default) or at the model's free "
@@ -78,13 +79,13 @@ def register(sub) -> None:
     t.add_argument("--punch-displacement", default=None,
                    help="force relaxation: the punch face below the rest apex, pressed at "
                         "t = 0 and held (e.g. '0.8 mm')")
-    t.add_argument("--per-decade", type=int, default=10,
+    t.add_argument("--per-decade", type=common.limited("per_decade"), default=10,
                    help="creep: model time steps per decade, fixed by the data so that the "
                         "model is smooth in the parameters (default 10)")
-    t.add_argument("--rtol", type=float, default=1e-6,
+    t.add_argument("--rtol", type=common.limited("rtol"), default=1e-6,
                    help="force relaxation: tolerance of the adaptive time stepper "
                         "(default 1e-6)")
-    p.add_argument("--max-nfev", type=int, default=200,
+    p.add_argument("--max-nfev", type=common.limited("max_nfev"), default=200,
                    help="model evaluations allowed to the optimiser (default 200)")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)

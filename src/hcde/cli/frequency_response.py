@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from hcde import limits
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory
@@ -30,7 +31,8 @@ def register(sub) -> None:
                    help="frequencies (Hz if no unit: '10', '1 kHz')")
     p.add_argument("--from", dest="f_from", default=None, help="lowest frequency of a log grid")
     p.add_argument("--to", dest="f_to", default=None, help="highest frequency of a log grid")
-    p.add_argument("--points", type=int, default=200, help="points of the log grid (default 200)")
+    p.add_argument("--points", type=common.limited("frequencies"), default=200,
+                   help="points of the log grid (default 200)")
     p.add_argument("--membrane-density", default=None,
                    help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
     p.add_argument("--fluid-density", default=None,
@@ -43,9 +45,9 @@ def register(sub) -> None:
     p.add_argument("--mesh", type=int, nargs=2, default=None, metavar=("COLUMNS", "LAYERS"),
                    help="lens mesh of the fluid (default 32 8)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for frequency_response.png and frequency_response.csv")
-    p.add_argument("--steps", type=int, default=None,
+    p.add_argument("--steps", type=common.limited("steps"), default=None,
                    help="RK4 steps per membrane (default 120; error ~ steps^-4)")
     p.set_defaults(func=run)
 
@@ -83,8 +85,8 @@ def frequencies_from_args(args):
     lo, hi = _si(args.f_from, "Hz", "--from"), _si(args.f_to, "Hz", "--to")
     if not 0.0 < lo < hi:
         raise ConfigError(f"--from and --to: need 0 < from < to, got {lo:g} Hz and {hi:g} Hz")
-    if not 2 <= args.points <= 100_000:
-        raise ConfigError(f"--points must be in [2, 100000], got {args.points}")
+    if args.points < 2:
+        raise ConfigError(f"--points: a log grid needs at least 2 points, got {args.points}")
     return np.logspace(math.log10(lo), math.log10(hi), args.points)
 
 
@@ -95,7 +97,10 @@ def run(args) -> int:
     if args.viscoelastic is not None:
 
         branches = ritz_branches(parameter_set(args.viscoelastic).branches)
-    mesh = tuple(args.mesh) if args.mesh is not None else DEFAULT_MESH
+    mesh = DEFAULT_MESH
+    if args.mesh is not None:
+        mesh = (limits.check("mesh_columns", args.mesh[0], "--mesh COLUMNS"),
+                limits.check("mesh_layers", args.mesh[1], "--mesh LAYERS"))
     act = common.make_actuator(args)
     resp = frequency_response(
         act, bias, freqs, membrane_density=_si(args.membrane_density, "kg/m^3", "--membrane-density"),

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import argparse
 
-from hcde.cli import COMMANDS
+from hcde.cli import COMMANDS, common
 from hcde.cli.common import print_json
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
 from hcde.surveys.optimize import optimize, problem_from_survey
@@ -55,9 +55,9 @@ def register(subparsers) -> None:
                         help="do not require stable states")
     parser.add_argument("--parameters", default=None, metavar="A,B",
                         help="comma-separated parameters to vary (default: all continuous)")
-    parser.add_argument("--starts", type=int, default=None,
+    parser.add_argument("--starts", type=common.limited("starts"), default=None,
                         help="best survey points to start from (default 3)")
-    parser.add_argument("--maxiter", type=int, default=None,
+    parser.add_argument("--maxiter", type=common.limited("maxiter"), default=None,
                         help="evaluations per start (default 200)")
     parser.add_argument("--method", choices=("nelder-mead", "differential-evolution"),
                         default=None, help="optimiser (default nelder-mead)")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from hcde.cli import COMMANDS, common
 from hcde.cli.creep import output_times
 from hcde.cli.timecommon import finish, limit_reports, viscoelastic_actuator
-from hcde.errors import ConfigError
+from hcde.errors import ConfigError, NoEquilibrium
 from hcde.plotting.time import plot_held_force, plot_relaxation
 from hcde.time.force import held_force
 
@@ -34,14 +34,15 @@ def register(sub) -> None:
     when.add_argument("--duration", default=None,
                       help="last output time; the outputs are log-spaced over six decades up "
                            "to it")
-    p.add_argument("--points", type=int, default=50, help="output times with --duration")
-    p.add_argument("--rtol", type=float, default=1e-5,
+    p.add_argument("--points", type=common.limited("time_points"), default=50,
+                   help="output times with --duration")
+    p.add_argument("--rtol", type=common.limited("rtol"), default=1e-5,
                    help="local tolerance of the time stepper (default 1e-5)")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2",
                    help="bdf2 (second order, default) or be (backward Euler: monotone)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins of the limit states")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for relax.csv and relax.png")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)
@@ -56,6 +57,9 @@ def run(args) -> int:
     design, va, bf = viscoelastic_actuator(args)
     result = va.relax(d, times, voltage=voltage, rtol=args.rtol, method=args.method,
                       breakdown_field=bf)
+    if result.instantaneous is None:
+        _no_glassy_state(va, voltage, f"with the punch held {d * 1e3:.6g} mm below the rest apex",
+                         no_contact=result.snap_through_time is None)
     out = {
         "design": design.name, "voltage": voltage, "punch_displacement": d,
         "punch_height": result.punch_height,
@@ -87,6 +91,8 @@ def run_force(args, times) -> int:
     design, va, bf = viscoelastic_actuator(args)
     result = held_force(va, force, times, voltage=voltage, rtol=args.rtol, method=args.method,
                         breakdown_field=bf)
+    if result.instantaneous is None:
+        _no_glassy_state(va, voltage, f"with the punch pressed at {force * 1e3:.6g} mN")
     out = {
         "design": design.name, "voltage": voltage, "force": force,
         "time": result.time, "apical_displacement": result.apical_displacement,
@@ -103,3 +109,18 @@ def run_force(args, times) -> int:
                   lambda st: f"stroke {st.apical_displacement * 1e3:.6g} mm",
                   [("stroke [mm]", 14, [x * 1e3 for x in result.apical_displacement], ".8g"),
                    ("contact [mm]", 14, [b * 1e3 for b in result.contact_radius], ".8g")])
+
+
+def _no_glassy_state(va, voltage: float, load: str, *, no_contact: bool = False) -> None:
+    """A run with no glassy state at t = 0+ has nothing to relax: a one-line error (every
+    row would be NaN), naming the glassy maximum voltage when the voltage is above it."""
+    if no_contact:
+        raise NoEquilibrium(f"relax: {load} at {voltage:.6g} V, the punch does not touch the "
+                            "top membrane at t = 0+ (the voltage pulls the apex below the punch "
+                            "face): press further or lower --voltage")
+    fold = va.glassy_max_voltage()
+    above = ("" if fold is None or voltage <= fold.state.voltage
+             else f": {voltage:.6g} V is above the glassy maximum voltage "
+                  f"{fold.state.voltage:.6g} V")
+    raise NoEquilibrium(f"relax: no equilibrium at t = 0+ {load} at {voltage:.6g} V{above}; "
+                        "it snaps through at once")

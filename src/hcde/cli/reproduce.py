@@ -23,9 +23,9 @@ def register(sub) -> None:
     p.add_argument("--force-shear-modulus", default=None,
                    help="shear modulus the blocking-force panel uses (e.g. '15 kPa'); default "
                         "the paper's 15 kPa for Table 1, the design's own otherwise")
-    p.add_argument("--out", default="hcde-figures", metavar="DIR",
+    p.add_argument("--out", default="hcde-figures", type=common.out_path, metavar="DIR",
                    help="output directory (created if needed; default: hcde-figures)")
-    p.add_argument("--points", type=int, default=None,
+    p.add_argument("--points", type=common.limited("points"), default=None,
                    help="states per path (default 100)")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)

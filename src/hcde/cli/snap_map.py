@@ -30,23 +30,19 @@ def register(sub) -> None:
                    help="lowest voltage (default: the relaxed maximum + 2 %% of the span)")
     p.add_argument("--to", default=None,
                    help="highest voltage (default: the glassy maximum - 2 %% of the span)")
-    p.add_argument("--points", type=int, default=12, help="voltages (default 12)")
+    p.add_argument("--points", type=common.limited("voltages"), default=12, help="voltages (default 12)")
     p.add_argument("--duration", default=None,
                    help="how long each step is held (default 1000 x the longest relaxation "
                         "time)")
-    p.add_argument("--rtol", type=float, default=1e-5, help="local tolerance of the stepper")
+    p.add_argument("--rtol", type=common.limited("rtol"), default=1e-5, help="local tolerance of the stepper")
     p.add_argument("--method", choices=("bdf2", "be"), default="bdf2")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for snap_map.csv and snap_map.png")
     common.add_common_options(p, normalized=False)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    if not (math.isfinite(args.rtol) and 0 < args.rtol < 1):
-        raise ConfigError(f"--rtol must be in (0, 1), got {args.rtol!r}")
-    if args.points < 1:
-        raise ConfigError(f"--points must be >= 1, got {args.points}")
     design = common.load_design_arg(args)
     va = ViscoelasticActuator(design, steps=args.steps or DEFAULT_STEPS)
     if va.n_branches == 0:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hcde.cli import COMMANDS
+from hcde.cli import COMMANDS, common
 from hcde.cli.common import note_inherited, print_json
 from hcde.errors import ConfigError
 from hcde.plotting.surveys import save_figures
@@ -41,17 +41,17 @@ a survey file (see hcde.surveys.spec and hcde.surveys.metrics for every key):
 def add_engine_options(parser) -> None:
     """--workers, --scheduler, --local-cluster, --chunk-size, --out (shared with optimize)."""
     parser.add_argument("survey", metavar="SURVEY.toml", help="survey file (TOML with units)")
-    parser.add_argument("--out", required=True, metavar="DIR",
+    parser.add_argument("--out", required=True, type=common.out_path, metavar="DIR",
                         help="directory of the results and the checkpoint (resumed if present)")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--scheduler", metavar="ADDRESS", default=None,
                         help="run on this Dask scheduler (e.g. tcp://10.0.0.5:8786)")
-    engine.add_argument("--local-cluster", metavar="N", type=int, default=None,
+    engine.add_argument("--local-cluster", metavar="N", type=common.limited("workers"), default=None,
                         help="start a Dask cluster of N single-threaded workers on loopback")
-    parser.add_argument("--workers", metavar="N", type=int, default=None,
+    parser.add_argument("--workers", metavar="N", type=common.limited("workers"), default=None,
                         help="local worker processes (default: the usable cores; 1: in this "
                              "process); ignored with a Dask engine")
-    parser.add_argument("--chunk-size", metavar="N", type=int, default=None,
+    parser.add_argument("--chunk-size", metavar="N", type=common.limited("chunk_size"), default=None,
                         help="points per task and per checkpoint write (default: automatic)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")

@@ -27,8 +27,10 @@ def register(sub) -> None:
                         "('0.5 mm') or a force ('20 mN'). Voltage sweeps without --to, or "
                         "above the maximum voltage, continue through the fold to the end of "
                         "the branch")
-    p.add_argument("--points", type=int, default=50, help="number of states (default 50)")
-    p.add_argument("--out", default=None, help="CSV file to write (default: print a summary)")
+    p.add_argument("--points", type=common.limited("points"), default=50,
+                   help="number of states (default 50)")
+    p.add_argument("--out", default=None, type=common.out_path,
+                   help="CSV file to write (default: print a summary)")
     p.add_argument("--voltage", default=None, help="punch sweeps: voltage kept on (default 0)")
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure report (e.g. '2e8 V/m')")
@@ -45,8 +47,6 @@ def run(args) -> int:
     if kind not in ("voltage", "punch"):
         raise ConfigError(f"sweep: the kind must be 'voltage' or 'punch', got {kind!r}")
     args.design = design[0] if design else None
-    if args.points < 2 or args.points > 100_000:
-        raise ConfigError(f"--points must be in [2, 100000], got {args.points}")
     act = common.make_actuator(args)
     n = args.normalized
     bar = common.progress_bar(args.points, f"{kind} sweep")
@@ -78,7 +78,7 @@ def run(args) -> int:
     finally:
         bar.close()
     reports.check_states(path.states, f"{kind} sweep")
-    if args.out:
+    if args.out is not None:
         _write_csv(path, args.out)
     breakdown = None
     if args.breakdown_field is not None:

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import math
-
 from hcde.cli import common
 from hcde.cli.drive import csv_text
-from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import save
 from hcde.time import reports
+from hcde.time.checks import row_status
 from hcde.time.creep import ViscoelasticActuator
 
 
@@ -18,11 +16,9 @@ def viscoelastic_actuator(args, design=None):
     """(design, ViscoelasticActuator, breakdown field or None) from the parsed options
     (``design``: this design instead of the options' design file)."""
 
-    if not (math.isfinite(args.rtol) and 0 < args.rtol < 1):
-        raise ConfigError(f"--rtol must be in (0, 1), got {args.rtol!r}")
     if design is None:
         design = common.load_design_arg(args)
-    va = ViscoelasticActuator(design, steps=args.steps or DEFAULT_STEPS)
+    va = ViscoelasticActuator(design, steps=DEFAULT_STEPS if args.steps is None else args.steps)
     bf = (None if args.breakdown_field is None
           else common.quantity(args.breakdown_field, "field", "--breakdown-field"))
     return design, va, bf
@@ -42,6 +38,8 @@ def finish(args, out: dict, result, stem: str, plot, header: str, limit_text, co
     ``limit_text(state)`` says what a limit state is (e.g. its force); ``columns`` is a
     list of (title, width, values, format) for the table beside time and status.
     """
+    # a row without a finite value never reads "ok" or blank (hcde.time.checks.row_status)
+    out["status"] = row_status(out.get("status"), *[values for _, _, values, _ in columns])
     if args.out is not None:
 
         folder = output_directory(args.out)
@@ -65,7 +63,7 @@ def finish(args, out: dict, result, stem: str, plot, header: str, limit_text, co
                                          f"{ff['kind']} at t = {ff['time']:.6g} s"))
     print(f"  {'time [s]':>14s} " + " ".join(f"{title:>{width}s}" for title, width, _, _ in columns)
           + f" {'status':>10s}")
-    status = result.status or [""] * len(result.time)
+    status = out["status"]
     for i, t in enumerate(result.time):
         cells = " ".join(format(values[i], f"{width}{fmt}") for _, width, values, fmt in columns)
         print(f"  {t:14.6g} {cells} {status[i]:>10s}")

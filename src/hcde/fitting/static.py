@@ -89,6 +89,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.actuator import Actuator
 from hcde.analysis.paths import punch_path, voltage_path
 from hcde.design import ActuatorDesign, table1_design
@@ -548,8 +549,7 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
     if not names:
         raise ConfigError("give at least one constant to fit, e.g. shear_modulus")
     _check_identifiable(data.kind, names)
-    if not isinstance(bootstrap, int) or bootstrap < 0:
-        raise ConfigError(f"bootstrap must be an integer >= 0, got {bootstrap!r}")
+    limits.check("bootstrap", bootstrap)
     start = {n: design_value(design, n) for n in names}
     for n, v in (initial or {}).items():
         if n not in names:

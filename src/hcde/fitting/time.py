@@ -66,6 +66,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.design import ActuatorDesign, table1_design
 from hcde.errors import ConfigError, HCDEError, NotConverged, SolverError
 from hcde.fitting.static import apply_parameters, bootstrap_intervals, design_value, jsonable
@@ -195,8 +196,7 @@ def creep_grid(times, *, per_decade: int = 10, lead_decades: float = 2.0) -> np.
     req = np.unique(np.asarray(times, float))
     if req.size == 0 or req[0] <= 0:
         raise ConfigError("creep_grid: times must be > 0")
-    if per_decade < 1:
-        raise ConfigError(f"per_decade must be >= 1, got {per_decade!r}")
+    limits.check("per_decade", per_decade)
     grow = 10.0 ** (1.0 / per_decade) - 1.0  # the largest step relative to t
     t = float(req[0]) * 10.0 ** (-lead_decades)
     nodes = [t]
@@ -522,8 +522,7 @@ def time_fit(data: TimeSeriesData, design: ActuatorDesign | None = None, *, bran
                           f"{type(data).__name__}")
     design = design if design is not None else table1_design()
     load = load_of(data, voltage=voltage, punch_displacement=punch_displacement)
-    if not isinstance(bootstrap, int) or bootstrap < 0:
-        raise ConfigError(f"bootstrap must be an integer >= 0, got {bootstrap!r}")
+    limits.check("bootstrap", bootstrap)
     if isinstance(parameters, str):
         parameters = tuple(p.strip() for p in parameters.split(",") if p.strip())
     model_branches, free = choose_branches(branches, design, data)

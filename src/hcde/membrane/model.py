@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import (
     ConfigError,
     LossOfTension,
@@ -188,8 +189,7 @@ class Membrane:
         if self.jacobian not in JACOBIANS:
             raise ConfigError(f"jacobian must be one of {', '.join(JACOBIANS)}; "
                               f"got {self.jacobian!r}")
-        if not (isinstance(self.steps, int) and 8 <= self.steps <= 100_000):
-            raise ConfigError(f"steps must be an integer in [8, 100000], got {self.steps!r}")
+        limits.check("steps", self.steps)
         if not (math.isfinite(self.prestretch) and self.prestretch > 1.0):
             raise ConfigError(f"prestretch must be > 1, got {self.prestretch!r}")
         object.__setattr__(self, "_mp", self.material.parameters())

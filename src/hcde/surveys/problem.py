@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from hcde import limits
 from hcde.errors import ConfigError
 from hcde.surveys.metrics import OBJECTIVES, MetricSpec
 from hcde.units import as_si
@@ -153,11 +154,11 @@ def problem_from_survey(survey, **overrides) -> Problem:
     if not names:
         raise ConfigError("[optimize] parameters: the survey has no continuous parameter to vary")
     ints = {}
-    for key, default, low in (("starts", 3, 1), ("maxiter", 200, 1)):
+    for key, default in (("starts", 3), ("maxiter", 200)):
         v = table.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < low:
-            raise ConfigError(f"[optimize] {key}: must be an integer >= {low}, got {v!r}")
-        ints[key] = v
+        if not isinstance(v, int):  # a count: 3.0 in a TOML file is a mistake, not 3
+            raise ConfigError(f"[optimize] {key}: must be {limits.RANGES[key].text()}, got {v!r}")
+        ints[key] = limits.check(key, v, f"[optimize] {key}")
     method = table.get("method", "nelder-mead")
     if not isinstance(method, str) or method not in METHODS:
         raise ConfigError(f"[optimize] method: must be one of {', '.join(METHODS)}; got {method!r}")

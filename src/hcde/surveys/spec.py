@@ -49,7 +49,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcde import __version__
+from hcde import __version__, limits
 from hcde.design import ActuatorDesign, table1_design
 from hcde.errors import ConfigError
 from hcde.io.config import (
@@ -483,10 +483,8 @@ def survey_from_dict(data: Mapping, *, base_dir: str | os.PathLike = ".", source
     if not isinstance(name, str):
         raise ConfigError(f"name: must be a string, got {name!r}")
     steps = data.get("steps")
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, int)
-                              or not 8 <= steps <= MAX_STEPS):
-        raise ConfigError(f"steps: must be an integer in [8, {MAX_STEPS}] (RK4 steps per "
-                          f"membrane), got {steps!r}")
+    if steps is not None:
+        limits.check("steps", steps)
     parameters = _parameters(_table(data, "parameters"))
     sampling = _sampling(_table(data, "sampling"))
     if sampling.method == "grid":

@@ -26,6 +26,7 @@ from hcde.errors import LossOfTension, MaterialInstability, StretchLimit
 
 OK = "ok"
 SNAPPED = "snapped"
+NO_CONTACT = "no_contact"
 SNAP_THROUGH = "snap_through"
 #: why a time integration found no equilibrium beyond a time: the exception of the failed
 #: step's solve -> the cause reported
@@ -47,6 +48,7 @@ def end_cause(exc: BaseException) -> str:
 STATUS_MEANINGS = {
     OK: "every failure margin is positive",
     SNAPPED: "after the snap-through: no equilibrium on the branch followed (values NaN)",
+    NO_CONTACT: "the punch does not touch the top membrane (values NaN)",
     **{k: f"the {k.replace('_', ' ')} margin is <= 0 here" for k in KINDS},
 }
 
@@ -76,6 +78,20 @@ class FailureTrack:
 
     def to_dict(self) -> dict:
         return {"status": self.status, "first_failure": self.first_failure}
+
+
+def row_status(status, *columns) -> list:
+    """The status of each output time as printed: ``status`` (empty when the run was not
+    checked), with every row where a value of ``columns`` is not finite marked
+    ``"snapped"`` unless its status says what failed. A row of NaN never reads ``"ok"`` or
+    blank."""
+    values = [np.asarray(c, float) for c in columns]
+    n = values[0].size if values else len(status)
+    out = list(status) if status else [""] * n
+    for i in range(n):
+        if out[i] in ("", OK) and not all(math.isfinite(v[i]) for v in values):
+            out[i] = SNAPPED
+    return out
 
 
 def step_margins(act, state, *, breakdown_field=None, stretch_limit=None):

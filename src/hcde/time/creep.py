@@ -35,6 +35,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.actuator.actuator import Actuator
 from hcde.actuator.pair import Pair
 from hcde.actuator.states import solve_point
@@ -46,7 +47,7 @@ from hcde.membrane.history import HistoryMembrane, history_grid
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.results import State
 from hcde.time import checks, stepper
-from hcde.time.checks import end_cause
+from hcde.time.checks import NO_CONTACT, SNAPPED, end_cause
 
 
 class FrozenActuator(Actuator):
@@ -438,12 +439,10 @@ class ViscoelasticActuator:
         accepted step (``breakdown_field`` [V/m], ``stretch_limit``): ``status`` per output
         time and ``first_failure`` (:mod:`hcde.time.checks`).
         """
-        times = np.asarray(times, float).ravel()
-        if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] <= 0:
-            raise ConfigError("creep: times must be increasing and > 0 [s]")
         if self.n_branches == 0:
             raise ConfigError("creep: the design has no viscous branches ([[membrane.branches]] "
                               "or a VHB parameter set as material)")
+        times = self.checked_times(times, rtol)
         e2 = self.elastic.e2_of(voltage, normalized=normalized)
         a0 = self.initial_history()
         rest = self.rest()
@@ -486,6 +485,17 @@ class ViscoelasticActuator:
             snap_through_time=snap, snap_bracket=bracket, rest=rest, dissipation=diss, run=run,
             status=status, first_failure=first, end_cause=cause)
 
+    def checked_times(self, times, rtol: float, name: str = "times") -> np.ndarray:
+        """The output times [s] of a run as an array, after the bounds of
+        :mod:`hcde.limits`: how many, each in range and increasing, the internal variables
+        the run keeps at them, and the stepper's tolerance ``rtol``."""
+        t = limits.check_times(times, name)
+        limits.check("rtol", rtol)
+        values = t.size * self.n_branches * 3 * 2 * self.m
+        limits.check("stored_values", values,
+                     f"{name}: {t.size} output times x {values // t.size} internal variables")
+        return t
+
     @staticmethod
     def checked_steps(run, times, snap, on, breakdown_field, stretch_limit, *,
                       end_kind: str = "snap_through"):
@@ -506,11 +516,9 @@ class ViscoelasticActuator:
         """Force relaxation: the punch pressed at t = 0 to ``punch_displacement`` below the
         rest apex (t = 0-) and held, at a held ``voltage`` (SI, or normalised). ``checks``
         as for :meth:`creep`."""
-        times = np.asarray(times, float).ravel()
-        if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] <= 0:
-            raise ConfigError("relax: times must be increasing and > 0 [s]")
         if self.n_branches == 0:
             raise ConfigError("relax: the design has no viscous branches")
+        times = self.checked_times(times, rtol)
         top = self.design.top
         e2 = self.elastic.e2_of(voltage, normalized=normalized)
         d = float(punch_displacement) if normalized else float(punch_displacement) / top.length_unit
@@ -535,8 +543,12 @@ class ViscoelasticActuator:
                 relaxed = None
         nan = np.full(times.size, np.nan)
         if glassy is None or glassy.reference_contact_radius_n <= 0:
+            # no glassy state under the punch at t = 0+: it snaps at once, or the voltage has
+            # pulled the apex below the punch face (no contact); every row says which
+            flag = [SNAPPED if glassy is None else NO_CONTACT] * times.size if checks else []
             return RelaxResult(times, nan, nan.copy(), nan.copy(), None, relaxed,
-                               height * top.length_unit, rest, 0.0 if glassy is None else None)
+                               height * top.length_unit, rest, 0.0 if glassy is None else None,
+                               status=flag)
         first = np.array([glassy.top_stretch, glassy.pressure_n,
                           glassy.reference_contact_radius_n, glassy.bottom_stretch])
         glassy = with_contact(glassy)

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError, NoEquilibrium
 from hcde.materials.viscous import branch_energy, dissipation_rate, relaxed_target
 from hcde.results import State
@@ -242,12 +243,10 @@ def drive(va: ViscoelasticActuator, waveform, times=None, *, points: int = 200,
     if va.n_branches == 0:
         raise ConfigError("drive: the design has no viscous branches ([[membrane.branches]] "
                           "or a VHB parameter set as material)")
-    T = float(waveform.duration)
+    T = limits.check("duration", float(waveform.duration), "the waveform's duration")
     if times is None:
-        times = np.linspace(0.0, T, max(int(points), 2) + 1)[1:]
-    times = np.asarray(times, float).ravel()
-    if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] <= 0:
-        raise ConfigError("drive: times must be increasing and > 0 [s]")
+        times = np.linspace(0.0, T, limits.check("time_points", points, "points") + 1)[1:]
+    times = va.checked_times(times, rtol)
     if times[-1] > T * (1 + 1e-12):
         raise ConfigError(f"drive: times beyond the waveform's end ({T:g} s)")
     base = va.elastic
@@ -286,6 +285,10 @@ def drive(va: ViscoelasticActuator, waveform, times=None, *, points: int = 200,
     cyc = tuple(getattr(waveform, "cycles", ()))
     if max_step is None:
         max_step = (cyc[0][1] - cyc[0][0]) / 200 if cyc else math.inf
+    if max_step < math.inf:
+        # at least duration / max_step steps: refused at once rather than met at the limit
+        limits.check("time_steps", math.ceil(T / max_step * (1 - 1e-12)),
+                     f"time steps ({T:g} s in steps of at most {max_step:g} s)")
     run = stepper.integrate(equilibrium, lambda s: s.u, a0, va.tau, times, method=method,
                             rtol=rtol, fixed_step=fixed_step, observe=observe,
                             breakpoints=tuple(waveform.breakpoints), max_step=max_step,

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError, SolverError
 
 #: columns and layers of the default lens mesh (P2; added mass within ~2e-4, see the tests)
@@ -167,8 +168,8 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
     # lazy: scikit-fem costs ~0.3 s at import, and only the lens's flow needs it
     from skfem import MeshTri
 
-    if not (isinstance(columns, int) and isinstance(layers, int) and columns >= 2 and layers >= 1):
-        raise ConfigError(f"lens mesh: columns >= 2 and layers >= 1 (integers), got {columns}, {layers}")
+    limits.check("mesh_columns", columns, "lens mesh columns")
+    limits.check("mesh_layers", layers, "lens mesh layers")
     z_top, z_bottom = lens.surfaces()
     r = _radii(lens.top_radius, lens.bottom_radius, columns)
     nc = len(r) - 1  # columns of nodes before the rim node

@@ -106,11 +106,9 @@ def held_force(va: ViscoelasticActuator, force: float, times, *, voltage: float 
                breakdown_field=None, stretch_limit=None) -> ForceResult:
     """The punch pressed at t = 0 with ``force`` [N] and held at that force, at a held
     ``voltage`` [V]: the stroke creeps from the glassy to the relaxed state."""
-    times = np.asarray(times, float).ravel()
-    if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] <= 0:
-        raise ConfigError("relax --force: times must be increasing and > 0 [s]")
     if va.n_branches == 0:
         raise ConfigError("relax: the design has no viscous branches")
+    times = va.checked_times(times, rtol)
     top = va.design.top
     F = float(force) / top.force_unit
     if not F > 0:

@@ -12,7 +12,9 @@ Every waveform is a frozen dataclass with
   a ramp).
 
 The load is applied at t = 0 from the rest state at 0 V: a waveform whose
-``voltage(0)`` is not 0 starts with a step, as ``hcde creep`` does.
+``voltage(0)`` is not 0 starts with a step, as ``hcde creep`` does. Every voltage of a
+waveform is >= 0, as everywhere in hcde (:mod:`hcde.limits`: the ideal dielectric depends
+on the square of the voltage, so a bipolar drive is given as its magnitude).
 
 ========  ==================================================================
 waveform  V(t)
@@ -30,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError
 
 
@@ -61,7 +64,8 @@ class Ramp:
     start: float = 0.0
 
     def __post_init__(self):
-        rate, to, start = _finite("rate", self.rate), _finite("to", self.to), _finite("start", self.start)
+        rate = _finite("rate", self.rate)
+        to, start = limits.check("voltage", self.to, "to"), limits.check("voltage", self.start, "start")
         if rate == 0 or (to - start) / rate <= 0:
             raise ConfigError(f"a ramp at {rate:g} V/s from {start:g} V never reaches {to:g} V")
         object.__setattr__(self, "rate", rate)
@@ -105,11 +109,15 @@ class Sine:
     name = "sine"
 
     def __post_init__(self):
-        _finite("amplitude", self.amplitude)
-        _finite("offset", self.offset)
+        amplitude = limits.check("voltage", self.amplitude, "amplitude")
+        offset = limits.check("voltage", self.offset, "offset")
+        if offset < amplitude:
+            raise ConfigError(f"offset: must be >= the amplitude ({amplitude:g} V), got "
+                              f"{offset:g} V: the sine would go below 0 V (voltages are >= 0 "
+                              "in hcde; the dielectric depends on the square of the voltage)")
         _finite("phase", self.phase)
         _positive("frequency", self.frequency)
-        _positive("cycles", self.n_cycles)
+        limits.check("cycles", self.n_cycles)
 
     @property
     def period(self) -> float:
@@ -175,8 +183,12 @@ class Table:
                               f"{t[i]:g} s after {t[i - 1]:g} s)")
         if t[-1] <= 0:
             raise ConfigError(f"{self.source}: the table spans no time")
-        if int(self.repeat) < 1:
-            raise ConfigError(f"repeat must be >= 1, got {self.repeat!r}")
+        if np.any(v < 0):
+            i = int(np.argmax(v < 0))
+            raise ConfigError(f"{self.source}: row {i + 1}: voltage: must be "
+                              f"{limits.RANGES['voltage'].text()}, got {v[i]:g} V (the dielectric depends "
+                              "on the square of the voltage: give its magnitude)")
+        limits.check("repeat", self.repeat)
         if self.repeat > 1 and v[0] != v[-1]:
             raise ConfigError(f"{self.source}: a repeated table must end at its first voltage "
                               f"({v[0]:g} V), got {v[-1]:g} V")

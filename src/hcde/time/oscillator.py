@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError
 from hcde.time.fluid import DEFAULT_MESH, Lens, potential_flow
 from hcde.time.response import FrequencyResponse, Oscillator
@@ -197,6 +198,7 @@ def frequency_response(actuator, bias, frequencies, *, membrane_density=None, fl
     f = np.atleast_1d(np.asarray(frequencies, float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0.0):
         raise ConfigError("frequencies must be finite numbers >= 0 Hz")
+    limits.check("frequencies", f.size, "frequencies (how many)")
     osc, details, messages, mode = build_oscillator(
         actuator, bias, membrane_density=membrane_density, fluid_density=fluid_density,
         fluid_viscosity=fluid_viscosity, branches=branches, mesh=mesh)

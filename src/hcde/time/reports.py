@@ -7,11 +7,10 @@
 
 from __future__ import annotations
 
-import numpy as np
-
+from hcde import limits
 from hcde.analysis.reports import check_states, state_report
-from hcde.errors import ConfigError
 from hcde.membrane.model import DEFAULT_STEPS
+from hcde.time.checks import row_status
 from hcde.time.creep import ViscoelasticActuator
 
 
@@ -55,9 +54,10 @@ def creep_report(design, voltage: float, times, *, rtol: float = 1e-5, method: s
     voltage : float
         The step voltage held from t = 0 [V], >= 0.
     times : array_like
-        Output times [s], increasing, > 0.
+        Output times [s], increasing, each in the ``duration`` range and at most the
+        ``time_points`` count of :data:`hcde.limits.RANGES`.
     rtol : float, default 1e-5
-        Local tolerance of the time stepper, in (0, 1).
+        Local tolerance of the time stepper, in the ``rtol`` range of :data:`hcde.limits.RANGES`.
     method : str, default "bdf2"
         "bdf2" or "be" (backward Euler).
     breakdown_field : float, optional
@@ -70,12 +70,9 @@ def creep_report(design, voltage: float, times, *, rtol: float = 1e-5, method: s
     report : dict
     result : CreepResult
     """
-    if not voltage >= 0:
-        raise ConfigError(f"voltage must be >= 0, got {voltage!r}")
-    if not 0 < rtol < 1:
-        raise ConfigError(f"rtol must be in (0, 1), got {rtol!r}")
-    times = np.asarray(times, float)
-    va = ViscoelasticActuator(design, steps=steps or DEFAULT_STEPS)
+    limits.check("voltage", voltage)
+    va = ViscoelasticActuator(design, steps=DEFAULT_STEPS if steps is None else steps)
+    times = va.checked_times(times, rtol)
     result = va.creep(voltage, times, rtol=rtol, method=method, breakdown_field=breakdown_field)
     out = {
         "design": design.name,
@@ -85,7 +82,7 @@ def creep_report(design, voltage: float, times, *, rtol: float = 1e-5, method: s
         "pressure": result.pressure,
         "max_true_field": result.max_true_field,
         "top_apex_height": result.top_apex_height,
-        "status": result.status,
+        "status": row_status(result.status, result.apical_displacement),
         "first_failure": result.first_failure,
         **limit_reports(va, result, "creep", breakdown_field=breakdown_field),
         "snap_through_time": result.snap_through_time,
