@@ -8,7 +8,7 @@ import pytest
 from hcde import table1_design
 from hcde.errors import ConfigError, DataError, UnitError
 from hcde.io.config import loads_design, override
-from hcde.io.data import parse_data
+from hcde.io.data import output_directory, parse_data, write_output
 
 T1 = 'based_on = "table1"\n'
 
@@ -64,3 +64,14 @@ def test_rows_with_empty_measured_cells_are_skipped_and_counted():
     with pytest.raises(DataError, match=r"no data rows to read \(skipped 1 row: 1 row with "
                                         r"status failed \(line 2\)\)"):
         parse_data("voltage [kV], stroke [mm], status\n1, 0.05, failed\n")
+
+
+def test_an_empty_output_name_is_refused_by_the_writers(tmp_path, monkeypatch):
+    # Path("") is the current directory: an empty --out wrote there or nothing, silently
+    monkeypatch.chdir(tmp_path)
+    for empty in ("", "  "):
+        with pytest.raises(DataError, match=r"^--out: must be a file or directory name, got "):
+            output_directory(empty)
+        with pytest.raises(DataError, match=r"^--out: must be a file or directory name, got "):
+            write_output(empty, "x\n")
+    assert list(tmp_path.iterdir()) == []

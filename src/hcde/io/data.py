@@ -748,10 +748,18 @@ def _write_through(path: Path, payload: bytes) -> None:
             os.fsync(handle.fileno())
 
 
+def _named(path, option: str):
+    """``path`` unless it is empty (``Path("")`` is the current directory: an empty --out
+    would write there, or nothing, without saying so)."""
+    if not str(path).strip():
+        raise DataError(f"{option}: must be a file or directory name, got {str(path)!r}")
+    return path
+
+
 def write_output(path, payload: str | bytes, *, option: str = "--out") -> None:
     """Write one output file (see :func:`atomic_write_bytes`); any OSError (a directory in
     the way, no permission, a full disk) becomes a one-line DataError naming ``option``."""
-    path = Path(path)
+    path = Path(_named(path, option))
     data = payload.encode("utf-8") if isinstance(payload, str) else payload
     if str(path).endswith(("/", "\\")) or path.is_dir():
         raise DataError(f"{option}: give a file name, not a directory ({str(path)!r})")
@@ -767,7 +775,7 @@ def write_output(path, payload: str | bytes, *, option: str = "--out") -> None:
 def output_directory(path, *, option: str = "--out") -> Path:
     """The directory ``path``, created if needed; a one-line DataError naming ``option`` if
     it is a file, cannot be created or is not writable."""
-    path = Path(path)
+    path = Path(_named(path, option))
     if path.exists() and not path.is_dir():
         raise DataError(f"{option}: {str(path)!r} exists and is not a directory; give a "
                         "directory")
