@@ -18,9 +18,10 @@ from pathlib import Path
 
 import pytest
 
+from hcde import Actuator
 from hcde.cli import main
 from hcde.explore import HOST, Explorer, ExplorerServer
-from hcde.io.config import load_design
+from hcde.io.config import load_design, loads_design
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -267,8 +268,10 @@ def test_explore_command_takes_a_design_file(tmp_path):
     path.write_text(DESIGN.format(prestretch="4.0", thickness="60.6 um", apex_height="1.78 mm"))
     explorer = Explorer(load_design(path), design_path=str(path))
     info = explorer.design_info()
-    assert info["prestretch"] == 4.0 and info["apex_height"] == pytest.approx(1.78e-3)
+    assert info["membranes"]["top"]["prestretch"] == info["membranes"]["bottom"]["prestretch"] == 4.0
+    assert info["apex_height"] == pytest.approx(1.78e-3) and info["identical"]
     assert info["max_voltage"] == pytest.approx(3046.76, abs=0.5)
+    assert info["ranges"]["voltage"] == [0.0, pytest.approx(info["max_voltage"] * (1 - 1e-4))]
 
 
 # --- the page in a real browser ---------------------------------------------------------------
@@ -353,13 +356,38 @@ def test_page_in_a_headless_browser(server, browser):
     shown = float(browser.find_element(By.ID, "stroke").text.split()[0])
     assert shown == pytest.approx(json.loads(body)["apical_displacement"] * 1e3, abs=1e-4)
 
-    # a design slider changes the branch, and the page keeps working
+    # the prestretch of both (linked) membranes: the maximum voltage and the voltage
+    # slider's range follow (they kept the old ones, and the page went blank with 422s)
+    max_before = browser.find_element(By.ID, "max-voltage").text
+    range_before = float(browser.execute_script("return document.getElementById('voltage').max"))
     seen = updates()
-    prestretch = browser.find_element(By.ID, "prestretch")
-    prestretch.click()
-    prestretch.send_keys(*([Keys.ARROW_RIGHT] * 10))
-    _wait(lambda: updates() > seen)
+    prestretch = browser.find_element(By.ID, "top-prestretch")
+    browser.execute_script("arguments[0].focus()", prestretch)
+    prestretch.send_keys(*([Keys.ARROW_LEFT] * 100))  # 4 -> 3 in steps of 0.01
+    _wait(lambda: updates() > seen and browser.find_element(By.ID, "max-voltage").text != max_before)
+    _wait(lambda: _settled(browser, updates))
+    shown = browser.execute_script(
+        "return [document.getElementById('top-prestretch').value, "
+        "document.getElementById('bottom-prestretch').value, "
+        "document.getElementById('voltage').max, document.getElementById('voltage').value]")
+    assert float(shown[0]) == float(shown[1]) == pytest.approx(3.0)
+    status, body, _ = get(server, "/api/info", {"prestretch": "3"})
+    vmax = json.loads(body)["max_voltage"]
+    assert browser.find_element(By.ID, "max-voltage").text == f"{vmax / 1e3:.4f} kV"
+    assert float(shown[2]) * 1e3 <= vmax < range_before * 1e3
+    assert float(shown[3]) <= float(shown[2])  # the voltage came down with its range
     assert browser.find_element(By.ID, "error").text == ""
+    assert browser.find_element(By.ID, "verdict").text in ("ok", "unstable")
+
+    # the download is the design of the sliders: hcde solve reads it to the state shown
+    href = browser.find_element(By.ID, "download").get_attribute("href")
+    assert "/api/design?" in href and "top.prestretch=3" in href
+    with urllib.request.urlopen(href, timeout=60) as response:
+        saved = loads_design(response.read().decode())
+    volts = float(browser.execute_script("return document.getElementById('voltage').value"))
+    state = Actuator(saved).solve(voltage=volts * 1e3)
+    stroke = float(browser.find_element(By.ID, "stroke").text.split()[0])
+    assert stroke == pytest.approx(state.apical_displacement * 1e3, abs=1e-4)
 
     errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
     assert errors == []
@@ -375,6 +403,7 @@ def test_creep_panel_in_a_headless_browser(visco_server, browser):
     browser.get(visco_server.url)
     body = lambda: browser.find_element(By.TAG_NAME, "body")  # noqa: E731
     creeps = lambda: int(body().get_attribute("data-creep-updates") or 0)  # noqa: E731
+    updates = lambda: int(body().get_attribute("data-updates") or 0)  # noqa: E731
     _wait(lambda: creeps() >= 1)
     last = browser.find_element(By.ID, "creep-last")
     before = last.text
@@ -409,6 +438,18 @@ def test_creep_panel_in_a_headless_browser(visco_server, browser):
     assert browser.find_elements(By.CSS_SELECTOR, "#creep #creep-snap-line")
     assert "relaxed maximum" in browser.find_element(By.ID, "note").text
     assert browser.find_element(By.ID, "error").text == ""
+    # between the maxima the shape panel shows the glassy state (it said "no relaxed state")
+    _wait(lambda: browser.find_elements(By.CSS_SELECTOR, "#shapes #glassy-label"))
+    assert len(browser.find_elements(By.CSS_SELECTOR, "#shapes polyline")) == 2
+    assert browser.find_element(By.ID, "state-title").text == "State (glassy, t = 0+)"
+    assert browser.find_element(By.ID, "stroke").text.endswith(" mm")
+
+    # the viscous branches off: no creep panel, the voltage back under the relaxed maximum
+    seen = updates()
+    browser.find_element(By.ID, "viscoelastic").click()
+    _wait(lambda: updates() > seen and browser.find_element(By.ID, "state-title").text == "State")
+    assert not browser.find_element(By.ID, "creep").is_displayed()
+    assert browser.find_element(By.ID, "error").text == ""
 
     errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "ERROR")]
     assert errors == []
@@ -430,8 +471,11 @@ def test_dissimilar_membranes_keep_the_bottom_as_designed(tmp_path):
     explorer = Explorer(design)
     info = explorer.design_info()
     assert not info["identical"]
-    assert info["keys"] == {"prestretch": "top.prestretch", "thickness": "top.thickness",
-                            "apex_height": "apex_height"}
+    assert info["membranes"]["top"]["ring_radius"] == pytest.approx(0.72e-3)
+    assert info["membranes"]["bottom"]["ring_radius"] == pytest.approx(1.6e-3)
+    assert info["membranes"]["bottom"]["thickness"] == pytest.approx(70e-6)
+    # the rest apex height's range follows the top ring
+    assert info["ranges"]["apex_height"] == [pytest.approx(0.05 * 0.72e-3), pytest.approx(0.6 * 0.72e-3)]
     changed = explorer.design_for({"top.thickness": "25 um", "voltage": "1 kV"})
     assert changed.top.thickness == pytest.approx(25e-6) and changed.bottom.thickness == 70e-6
     text, status = explorer.solve_json({"top.thickness": "25 um", "voltage": "1 kV"})

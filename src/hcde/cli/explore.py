@@ -12,9 +12,11 @@ def register(sub) -> None:
     p = sub.add_parser(
         "explore", help=COMMANDS["explore"],
         description="Serve a local web page (on 127.0.0.1 only) with sliders for the "
-                    "prestretch, thickness, rest apex height, voltage and punch, the two "
-                    "membranes' shapes, the voltage-stroke branch with the maximum voltage, "
-                    "the verdict and the failure margins, and open it in the browser. "
+                    "ring radius, thickness, prestretch and material set of each membrane, the "
+                    "rest apex height, voltage and punch, the two membranes' shapes, the "
+                    "voltage-stroke branch with the maximum voltage, the verdict and the "
+                    "failure margins, and a button that saves the design as a design file "
+                    "(GET /api/design), and open it in the browser. "
                     "GET /api/solve takes the loads of hcde solve and design-file keys as "
                     "query keys (e.g. /api/solve?voltage=2.5%20kV&prestretch=4.2) and answers "
                     "with exactly the JSON of hcde solve --json. For a design with viscous "
@@ -33,7 +35,7 @@ def run(args) -> int:
     design = common.load_design_arg(args)
     common.flush_notes(show=True)  # the server runs until interrupted: notes come now
     explorer = Explorer(design, design_path=args.design)
-    explorer.actuator_for(design).max_voltage()  # compile and trace before the first page
+    explorer.actuator_for(design).value.max_voltage()  # compile and trace before the first page
     server = ExplorerServer(explorer, args.port, quiet=not args.verbose)
     print(f"hcde explore: serving {design.name} at {server.url} (Ctrl-C to stop)", flush=True)
     if not args.no_browser:

@@ -57,8 +57,8 @@ from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design,
 from hcde.errors import ConfigError
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
-from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
-from hcde.materials.viscous_sets import PARAMETER_SETS
+from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
+from hcde.materials.viscous_sets import PARAMETER_SETS, parameter_set
 from hcde.units import SI_UNITS, format_quantity, parse_quantity
 
 try:  # Python >= 3.11
@@ -931,3 +931,51 @@ def override(design: ActuatorDesign, key: str, value_si: float) -> ActuatorDesig
         elif message.startswith(f"{name} must"):
             message = message[len(name) + 1 :]
         raise type(exc)(f"{key}: {message}") from exc
+
+
+def with_material_set(design: ActuatorDesign, key: str, name: str, *,
+                      branches: bool = True) -> ActuatorDesign:
+    """A copy of a design with a membrane's material replaced by a named material set.
+
+    The set (``hcde materials``) gives the law and its constants, ``shear_modulus`` and
+    ``relative_permittivity``; with ``branches`` a viscoelastic set also gives its viscous
+    branches (an elastic set, none). The geometry (ring radius, prestretch, thickness) and
+    the fluid are kept.
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The design to change.
+    key : str
+        ``"material"`` (both membranes), ``"top.material"`` or ``"bottom.material"``.
+    name : str
+        A key of :data:`hcde.materials.sets.MATERIAL_SETS`, e.g. ``"vhb4910-wang2016"``.
+    branches : bool, default True
+        Whether a viscoelastic set brings its viscous branches.
+
+    Returns
+    -------
+    ActuatorDesign
+        The changed design (checked again).
+
+    Raises
+    ------
+    hcde.errors.ConfigError
+        For a key other than those, or an unknown set (the message lists the known ones).
+    """
+    scope, _, base = str(key).strip().rpartition(".")
+    if base != "material" or scope not in ("", "membrane", "top", "bottom"):
+        raise ConfigError(f"{key}: not a material key; give material, top.material or "
+                          "bottom.material")
+    named = material_set(name)
+    extra = ()
+    if branches and named.viscoelastic is not None:
+        extra = tuple(parameter_set(named.viscoelastic).branches)
+
+    def changed(membrane: MembraneDesign) -> MembraneDesign:
+        return replace(membrane, material=named.material(), shear_modulus=named.shear_modulus,
+                       relative_permittivity=named.relative_permittivity, branches=extra)
+
+    top = changed(design.top) if scope != "bottom" else design.top
+    bottom = changed(design.bottom) if scope != "top" else design.bottom
+    return replace(design, top=top, bottom=bottom)
