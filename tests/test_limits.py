@@ -4,6 +4,7 @@ what the command line refuses, with the same words, before any work."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -146,3 +147,9 @@ def test_a_relaxation_without_a_glassy_state_flags_every_row():
     assert over.status == ["snapped", "snapped"] and np.isnan(over.force).all()
     loose = va.relax(0.05e-3, [1e-3, 1.0], voltage=2.9e3)  # the voltage pulls it off the punch
     assert loose.instantaneous is None and loose.status == ["no_contact", "no_contact"]
+
+
+def test_the_docs_show_the_table_as_it_is():
+    page = (Path(__file__).resolve().parents[1] / "docs" / "inputs.md").read_text()
+    rows = [line for line in page.splitlines() if line.startswith("| `")]
+    assert rows == [f"| `{key}` | {text} | {what} |" for key, text, what in limits.table_rows()]

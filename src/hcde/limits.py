@@ -52,7 +52,13 @@ class Range:
     what: str = ""
 
     def text(self) -> str:
-        """The range in words: ``an integer in [1, 10000]``, ``a time in [1e-09 s, 1e+09 s]``."""
+        """The range in words.
+
+        Returns
+        -------
+        str
+            E.g. ``an integer in [1, 10000]``, ``a time in [1e-09 s, 1e+09 s]``.
+        """
         noun = {"": "a number", "s": "a time", "V": "a voltage", "Hz": "a frequency"}.get(
             self.unit, "a value")
         if self.integer:
@@ -66,7 +72,17 @@ class Range:
                 f"{_number(self.high, self.integer)}{u}]")
 
     def contains(self, value: float) -> bool:
-        """Whether a number lies in the range (and is whole, for a count)."""
+        """Whether a number lies in the range (and is whole, for a count).
+
+        Parameters
+        ----------
+        value : float
+            The number, in the range's unit.
+
+        Returns
+        -------
+        bool
+        """
         if not math.isfinite(value):
             return False
         if self.integer and value != int(value):
@@ -95,8 +111,8 @@ RANGES: dict[str, Range] = {
                         what="time steps of one time run (a cyclic drive's cycles x "
                              "steps per cycle; the stepper's own limit)"),
     "stored_values": Range(0, 50_000_000, integer=True,
-                           what="internal variables kept over a time run's output times "
-                                "(output times x 9 x branches x grid nodes), 400 MB"),
+                           what="internal variables kept at a time run's output times "
+                                "(output times x branches x 3 x both membranes' nodes): 400 MB"),
     "voltages": Range(1, 1_000, integer=True,
                       what="voltages of a snap map (a creep to its end each)"),
     "cycles": Range(0, 10_000, low_open=True, what="periods of a sine drive"),
@@ -177,6 +193,22 @@ def parse(key: str, text, name: str | None = None, *, within: Range | None = Non
     """A value of ``RANGES[key]`` from text (a command-line option, a query value):
     an integer for a count, else a plain number; then :func:`check`.
 
+    Parameters
+    ----------
+    key : str
+        The entry of :data:`RANGES`.
+    text : str
+        The text, a plain number (no unit).
+    name : str, optional
+        The field as the user wrote it; the key by default.
+    within : Range, optional
+        A narrower range to check instead.
+
+    Returns
+    -------
+    int or float
+        The value.
+
     Raises
     ------
     hcde.errors.ConfigError
@@ -196,6 +228,18 @@ def check_times(times, name: str = "times"):
     """Output times [s] of a time run as a float array: at least one, at most the
     ``time_points`` count, each in the ``duration`` range, increasing.
 
+    Parameters
+    ----------
+    times : array_like
+        The output times [s].
+    name : str, default "times"
+        The field as the user wrote it.
+
+    Returns
+    -------
+    numpy.ndarray
+        The times, 1-D, float.
+
     Raises
     ------
     hcde.errors.ConfigError
@@ -213,7 +257,13 @@ def check_times(times, name: str = "times"):
 
 
 def table_rows() -> list[tuple[str, str, str]]:
-    """(key, range in words, what it bounds) for every entry, in order (the docs' table)."""
+    """The table of ranges as text, for the docs.
+
+    Returns
+    -------
+    list of tuple of str
+        (key, range in words, what it bounds) for every entry of :data:`RANGES`, in order.
+    """
     return [(key, r.text(), r.what) for key, r in RANGES.items()]
 
 

@@ -191,8 +191,9 @@ def test_creep_points_beyond_the_cap_are_refused_before_any_work(tmp_path, monke
         assert status == 400
         assert json.loads(body)["error"] == ("duration: must be a time in [1e-09 s, 1e+09 s], "
                                              "got 1000000000000.0")
-        status, body = get(srv, "/api/creep", {"voltage": "2 kV", "rtol": "0"})
-        assert status == 400 and json.loads(body)["error"].startswith("rtol: must be a number")
+        status, body = get(srv, "/api/creep", {"voltage": "2 kV", "rtol": "1e-12"})
+        assert status == 400
+        assert json.loads(body)["error"] == "rtol: must be a number in [1e-06, 0.5], got 1e-12"
 
 
 @pytest.mark.parametrize("target", [

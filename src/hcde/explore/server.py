@@ -91,6 +91,8 @@ CREEP_DEFAULTS = {"duration": "1 h", "points": "24", "rtol": "1e-3"}
 REQUEST_LIMITS = {
     "points": limits.Range(1, 1_000, integer=True,
                            what="output times of one creep request (the page asks for 24)"),
+    "rtol": limits.Range(1e-6, 0.5, what="the time stepper's tolerance of one creep request "
+                                         "(the page asks for 1e-3; tighter ones take minutes)"),
 }
 #: where the server listens: the loopback interface, never an outside one
 HOST = "127.0.0.1"
@@ -272,7 +274,7 @@ class Explorer:
         values = {key: query.get(key, default) for key, default in CREEP_DEFAULTS.items()}
         points = limits.parse("time_points", values["points"], "points",
                               within=REQUEST_LIMITS["points"])
-        rtol = limits.parse("rtol", values["rtol"], "rtol")
+        rtol = limits.parse("rtol", values["rtol"], "rtol", within=REQUEST_LIMITS["rtol"])
         duration = limits.check("duration", parse_quantity(values["duration"], "time",
                                                            "duration"), "duration")
         times = np.geomspace(duration * 1e-6, duration, points) if points > 1 else [duration]
@@ -380,8 +382,8 @@ class Explorer:
         ``hcde solve`` reads to the same state (:func:`hcde.io.config.dump_design`)."""
         design = self.design_for(_design_keys(query))
         text = dump_design(design)
-        return ("# the explorer's design; hcde solve THIS.toml --voltage ... gives the page's "
-                "state\n" + text)
+        return ("# saved by hcde explore: hcde solve FILE.toml with the page's loads gives "
+                "its state\n" + text)
 
     def design_info(self, query: dict[str, str] | None = None) -> dict:
         """The query's design (SI, per membrane), the ranges its sliders offer, its
