@@ -36,7 +36,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hcde.cli import COMMANDS
+from hcde.cli import COMMANDS, common
 from hcde.cli.common import print_json
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
 from hcde.plotting.surveys import plot_pareto
@@ -71,13 +71,13 @@ def register(subparsers) -> None:
                         help="do not require stable states")
     parser.add_argument("--allow-overhang", action="store_true",
                         help="allow a membrane to reach outside its ring")
-    parser.add_argument("--pareto", type=int, default=None, metavar="N",
+    parser.add_argument("--pareto", type=common.limited("pareto"), default=None, metavar="N",
                         help="at a stroke: supply levels of a refined Pareto front (default 0)")
     parser.add_argument("--parameters", default=None, metavar="A,B",
                         help="comma-separated parameters to vary (default: all continuous)")
-    parser.add_argument("--starts", type=int, default=None,
+    parser.add_argument("--starts", type=common.limited("starts"), default=None,
                         help="best survey points to start from (default 3)")
-    parser.add_argument("--maxiter", type=int, default=None,
+    parser.add_argument("--maxiter", type=common.limited("maxiter"), default=None,
                         help="evaluations per start (default 200)")
     parser.add_argument("--method", choices=METHODS, default=None,
                         help="optimiser (default: slsqp with a stroke, else nelder-mead)")
