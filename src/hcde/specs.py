@@ -49,6 +49,13 @@ class Source:
                               f"{self.check!r}")
 
     def describe(self) -> dict:
+        """The source as plain data.
+
+        Returns
+        -------
+        dict
+            ``citation``, ``check`` and ``note``.
+        """
         return {"citation": self.citation, "check": self.check, "note": self.note}
 
 
@@ -98,13 +105,29 @@ class BrailleSpec:
         return self.columns * self.rows
 
     def dot_positions(self) -> list[tuple[int, int, float, float]]:
-        """(row, column, x [m], y [m]) of each dot's centre, dot 1 at the origin, x to the
-        right and y down the cell (dots 1-2-3 in the first column, 4-5-6 in the second)."""
+        """The centre of each dot of the cell, in the order of the dots' numbers.
+
+        Returns
+        -------
+        list of tuple of (int, int, float, float)
+            (row, column, x [m], y [m]) of each dot's centre, rows and columns from 0, dot 1
+            at the origin, x to the right and y down the cell, both at the dot pitch (dots
+            1-2-3 in the first column, 4-5-6 in the second).
+        """
         return [(r, c, c * self.dot_pitch, r * self.dot_pitch)
                 for c in range(self.columns) for r in range(self.rows)]
 
     def describe(self) -> dict:
-        """The specification as plain data (SI), with its sources."""
+        """The specification as plain data (SI), with its sources.
+
+        Returns
+        -------
+        dict
+            ``kind``, ``name``, the lengths ``dot_height``, ``base_diameter``,
+            ``dot_pitch``, ``cell_pitch`` and ``line_pitch`` [m], ``columns``, ``rows``,
+            ``min_holding_force`` [N] and ``sources`` (quantity name -> the
+            :meth:`Source.describe` of its source).
+        """
         return {
             "kind": self.kind, "name": self.name, "dot_height": self.dot_height,
             "base_diameter": self.base_diameter, "dot_pitch": self.dot_pitch,
@@ -189,10 +212,23 @@ def named_spec(kind: str, name: str | None = None) -> BrailleSpec:
 def specs_from_table(table) -> tuple[tuple[str, str], ...]:
     """The ``[spec]`` table of a design file as (kind, name) pairs, each checked.
 
+    Parameters
+    ----------
+    table : Mapping
+        The table as read from the design file: kind -> name of a specification, e.g.
+        ``{"braille": "standard"}``.
+
+    Returns
+    -------
+    tuple of tuple of (str, str)
+        (kind, name) of each specification, in the table's order, as :func:`named_spec`
+        knows them.
+
     Raises
     ------
     hcde.errors.ConfigError
-        For a value that is not a name, or an unknown kind or name.
+        For a table that is not a mapping, a value that is not a name, or an unknown kind
+        or name.
     """
     if not isinstance(table, Mapping):
         raise ConfigError(f"[spec]: must be a table such as braille = \"standard\", got {table!r}")

@@ -122,6 +122,14 @@ class DisplacementMarch:
     the voltage above zero and near its prediction. The march follows the branch through
     the maximum voltage (the voltage turns back, q does not) and stops where q would turn
     back or a named end comes: there the traced branch decides.
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator; the march starts from its rest state (q = 0, voltage off).
+    max_halvings : int, default 4
+        How many times a step may be halved where Newton fails or lands off the tangent's
+        prediction before the march stalls.
     """
 
     def __init__(self, act, *, max_halvings: int = 4):
@@ -167,8 +175,27 @@ class DisplacementMarch:
         return float(self.points[-1].tangent[3]) <= 0.0
 
     def extend(self, target: float, *, steps: int = 2, stop_at_turn: bool = False) -> str:
-        """March on to q = ``target``: "reached", "turned" (``stop_at_turn``: the voltage
-        passed its maximum first) or "stalled" (the march cannot vouch beyond)."""
+        """March on from the last accepted state to the apical displacement q = ``target``.
+
+        Parameters
+        ----------
+        target : float
+            Apical displacement to reach / A_top, beyond the last accepted one.
+        steps : int, default 2
+            Equal first steps from the last accepted state to ``target`` (each success
+            lengthens the step by half, each failure halves it).
+        stop_at_turn : bool, default False
+            Stop once the voltage has passed its maximum (it falls at the last accepted
+            state) instead of following the branch through it.
+
+        Returns
+        -------
+        str
+            "reached" (the last accepted state is at ``target``), "turned" (with
+            ``stop_at_turn``: the voltage passed its maximum first, or at ``target``) or
+            "stalled" (a named end of the branch, a turn in q or a step that failed too
+            often: the march cannot vouch beyond its last accepted state).
+        """
         q0 = self.points[-1].q
         if stop_at_turn and self.turned:
             return "turned"
@@ -182,14 +209,44 @@ class DisplacementMarch:
         return "turned" if run.status == STOPPED else "stalled"
 
     def state(self, *, before_first_fold: bool | None = None) -> State:
-        """The State of the last accepted point (control "voltage")."""
+        """The State of the last accepted point (control "voltage").
+
+        Parameters
+        ----------
+        before_first_fold : bool, optional
+            Whether the state lies before the branch's first fold (the maximum voltage),
+            as the State records it; None: whether the voltage rose at every accepted
+            state (:attr:`rising`).
+
+        Returns
+        -------
+        State
+            The state at the last accepted apical displacement, the voltage found there.
+        """
         last = self.points[-1]
         flag = self.rising if before_first_fold is None else before_first_fold
         return self.act.build_state(last.problem, last.solved, "voltage", before_first_fold=flag)
 
     def maximum(self) -> tuple[float, float]:
-        """(q, e2) at the maximum voltage, once :attr:`turned`: the zero of de2/dq between
-        the last state where the voltage rose and the first where it falls (Brent)."""
+        """The apical displacement and the squared voltage at the maximum voltage.
+
+        Once :attr:`turned`: the zero of de2/dq between the last accepted state where the
+        voltage rose and the first where it falls (Brent), each trial point solved from the
+        tangent at the nearer of the two.
+
+        Returns
+        -------
+        q : float
+            Apical displacement at the maximum voltage / A_top.
+        e2 : float
+            The squared normalised voltage there, (Phi / (H sqrt(mu/eps)))^2 in the bottom
+            membrane's units [-].
+
+        Raises
+        ------
+        hcde.errors.NoEquilibrium
+            If a trial point between the two states cannot be solved.
+        """
         i = next(k for k, pnt in enumerate(self.points) if float(pnt.tangent[3]) <= 0.0)
         lo, hi = self.points[i - 1], self.points[i]
         memo = {}

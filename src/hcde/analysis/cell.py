@@ -41,8 +41,40 @@ def _twin(out: dict, key: str, value: float, unit: float) -> None:
 
 
 def footprint(design, spec, rest, full) -> dict:
-    """Whether the dot's rings fit the cell (SI lengths, with their twins in the top
-    membrane's A; True/False checks)."""
+    """Whether the dot's rings fit the cell.
+
+    The top ring must lie within the dot pitch and no membrane may bulge outside its ring
+    (it would reach its neighbour); the active ring may lie under its dot or, beside it,
+    within the cell's area.
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The dot's design: its top ring is the dot, its bottom (active) ring the one that
+        pulls it down.
+    spec : hcde.specs.BrailleSpec
+        The cell's specification: its dot pitch, base diameter, cell and line pitches.
+    rest : State
+        The rest state, checked for a membrane that bulges outside its ring.
+    full : State or None
+        The state at full travel (the dot height), checked likewise; None where the dot
+        does not travel its height.
+
+    Returns
+    -------
+    dict
+        The ring diameters ``top_ring_diameter`` and ``active_ring_diameter``,
+        ``base_diameter``, ``dot_pitch`` and the clearances ``top_clearance`` and
+        ``active_clearance_under_dot`` (pitch - ring diameter) [m]; ``active_area`` (the
+        six active rings') and ``cell_area`` (cell pitch x line pitch) [m^2]; the checks
+        ``top_fits_pitch``, ``base_matches`` (the top ring's diameter within 1 % of the
+        base), ``active_fits_under_dot`` and ``active_area_fits_cell`` (necessary, not
+        sufficient); ``overhang_at_rest`` and ``overhang_at_full_height`` (the membranes,
+        "top" or "bottom", that bulge outside their ring); ``fits`` (the top ring within
+        the pitch, no overhang, and the active ring under the dot or within the cell's
+        area). Each length has a ``_normalized`` twin / A, each area / A^2, A the top
+        membrane's length unit.
+    """
     a_t, a_b = design.top.ring_radius, design.bottom.ring_radius
     cell_area = spec.cell_pitch * spec.line_pitch
     wide_rest = overhanging(rest.top_out, rest.bottom_out)
@@ -113,10 +145,44 @@ def _route(actuator_of, design, spec, g_mu: float, g_h: float, predicted: dict) 
 
 def close_the_gap(actuator_of, design, spec, force: float, voltage: float, field: float, *,
                   breakdown_field: float | None = None) -> dict:
-    """The modulus, thickness or both that would bring the holding force to the requirement,
-    with the voltage and field each then needs, predicted by scaling and checked by solving
-    (see the module docstring). ``voltage`` and ``field`` are those at full travel [V],
-    [V/m] (NaN where the dot does not travel its height)."""
+    """The scaled membranes that would bring the holding force to the requirement.
+
+    The modulus, the thickness or both, with the voltage and field each then needs,
+    predicted by scaling and checked by solving (see the module docstring).
+
+    Parameters
+    ----------
+    actuator_of : callable
+        ``actuator_of(design)`` -> an Actuator of a scaled design, solved to check a route.
+    design : ActuatorDesign
+        The dot's design, whose membranes are scaled.
+    spec : hcde.specs.BrailleSpec
+        The cell's specification: its least holding force and its dot height (the stroke
+        and the punch displacement each route is solved at).
+    force : float
+        The design's holding force at the dot height, voltage off [N].
+    voltage : float
+        The voltage at full travel [V] (NaN where the dot does not travel its height).
+    field : float
+        The peak true field at full travel [V/m] (NaN where the dot does not travel its
+        height).
+    breakdown_field : float, optional
+        Breakdown field [V/m]: with it (and a finite field), a third route, the modulus
+        scaled as far as the field allows and the rest of the factor in thickness, which
+        needs the least voltage.
+
+    Returns
+    -------
+    dict
+        ``factor`` (least holding force / ``force`` [-]) and ``needed`` (the factor above
+        1); when needed, the routes ``modulus`` (both shear moduli x factor),
+        ``thickness`` (both thicknesses x factor) and, with ``breakdown_field`` and a
+        finite field, ``field_limited``. Each route holds its factors, the scaled shear moduli [Pa] and
+        thicknesses [m], the predicted holding force [N], voltage [V] and peak true field
+        [V/m], and ``checked``: True with the solved ``holding_force``, ``voltage`` and
+        ``peak_true_field``, or False with ``why_not_checked`` (a membrane no longer thin,
+        above :data:`THIN`, or a solve that failed).
+    """
     g = spec.min_holding_force / force
     out = {"factor": g}
     if g <= 1.0:
@@ -219,7 +285,23 @@ def cell_report(act, spec, *, breakdown_field: float | None = None,
 
 
 def cell_lines(report: dict) -> list[str]:
-    """The cell report in words, a line each (what ``hcde cell`` prints)."""
+    """The cell report in words, a line each (what ``hcde cell`` prints).
+
+    Parameters
+    ----------
+    report : dict
+        A report of :func:`cell_report`.
+
+    Returns
+    -------
+    list of str
+        The lines, without line ends: the cell and its specification, the footprint, any
+        overhang, the voltage and peak field per dot at full travel (or why the dot does
+        not travel its height), the field against the breakdown field when given, the
+        holding force against the requirement, each route that would close the gap, and
+        whether the cell meets the specification (lengths in mm, voltages in kV, fields
+        in MV/m, forces in mN).
+    """
     spec, fp, dot, hold = report["spec"], report["footprint"], report["per_dot"], report["holding"]
     mm = 1e3
     lines = [f"{report['design']}: a {spec['columns']} x {spec['rows']} {spec['kind']} cell "

@@ -105,6 +105,9 @@ class Optimum:
         The files written, by kind.
     front : list of Candidate, optional
         At a stroke: the Pareto front of holding force against the voltage needed.
+    units : dict, optional
+        Survey parameter name -> the SI unit of its values ("" for text and pure
+        numbers), for the headers of ``pareto.csv``.
     """
 
     problem: Problem
@@ -131,8 +134,16 @@ class Optimum:
         return active_constraints(self.best)
 
     def front_table(self) -> list[dict]:
-        """The Pareto front as rows: the parameters, the voltage that reaches the stroke,
-        the holding force and the peak field there (SI)."""
+        """The Pareto front as rows, by rising voltage (what ``pareto.csv`` holds).
+
+        Returns
+        -------
+        list of dict
+            One row per design of :attr:`front`: its parameter values (SI, material
+            names), ``voltage_at_stroke`` (the voltage that reaches the stroke [V]),
+            ``holding_force`` [N] and ``peak_true_field`` (the peak true field there
+            [V/m], NaN where it was not had). Empty without a stroke.
+        """
         return [{**c.values, "voltage_at_stroke": c.voltage, "holding_force": c.objective,
                  "peak_true_field": c.outputs.get(METRIC_NAME + "_peak_true_field", math.nan)}
                 for c in self.front]

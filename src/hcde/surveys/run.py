@@ -100,8 +100,19 @@ class SurveyResult:
         return len(self.records) == self.survey.n_points
 
     def count(self, kind: str) -> int:
-        """Number of points of one outcome: "ok", "infeasible" or "failed"
-        (:func:`hcde.surveys.metrics.outcome`)."""
+        """Number of points of one outcome among the records so far.
+
+        Parameters
+        ----------
+        kind : str
+            The outcome: "ok", "infeasible" or "failed"
+            (:func:`hcde.surveys.metrics.outcome` of each point's status).
+
+        Returns
+        -------
+        int
+            Number of recorded points of that outcome (0 for any other ``kind``).
+        """
         return sum(1 for _, status in self.records.values() if outcome(status) == kind)
 
     @property
