@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from hcde import limits
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory
@@ -37,7 +38,8 @@ def register(sub) -> None:
                    help="frequencies (Hz if no unit: '10', '1 kHz')")
     p.add_argument("--from", dest="f_from", default=None, help="lowest frequency of a log grid")
     p.add_argument("--to", dest="f_to", default=None, help="highest frequency of a log grid")
-    p.add_argument("--points", type=int, default=200, help="points of the log grid (default 200)")
+    p.add_argument("--points", type=common.limited("frequencies"), default=200,
+                   help="points of the log grid (default 200)")
     p.add_argument("--membrane-density", default=None,
                    help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
     p.add_argument("--fluid", default=None, metavar="NAME",
@@ -57,9 +59,9 @@ def register(sub) -> None:
     p.add_argument("--mesh", type=int, nargs=2, default=None, metavar=("COLUMNS", "LAYERS"),
                    help="lens mesh of the fluid before its wall grading (default 64 8)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--out", default=None, metavar="DIR",
+    p.add_argument("--out", default=None, type=common.out_path, metavar="DIR",
                    help="directory for frequency_response.png and frequency_response.csv")
-    p.add_argument("--steps", type=int, default=None,
+    p.add_argument("--steps", type=common.limited("steps"), default=None,
                    help="RK4 steps per membrane (default 120; error ~ steps^-4)")
     p.set_defaults(func=run)
 
@@ -97,8 +99,8 @@ def frequencies_from_args(args):
     lo, hi = si_value(args.f_from, "Hz", "--from"), si_value(args.f_to, "Hz", "--to")
     if not 0.0 < lo < hi:
         raise ConfigError(f"--from and --to: need 0 < from < to, got {lo:g} Hz and {hi:g} Hz")
-    if not 2 <= args.points <= 100_000:
-        raise ConfigError(f"--points must be in [2, 100000], got {args.points}")
+    if args.points < 2:
+        raise ConfigError(f"--points: a log grid needs at least 2 points, got {args.points}")
     return np.logspace(math.log10(lo), math.log10(hi), args.points)
 
 
@@ -117,9 +119,10 @@ def fluid_options(args, design) -> dict:
 def run(args) -> int:
     freqs = frequencies_from_args(args)
     bias = common.quantity(args.bias, "voltage", "--bias")
-    mesh = tuple(args.mesh) if args.mesh is not None else DEFAULT_MESH
-    if args.mesh is not None and not (mesh[0] >= 2 and mesh[1] >= 1):
-        raise ConfigError(f"--mesh: COLUMNS >= 2 and LAYERS >= 1, got {mesh[0]} {mesh[1]}")
+    mesh = DEFAULT_MESH
+    if args.mesh is not None:
+        mesh = (limits.check("mesh_columns", args.mesh[0], "--mesh COLUMNS"),
+                limits.check("mesh_layers", args.mesh[1], "--mesh LAYERS"))
     resistance = common.quantity(args.source_resistance, "resistance", "--source-resistance")
     if not resistance >= 0.0:
         raise ConfigError(f"--source-resistance: must be >= 0 ohm, got {args.source_resistance!r}")

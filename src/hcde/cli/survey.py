@@ -14,7 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from hcde.cli import COMMANDS
+from hcde.cli import COMMANDS, common
 from hcde.cli.common import note_inherited, print_json
 from hcde.errors import ConfigError
 from hcde.plotting.surveys import save_figures
@@ -31,27 +31,33 @@ a survey file (see hcde.surveys.spec and hcde.surveys.metrics for every key):
   bottom.prestretch = { values = [3.5, 4.0] }
   [sampling]                    # optional: method = "grid" | "latin-hypercube" | "random"
   method = "grid"               # (samplers: samples = N, seed = S)
-  [metrics]                     # free_stroke, max_voltage, blocking_force, work, rest_pressure,
-  free_stroke = { voltage = "3 kV" }        # peak_true_field, field_margin, min_tension,
-  max_voltage = {}                          # max_stretch, min_stiffness
-  blocking_force = { voltage = "3 kV" }     # or { stroke = "0.5 mm" }
+  [metrics]                     # free_stroke, voltage_at_stroke, max_voltage, blocking_force,
+  free_stroke = { voltage = "3 kV" }        # work, rest_pressure, overhang, peak_true_field,
+  max_voltage = {}                          # field_margin, min_tension, max_stretch,
+  blocking_force = { voltage = "3 kV" }     # min_stiffness; or { stroke = "0.5 mm" }
+  voltage_at_stroke = { stroke = "0.48 mm" }          # the voltage that reaches the stroke
+  field_at_stroke = { kind = "peak_true_field", stroke = "0.48 mm" }  # a state metric there
+
+A point is ok, infeasible (the design cannot do what a metric asks: no rest state holds its
+fluid, the branch does not reach the stroke, a voltage above its maximum; its status says
+why) or failed (the computation did not succeed); the summary counts the three apart.
 """
 
 
 def add_engine_options(parser) -> None:
     """--workers, --scheduler, --local-cluster, --chunk-size, --out (shared with optimize)."""
     parser.add_argument("survey", metavar="SURVEY.toml", help="survey file (TOML with units)")
-    parser.add_argument("--out", required=True, metavar="DIR",
+    parser.add_argument("--out", required=True, type=common.out_path, metavar="DIR",
                         help="directory of the results and the checkpoint (resumed if present)")
     engine = parser.add_mutually_exclusive_group()
     engine.add_argument("--scheduler", metavar="ADDRESS", default=None,
                         help="run on this Dask scheduler (e.g. tcp://10.0.0.5:8786)")
-    engine.add_argument("--local-cluster", metavar="N", type=int, default=None,
+    engine.add_argument("--local-cluster", metavar="N", type=common.limited("workers"), default=None,
                         help="start a Dask cluster of N single-threaded workers on loopback")
-    parser.add_argument("--workers", metavar="N", type=int, default=None,
+    parser.add_argument("--workers", metavar="N", type=common.limited("workers"), default=None,
                         help="local worker processes (default: the usable cores; 1: in this "
                              "process); ignored with a Dask engine")
-    parser.add_argument("--chunk-size", metavar="N", type=int, default=None,
+    parser.add_argument("--chunk-size", metavar="N", type=common.limited("chunk_size"), default=None,
                         help="points per task and per checkpoint write (default: automatic)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
     parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
@@ -108,7 +114,8 @@ def run(args) -> int:
         return 0
     rate = summary["designs_per_second"]
     print(f"survey {survey.name}: {summary['points']} points, {summary['ok']} ok, "
-          f"{summary['failed']} failed ({summary['computed']} computed, {summary['resumed']} "
+          f"{summary['infeasible']} infeasible, {summary['failed']} failed "
+          f"({summary['computed']} computed, {summary['resumed']} "
           f"resumed) on {summary['engine']} x {summary['workers']} in {summary['elapsed']:.1f} s"
           + (f" ({rate:.1f} designs/s)" if rate == rate else ""))
     for key, path in summary["files"].items():

@@ -58,11 +58,12 @@ from pathlib import Path
 
 from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design, table1_design
 from hcde.errors import ConfigError
+from hcde.io.timekeys import HISTORY_KEYS, time_fields
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
-from hcde.materials.fluids import fluid as named_fluid
-from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
-from hcde.materials.viscous_sets import PARAMETER_SETS
+from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
+from hcde.materials.viscous_sets import PARAMETER_SETS, parameter_set
+from hcde.specs import specs_from_table
 from hcde.units import SI_UNITS, format_quantity, parse_quantity
 
 try:  # Python >= 3.11
@@ -129,15 +130,9 @@ MEMBRANE_KEYS: tuple[str, ...] = (
 FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
 #: keys of [fluid] beyond the fluid's amount, and of [history]
 FLUID_EXTRA_KEYS: tuple[str, ...] = ("density", "viscosity", "fluid")
-#: physically meaningful ranges of the fluid's properties [low, high] (SI)
-FLUID_RANGES: dict[str, tuple[float, float, str]] = {
-    "density": (0.0, 3e4, "kg/m^3"),
-    "viscosity": (0.0, 1e7, "Pa s"),
-}
-HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
 TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
-                                   "history")
+                                   "history", "spec")
 
 #: what every membrane needs (any one key of a group), then the fluid's need
 REQUIRED_MEMBRANE_KEYS: tuple[tuple[str, ...], ...] = (
@@ -290,7 +285,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
         if key not in TOP_LEVEL_KEYS:
             raise ConfigError(
                 f"{key}: unknown top-level key or table; allowed: name, based_on, [membrane], "
-                "[top], [bottom], [fluid], [history]"
+                "[top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
     if isinstance(data.get("fluid"), str):
@@ -324,7 +319,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     bottom = _membrane("[bottom]", base, tables.get("bottom"))
     fluid_table = tables.get("fluid", {})
     apex_height, volume = _fluid({k: v for k, v in fluid_table.items() if k in FLUID_KEYS})
-    time_fields = _time_fields(fluid_table, data.get("history", {}))
+    time_keys = time_fields(fluid_table, data.get("history", {}))
 
     name = data.get("name")
     if name is not None and not isinstance(name, str):
@@ -332,14 +327,15 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     try:
         design = ActuatorDesign(
             top=top, bottom=bottom, apex_height=apex_height, volume=volume, name=name or "design",
-            **time_fields,
+            **time_keys,
         )
     except ConfigError as exc:
         raise _wrap(exc, FLUID_KEYS, lambda key: "[fluid]", tables.get("fluid", {})) from exc
     if name is None:
         unnamed_table1 = replace(design, name=_table1().name) == _table1()
         design = replace(design, name=_table1().name if unnamed_table1 else default_name)
-    return replace(design, inherited=tuple(inherited.items()))
+    spec = specs_from_table(data["spec"]) if "spec" in data else ()
+    return replace(design, inherited=tuple(inherited.items()), spec=spec)
 
 
 def _side_keys(tables: dict, side: str) -> set:
@@ -396,38 +392,6 @@ def _branches(value, origin: str) -> tuple:
         except ConfigError as exc:
             raise ConfigError(f"{where}[{i}]: {exc}") from exc
     return tuple(out)
-
-
-def _time_fields(fluid: dict, history) -> dict:
-    """ActuatorDesign keywords of [fluid] fluid, density and viscosity, and of the
-    [history] table."""
-    out = {}
-    if "fluid" in fluid:
-        try:
-            named = named_fluid(fluid["fluid"])
-        except ConfigError as exc:
-            raise ConfigError(f"[fluid] {exc}") from None
-        out.update(fluid=named.name, fluid_density=named.density,
-                   fluid_viscosity=named.viscosity)
-    for key, kind in (("density", "density"), ("viscosity", "viscosity")):
-        if key not in fluid:
-            continue
-        value = parse_quantity(fluid[key], kind, f"[fluid] {key}")
-        low, high, unit = FLUID_RANGES[key]
-        if not low <= value <= high:
-            raise ConfigError(f"[fluid] {key}: must be in [{low:g}, {high:g}] {unit}, got "
-                              f"{fluid[key]!r}")
-        out[f"fluid_{key}"] = value
-    if not isinstance(history, Mapping):
-        raise ConfigError(f"[history]: must be a table, got {history!r}")
-    for key in HISTORY_KEYS:
-        if key in history:
-            value = parse_quantity(history[key], "time", f"[history] {key}")
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"[history] {key}: must be a finite time >= 0, got "
-                                  f"{history[key]!r}")
-            out[key] = value
-    return out
 
 
 def _group_text(group: tuple[str, ...]) -> str:
@@ -799,6 +763,8 @@ def design_to_dict(design: ActuatorDesign) -> dict:
                if getattr(design, k) is not None}
     if history:
         out["history"] = history
+    if design.spec:
+        out["spec"] = dict(design.spec)
     return out
 
 
@@ -962,3 +928,51 @@ def override(design: ActuatorDesign, key: str, value_si: float) -> ActuatorDesig
         elif message.startswith(f"{name} must"):
             message = message[len(name) + 1 :]
         raise type(exc)(f"{key}: {message}") from exc
+
+
+def with_material_set(design: ActuatorDesign, key: str, name: str, *,
+                      branches: bool = True) -> ActuatorDesign:
+    """A copy of a design with a membrane's material replaced by a named material set.
+
+    The set (``hcde materials``) gives the law and its constants, ``shear_modulus`` and
+    ``relative_permittivity``; with ``branches`` a viscoelastic set also gives its viscous
+    branches (an elastic set, none). The geometry (ring radius, prestretch, thickness) and
+    the fluid are kept.
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The design to change.
+    key : str
+        ``"material"`` (both membranes), ``"top.material"`` or ``"bottom.material"``.
+    name : str
+        A key of :data:`hcde.materials.sets.MATERIAL_SETS`, e.g. ``"vhb4910-wang2016"``.
+    branches : bool, default True
+        Whether a viscoelastic set brings its viscous branches.
+
+    Returns
+    -------
+    ActuatorDesign
+        The changed design (checked again).
+
+    Raises
+    ------
+    hcde.errors.ConfigError
+        For a key other than those, or an unknown set (the message lists the known ones).
+    """
+    scope, _, base = str(key).strip().rpartition(".")
+    if base != "material" or scope not in ("", "membrane", "top", "bottom"):
+        raise ConfigError(f"{key}: not a material key; give material, top.material or "
+                          "bottom.material")
+    named = material_set(name)
+    extra = ()
+    if branches and named.viscoelastic is not None:
+        extra = tuple(parameter_set(named.viscoelastic).branches)
+
+    def changed(membrane: MembraneDesign) -> MembraneDesign:
+        return replace(membrane, material=named.material(), shear_modulus=named.shear_modulus,
+                       relative_permittivity=named.relative_permittivity, branches=extra)
+
+    top = changed(design.top) if scope != "bottom" else design.top
+    bottom = changed(design.bottom) if scope != "top" else design.bottom
+    return replace(design, top=top, bottom=bottom)

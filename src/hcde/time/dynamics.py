@@ -62,6 +62,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from hcde import limits
 from hcde.actuator.ends import crossed_branch_end
 from hcde.errors import ConfigError, HCDEError, SolverError
 from hcde.materials.viscous import relaxed_target
@@ -644,12 +645,12 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     """
     T = float(waveform.duration)
     if times is None:
-        times = np.linspace(0.0, T, max(int(points), 2) + 1)[1:]
-    times = np.asarray(times, float).ravel()
-    if times.size == 0 or np.any(np.diff(times) <= 0) or times[0] <= 0 or times[-1] > T * (1 + 1e-12):
-        raise ConfigError(f"drive --dynamic: times must be increasing, in (0, {T:g}] s")
-    if not (math.isfinite(rtol) and 0 < rtol < 1):
-        raise ConfigError(f"rtol must be in (0, 1), got {rtol!r}")
+        times = np.linspace(0.0, T, limits.check("time_points", points, "points") + 1)[1:]
+    times = limits.check_times(times)
+    if times[-1] > T * (1 + 1e-12):
+        raise ConfigError(f"times: must be in (0, {T:g}] s (the waveform's duration), got "
+                          f"{times[-1]:g} s")
+    rtol = limits.check("rtol", rtol)
     R = float(source_resistance)
     if not (math.isfinite(R) and R >= 0):
         raise ConfigError(f"source resistance must be >= 0 ohm, got {source_resistance!r}")

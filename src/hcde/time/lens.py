@@ -145,7 +145,7 @@ def surface_function(data, r_nodes, name):
     if arr.shape != r_nodes.shape:
         raise ConfigError(f"{name}: an array must have the surface's {r_nodes.size} nodes, got "
                           f"{arr.shape}")
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy's submodules cost at import
 
     return CubicSpline(r_nodes, arr)
 
@@ -154,7 +154,7 @@ def tangential_from_material(r, z, v_r, v_z):
     """The tangential rate v_t = (v_r + v_z Z') / sqrt(1 + Z'^2) [-] at the nodes r [m] of a
     surface z(r) [m] from its material velocity (v_r, v_z) per unit stroke rate [-]
     (e.g. ``hcde``'s ``MembraneMode.v_r, v_z`` at ``MembraneMode.r``)."""
-    from scipy.interpolate import CubicSpline
+    from scipy.interpolate import CubicSpline  # lazy: scipy's submodules cost at import
 
     r, z = np.asarray(r, float), np.asarray(z, float)
     dz = CubicSpline(r, z, bc_type=((1, 0.0), "not-a-knot")).derivative()(r)

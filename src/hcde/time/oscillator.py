@@ -46,6 +46,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError
 from hcde.time.impedance import THIN_LAYER, ImpedanceMatrix, fluid_impedances
 from hcde.time.lens import Lens, tangential_from_material
@@ -489,6 +490,7 @@ def frequency_response(actuator, bias, frequencies, *, membrane_density=None, fl
     f = np.atleast_1d(np.asarray(frequencies, float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0.0):
         raise ConfigError("frequencies must be finite numbers >= 0 Hz")
+    limits.check("frequencies", f.size, "frequencies (how many)")
     model, messages = build_model(
         actuator, bias, membrane_density=membrane_density, fluid_density=fluid_density,
         fluid_viscosity=fluid_viscosity, branches=branches, mesh=mesh,

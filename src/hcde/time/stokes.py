@@ -107,6 +107,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.errors import ConfigError, SolverError
 from hcde.time.lens import Lens, segments, surface_function
 
@@ -229,8 +230,8 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
     # lazy: scikit-fem costs ~0.3 s at import, and only the lens's flow needs it
     from skfem import MeshTri, MeshTri2
 
-    if not (int(columns) == columns >= 2 and int(layers) == layers >= 1):
-        raise ConfigError(f"lens mesh: columns >= 2 and layers >= 1, got {columns}, {layers}")
+    columns = limits.check("mesh_columns", columns, "lens mesh columns")
+    layers = limits.check("mesh_layers", layers, "lens mesh layers")
     z_top, z_bottom = lens.surfaces()
     r = _radii(lens.top_radius, lens.bottom_radius, int(columns), refine)
     t = layer_fractions(int(layers), wall_cell, refine, growth)
@@ -391,7 +392,7 @@ class StokesSystem:
         """:meth:`solve` for several sets of Dirichlet values on the same dofs: one LU."""
         # lazy: scipy's submodules cost at import, and only the lens's flow needs them
         import scipy.sparse as sp
-        from scipy.sparse.linalg import splu
+        from scipy.sparse.linalg import splu  # lazy: as above
 
         pat = self._pattern
         D, free, pfree, nI = pat["D"], pat["free"], pat["pfree"], pat["nI"]
