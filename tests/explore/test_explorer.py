@@ -44,7 +44,9 @@ def get(srv, path: str, query: dict | None = None) -> tuple[int, bytes, dict]:
     if query:
         url += "?" + urllib.parse.urlencode(query)
     try:
-        with urllib.request.urlopen(url, timeout=60) as response:
+        # a guard against a hang, not a speed check: a first creep request compiles the
+        # history kernels, which takes minutes on a loaded machine with a cold cache
+        with urllib.request.urlopen(url, timeout=900) as response:
             return response.status, response.read(), dict(response.headers)
     except urllib.error.HTTPError as exc:
         return exc.code, exc.read(), dict(exc.headers)
