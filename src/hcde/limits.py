@@ -82,6 +82,7 @@ class Range:
         Returns
         -------
         bool
+            True where the value is allowed.
         """
         if not math.isfinite(value):
             return False
@@ -148,8 +149,10 @@ RANGES: dict[str, Range] = {
 
 
 def check(key: str, value, name: str | None = None, *, within: Range | None = None):
-    """``value`` if it lies in the range of ``RANGES[key]`` (or ``within``), else a
-    one-line :class:`~hcde.errors.ConfigError` naming ``name`` and the range.
+    """A value checked against its range.
+
+    ``value`` is returned if it lies in the range of ``RANGES[key]`` (or ``within``);
+    else a one-line :class:`~hcde.errors.ConfigError` names ``name`` and the range.
 
     Parameters
     ----------
@@ -192,8 +195,10 @@ def _shown(value) -> str:
 
 
 def parse(key: str, text, name: str | None = None, *, within: Range | None = None):
-    """A value of ``RANGES[key]`` from text (a command-line option, a query value):
-    an integer for a count, else a plain number; then :func:`check`.
+    """A value of ``RANGES[key]`` read from text and checked.
+
+    The text is a command-line option or a query value: an integer for a count, else a
+    plain number; then :func:`check`.
 
     Parameters
     ----------
@@ -227,8 +232,10 @@ def parse(key: str, text, name: str | None = None, *, within: Range | None = Non
 
 
 def check_times(times, name: str = "times"):
-    """Output times [s] of a time run as a float array: at least one, at most the
-    ``time_points`` count, each in the ``duration`` range, increasing.
+    """Output times [s] of a time run as a checked float array.
+
+    At least one, at most the ``time_points`` count, each in the ``duration`` range,
+    increasing.
 
     Parameters
     ----------

@@ -189,6 +189,7 @@ def named_spec(kind: str, name: str | None = None) -> BrailleSpec:
     Returns
     -------
     BrailleSpec
+        The named specification, with its values' sources.
 
     Raises
     ------

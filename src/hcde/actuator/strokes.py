@@ -318,6 +318,7 @@ def stable_stroke_state(act, d: float) -> State:
     Returns
     -------
     State
+        The state that voltage control reaches at the stroke (see above).
 
     Raises
     ------
@@ -393,8 +394,10 @@ def _near_the_limit(act, run: DisplacementMarch, d: float):
 
 def march_punch(act, d: float, *, first: float = 0.1, steps: int = 1,
                 max_halvings: int = 4) -> State | None:
-    """The punch held at displacement ``d`` [top A] below the rest apex, voltage off, by a
-    march from first contact in the displacement; None where it cannot vouch for it.
+    """The punch held at a displacement below the rest apex, voltage off, by a march.
+
+    The march starts from first contact and steps in the punch displacement ``d`` [top A];
+    it returns None where it cannot vouch for its answer.
 
     A small contact (reference radius ``first`` A) is solved from the rest state; from
     there the punch face is lowered to h0 - d, each step on the tangent of the punch branch

@@ -132,6 +132,7 @@ def plot_pareto(voltage, force, *, ax=None, best=None, others=None, supply=None)
     Returns
     -------
     matplotlib.axes.Axes
+        The axes drawn on.
     """
     ax = _axes(ax)
     if others is not None:

@@ -50,13 +50,6 @@ class Problem:
         voltage (or the voltage that reaches the stroke) [-].
     stable : bool, default True
         The free state (and, for force and work, the blocked state) must be stable.
-    stroke : float, optional
-        The free stroke the design must reach [m] (with "holding_force").
-    overhang : bool, default False
-        Allow a membrane to reach outside its ring (at rest or in the operating state).
-    pareto : int, default 0
-        Supply levels at which the front of holding force against the voltage needed
-        is refined by the constrained optimiser (0: the front of the designs met).
     parameters : tuple of str, default ()
         Survey parameters varied by the optimiser (empty: all continuous ones).
     starts : int, default 3
@@ -64,9 +57,17 @@ class Problem:
     maxiter : int, default 200
         Evaluations per start at most.
     method : str, default "nelder-mead"
-        "nelder-mead" or "differential-evolution".
+        "nelder-mead" or "differential-evolution"; at a stroke also "slsqp" (the default
+        there) or "trust-constr", which follow the constraint values.
     xatol : float, default 1e-3
         Tolerance of Nelder-Mead in the unit box [-].
+    stroke : float, optional
+        The free stroke the design must reach [m] (with "holding_force").
+    overhang : bool, default False
+        Allow a membrane to reach outside its ring (at rest or in the operating state).
+    pareto : int, default 0
+        Supply levels at which the front of holding force against the voltage needed
+        is refined by the constrained optimiser (0: the front of the designs met).
     """
 
     objective: str = "free_stroke"
