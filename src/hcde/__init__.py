@@ -39,6 +39,7 @@ _LAZY = {
     "MooneyRivlin": "hcde.materials.laws",
     "NeoHookean": "hcde.materials.laws",
     "Ogden": "hcde.materials.laws",
+    "Yeoh": "hcde.materials.laws",
     "Membrane": "hcde.membrane.model",
     "Fold": "hcde.results",
     "Path": "hcde.results",
@@ -67,6 +68,7 @@ __all__ = [
     "SolverError",
     "State",
     "StretchLimit",
+    "Yeoh",
     "table1_design",
 ]
 

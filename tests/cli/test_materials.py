@@ -13,14 +13,20 @@ from hcde.cli import main
 def test_materials_command_lists_every_set_with_source_and_conditions(capsys):
     assert main(["materials", "--json"]) == 0
     sets = {s["name"]: s for s in json.loads(capsys.readouterr().out)}
-    assert {"vhb4910-wang2012", "vhb4905", "vhb4910-hossain2012", "vhb4910-wang2016",
-            "sylgard186-akbari2013"} <= set(sets)
+    assert set(sets) == {"vhb4910-wang2012", "vhb4910-wang2012-force", "vhb4910-hossain2012",
+                         "vhb4910-wang2016", "elastosil2030-hoffstadt2018"}
     for s in sets.values():
         assert s["source"] and s["conditions"] and s["verification"]
         assert 1.0 < s["relative_permittivity"] < 10 and 1e3 < s["shear_modulus"] < 1e7
     assert main(["materials"]) == 0
     text = capsys.readouterr().out
     assert "vhb4910-wang2016: 3M VHB 4910; gent, jm = 104.6, shear_modulus = 15.36 kPa" in text
+    assert ("elastosil2030-hoffstadt2018: Wacker Elastosil Film 2030 (silicone film, 100 µm); "
+            "yeoh, k2 = -0.09242, k3 = 0.03652, shear_modulus = 361.4 kPa, "
+            "relative_permittivity = 2.48 - 0.28 x (prestretch - 1)") in text
+    # no placeholder is offered; the dropped sets are listed as dropped, with why
+    assert "placeholder" not in text.lower() and "NOT FITTED" not in text
+    assert "vhb4905: dropped\n" in text and "sylgard186-akbari2013: dropped\n" in text
 
 
 def test_viscoelastic_sets_are_read_from_the_parameter_module(capsys):

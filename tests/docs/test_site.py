@@ -121,8 +121,9 @@ def test_api_pages_list_the_public_names(site):
 
 def test_materials_page_lists_the_sets_with_sources(site):
     html = page(site, "materials.html")
-    for name in ("vhb4910-wang2012", "vhb4905", "vhb4910-hossain2012", "vhb4910-wang2016",
-                 "sylgard186-akbari2013", "Akbari", "Hossain", "Comput. Mater. Sci."):
+    for name in ("vhb4910-wang2012", "vhb4910-hossain2012", "vhb4910-wang2016",
+                 "elastosil2030-hoffstadt2018", "Hoffstadt", "Solano", "Hossain",
+                 "Comput. Mater. Sci.", "vhb4905: dropped", "sylgard186-akbari2013: dropped"):
         assert name in html, name
 
 

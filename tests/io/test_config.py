@@ -455,8 +455,16 @@ def test_key_kinds_cover_the_numeric_design_keys():
         "volume": "600 mm^3",
         "dimensionless": "0.5",
     }
+    yeoh = loads_design(T1 + '[membrane]\nmaterial = "yeoh"\nk2 = -0.1\nk3 = 0.04\n')
+    assert (yeoh.top.material.k2, yeoh.top.material.k3) == (-0.1, 0.04)
+    assert loads_design(dump_design(yeoh)) == yeoh  # a Yeoh design writes and reads back
     for key, kind in KEY_KINDS.items():
         if key in ("c1", "c2", "c2_fraction"):
+            continue
+        if key in ("k2", "k3"):  # the Yeoh law's constants
+            assert getattr(override(yeoh, key, 0.05).top.material, key) == 0.05
+            with pytest.raises(ConfigError, match=f"{key}: applies to material yeoh only"):
+                override(gent, key, 0.05)
             continue
         value = parse_quantity(samples[kind], kind, key)
         if key == "prestretch":

@@ -11,6 +11,7 @@ from hcde.materials import (
     MooneyRivlin,
     NeoHookean,
     Ogden,
+    Yeoh,
     make_material,
     nominal_stresses,
     stress_derivatives,
@@ -22,8 +23,9 @@ MATERIALS = [
     Gent(jm=60.0),
     MooneyRivlin(c2_fraction=0.25),
     Ogden(shares=(0.9, 0.2, -0.1), exponents=(1.3, 5.0, -2.0)),
+    Yeoh(k2=-0.09242, k3=0.03652),  # the Elastosil Film 2030 set's constants
 ]
-IDS = ["neo-hookean", "gent", "mooney-rivlin", "ogden"]
+IDS = ["neo-hookean", "gent", "mooney-rivlin", "ogden", "yeoh"]
 
 rng = np.random.default_rng(7)
 L1 = rng.uniform(0.7, 4.0, 25)
@@ -205,3 +207,36 @@ def test_two_custom_laws_of_one_label_and_params_are_not_one_law():
     pair = Actuator(design).pair
     assert pair.top.material.derivs is _yeoh_derivs
     assert pair.bottom.material.derivs is _yeoh_derivs_stiffer
+
+
+def test_yeoh_third_derivatives_match_differences_of_the_second():
+    mat = Yeoh(k2=-0.09242, k3=0.03652)
+    w = mat.derivatives3(L1, L2)
+    for a, b in zip(w[:4], mat.derivatives(L1, L2)):
+        np.testing.assert_array_equal(a, b)
+    h = 1e-6
+    W22, W111, W112, W122 = w[4:]
+    for exact, diff in ((W22, _fd(lambda b: mat.derivatives3(L1, b)[1], L2, h)),
+                        (W111, _fd(lambda a: mat.derivatives3(a, L2)[2], L1, h)),
+                        (W112, _fd(lambda b: mat.derivatives3(L1, b)[2], L2, h)),
+                        (W112, _fd(lambda a: mat.derivatives3(a, L2)[3], L1, h)),
+                        (W122, _fd(lambda b: mat.derivatives3(L1, b)[3], L2, h))):
+        np.testing.assert_allclose(exact, diff, rtol=1e-7, atol=1e-7)
+
+
+def test_yeoh_reduces_to_neo_hookean_and_to_the_two_term_custom_law():
+    nh = np.array(NeoHookean().derivatives(L1, L2))
+    np.testing.assert_allclose(np.array(Yeoh().derivatives(L1, L2)), nh, rtol=1e-13)
+    # the custom law below is W = (I - 3)/2 + c2 (I - 3)^2: k2 = 2 c2, k3 = 0
+    custom = CustomMaterial(label="yeoh", derivs=_yeoh_derivs, params=(0.02,))
+    np.testing.assert_allclose(np.array(Yeoh(k2=0.04).derivatives(L1, L2)),
+                               np.array(custom.derivatives(L1, L2)), rtol=1e-12)
+    np.testing.assert_allclose(Yeoh(k2=0.04).energy(L1, L2), _yeoh_energy(L1, L2, 0.02),
+                               rtol=1e-13)
+
+
+def test_yeoh_by_name_and_its_errors():
+    assert make_material("Yeoh", k2=-0.1, k3=0.04) == Yeoh(k2=-0.1, k3=0.04)
+    assert Yeoh(k2=-0.1, k3=0.04).describe() == {"material": "yeoh", "k2": -0.1, "k3": 0.04}
+    with pytest.raises(ConfigError, match="yeoh k3 must be a finite number"):
+        Yeoh(k3=float("inf"))

@@ -9,7 +9,8 @@ The format (key names are a contract shared with the CLI, fitting and surveys)::
     prestretch = 4.0              # a/A, equal-biaxial
     thickness = "60.6 um"         # prestretched
     material = "neo-hookean"      # "gent" (jm), "mooney-rivlin" (c2_fraction, or c1 and c2),
-                                  # "ogden" (shares = [...], exponents = [...])
+                                  # "ogden" (shares = [...], exponents = [...]),
+                                  # "yeoh" (k2 = C20 / C10, k3 = C30 / C10)
     shear_modulus = "12.5 kPa"    # or field_unit = "1.73e7 V/m" (= sqrt(mu/eps)), not both
     relative_permittivity = 4.7
     density = "960 kg/m^3"        # optional (default 960 kg/m^3; 0: no membrane inertia)
@@ -23,10 +24,11 @@ The format (key names are a contract shared with the CLI, fitting and surveys)::
     prestretched = "3 days"       # the flat prestretch held this long, then
     filled = "1 h"                # the fill held this long (default: relaxed at rest)
 
-``material`` may also name a built-in VHB 4910 parameter set
-(:data:`hcde.time.PARAMETER_SETS`: ``"hossain2012"``, ``"wang2016"``):
-its equilibrium law, its shear modulus (unless given) and its viscous
-branches (unless ``branches`` are given) are then taken from the set.
+``material`` may also name a material set (:data:`hcde.materials.sets.MATERIAL_SETS`,
+``hcde materials``): its law, constants, shear modulus and permittivity, unless given.
+A viscoelastic VHB 4910 set, by its full name (``"vhb4910-hossain2012"``) or by the
+name of its parameter set (:data:`hcde.time.PARAMETER_SETS`: ``"hossain2012"``,
+``"wang2016"``), brings its viscous branches too (unless ``branches`` are given).
 
 Every value must be given: a key missing from the file is an error that names
 it, so that no value is taken from elsewhere unseen. A file may instead start
@@ -55,7 +57,7 @@ from pathlib import Path
 
 from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design, table1_design
 from hcde.errors import ConfigError
-from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
+from hcde.materials import MATERIALS, Gent, MooneyRivlin, Yeoh, make_material
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
 from hcde.materials.viscous_sets import PARAMETER_SETS
@@ -78,6 +80,8 @@ KEY_KINDS: dict[str, str] = {
     "c1": "pressure",
     "c2": "pressure",
     "c2_fraction": "dimensionless",
+    "k2": "dimensionless",
+    "k3": "dimensionless",
     "apex_height": "length",
     "volume": "volume",
 }
@@ -103,6 +107,7 @@ MATERIAL_CONSTANTS: dict[str, tuple[str, ...]] = {
     "gent": ("jm",),
     "mooney-rivlin": ("c2_fraction", "c1", "c2"),
     "ogden": ("shares", "exponents"),
+    "yeoh": ("k2", "k3"),
 }
 
 MEMBRANE_KEYS: tuple[str, ...] = (
@@ -116,6 +121,8 @@ MEMBRANE_KEYS: tuple[str, ...] = (
     "c2",
     "shares",
     "exponents",
+    "k2",
+    "k3",
     "shear_modulus",
     "field_unit",
     "relative_permittivity",
@@ -579,6 +586,8 @@ def _membrane(table: str, base: dict, own: dict | None) -> MembraneDesign:
         for key in ("shares", "exponents"):
             if key in entries:
                 constants[key] = _number_list(*entries[key], key)
+    elif material_name == "yeoh":
+        constants.update({key: get(key) for key in ("k2", "k3") if key in entries})
     try:
         material = make_material(material_name, **constants)
     except ConfigError as exc:
@@ -848,6 +857,12 @@ def _set_membrane_key(
                 f"jm: applies to material gent only; the {side} membrane is {material.name}"
             )
         return replace(membrane, material=replace(material, jm=value))
+    if key in ("k2", "k3"):
+        if not isinstance(material, Yeoh):
+            raise ConfigError(
+                f"{key}: applies to material yeoh only; the {side} membrane is {material.name}"
+            )
+        return replace(membrane, material=replace(material, **{key: value}))
     if key in ("c2_fraction", "c1", "c2"):
         if not isinstance(material, MooneyRivlin):
             raise ConfigError(

@@ -19,6 +19,7 @@ from hcde.materials.laws import (
     MooneyRivlin,
     NeoHookean,
     Ogden,
+    Yeoh,
     make_material,
 )
 
@@ -30,6 +31,7 @@ __all__ = [
     "MooneyRivlin",
     "NeoHookean",
     "Ogden",
+    "Yeoh",
     "make_material",
     "nominal_stresses",
     "stress_derivatives",

@@ -238,3 +238,58 @@ def builtin_derivs_array(l1, l2, mp):
         out[2, i] = c
         out[3, i] = d
     return out
+
+
+# --- Yeoh, W/mu = (x + k2 x^2 + k3 x^3) / 2 with x = I - 3 --------------------------------
+# Its constants are mp[0] = k2 and mp[1] = k3 (no law code: the Yeoh law reaches the membrane
+# kernels as a compiled law of its own, :class:`hcde.materials.laws.Yeoh`, not through the
+# dispatch above). With g = dW/dI * 2 = 1 + 2 k2 x + 3 k3 x^2, the derivatives are those of
+# any W = F(I), as in gent_derivs3.
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def yeoh_derivs(l1, l2, mp):
+    k2 = mp[0]
+    k3 = mp[1]
+    inv = 1.0 / (l1 * l2)
+    i1 = inv * l2
+    i2 = inv * l1
+    d = inv * inv
+    x = l1 * l1 + l2 * l2 + d - 3.0
+    g = 1.0 + (2.0 * k2 + 3.0 * k3 * x) * x
+    gp = 2.0 * k2 + 6.0 * k3 * x  # dg/dI
+    n1 = l1 - d * i1  # (dI/dl1) / 2
+    n2 = l2 - d * i2
+    w1 = g * n1
+    w2 = g * n2
+    w11 = 2.0 * gp * n1 * n1 + g * (1.0 + 3.0 * d * i1 * i1)
+    w12 = 2.0 * gp * n1 * n2 + g * (2.0 * d * inv)
+    return w1, w2, w11, w12
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def yeoh_derivs3(l1, l2, mp):
+    w1, w2, w11, w12 = yeoh_derivs(l1, l2, mp)
+    k2 = mp[0]
+    k3 = mp[1]
+    inv = 1.0 / (l1 * l2)
+    i1 = inv * l2
+    i2 = inv * l1
+    d = inv * inv
+    x = l1 * l1 + l2 * l2 + d - 3.0
+    g = 1.0 + (2.0 * k2 + 3.0 * k3 * x) * x
+    gp = 2.0 * k2 + 6.0 * k3 * x
+    gpp = 6.0 * k3  # d2g/dI2
+    n1 = l1 - d * i1
+    n2 = l2 - d * i2
+    m11 = 1.0 + 3.0 * d * i1 * i1
+    m12 = 2.0 * d * inv
+    m22 = 1.0 + 3.0 * d * i2 * i2
+    t111 = -12.0 * d * i1 * i1 * i1
+    t112 = -6.0 * d * i1 * inv
+    t122 = -6.0 * d * i2 * inv
+    w22 = 2.0 * gp * n2 * n2 + g * m22
+    w111 = 4.0 * gpp * n1 * n1 * n1 + 6.0 * gp * m11 * n1 + g * t111
+    w112 = 4.0 * gpp * n1 * n1 * n2 + 2.0 * gp * (m11 * n2 + 2.0 * m12 * n1) + g * t112
+    w122 = 4.0 * gpp * n1 * n2 * n2 + 2.0 * gp * (m22 * n1 + 2.0 * m12 * n2) + g * t122
+    return w1, w2, w11, w12, w22, w111, w112, w122

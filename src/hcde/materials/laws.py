@@ -283,6 +283,69 @@ class Ogden(Material):
 
 
 @dataclass(frozen=True)
+class Yeoh(Material):
+    """Yeoh law W_s = (mu/2) [(I - 3) + k2 (I - 3)^2 + k3 (I - 3)^3], with mu = 2 C10.
+
+    A published fit W = C10 (I - 3) + C20 (I - 3)^2 + C30 (I - 3)^3 is ``mu = 2 C10``,
+    ``k2 = C20 / C10``, ``k3 = C30 / C10``. The membrane kernels take it as a compiled law
+    of its own (:func:`hcde.materials.kernels.yeoh_derivs3`, eight values: exact shot
+    Jacobians), as they take a :class:`CustomMaterial`: its kernels are compiled in each
+    process (some seconds on the first solve), and a membrane of this law takes no viscous
+    branches.
+
+    Parameters
+    ----------
+    k2 : float, default 0.0
+        C20 / C10 [-], finite.
+    k3 : float, default 0.0
+        C30 / C10 [-], finite; with k2 = k3 = 0 the law is neo-Hookean.
+
+    Raises
+    ------
+    hcde.errors.ConfigError
+        If ``k2`` or ``k3`` is not a finite number.
+    """
+
+    k2: float = 0.0  #: C20 / C10 [-]
+    k3: float = 0.0  #: C30 / C10 [-]
+
+    name = "yeoh"
+
+    def __post_init__(self):
+        for key in ("k2", "k3"):
+            value = getattr(self, key)
+            if not isinstance(value, (int, float)) or not math.isfinite(value):
+                raise ConfigError(f"yeoh {key} must be a finite number, got {value!r}")
+            object.__setattr__(self, key, float(value))
+
+    @property
+    def kernel_derivs(self):  # type: ignore[override]
+        """The compiled law (l1, l2, mp) -> eight values that the membrane kernels call."""
+        return kernels.yeoh_derivs3
+
+    def parameters(self):
+        return np.array([self.k2, self.k3])
+
+    def derivatives(self, l1, l2):
+        return self.derivatives3(l1, l2)[:4]
+
+    def derivatives3(self, l1, l2):
+        l1, l2 = np.broadcast_arrays(np.asarray(l1, float), np.asarray(l2, float))
+        mp = self.parameters()
+        out = np.array([kernels.yeoh_derivs3(a, b, mp) for a, b in zip(l1.ravel().tolist(),
+                                                                      l2.ravel().tolist())])
+        return tuple(out[:, i].reshape(l1.shape) for i in range(8))
+
+    def energy(self, l1, l2):
+        l1, l2 = np.asarray(l1, float), np.asarray(l2, float)
+        x = l1**2 + l2**2 + (l1 * l2) ** -2 - 3.0
+        return 0.5 * x * (1.0 + x * (self.k2 + self.k3 * x))
+
+    def describe(self):
+        return {"material": self.name, "k2": self.k2, "k3": self.k3}
+
+
+@dataclass(frozen=True)
 class CustomMaterial(Material):
     """A user's stretch energy, given by a numba-compiled derivative function.
 
@@ -385,6 +448,7 @@ MATERIALS: dict[str, type[Material]] = {
     "gent": Gent,
     "mooney-rivlin": MooneyRivlin,
     "ogden": Ogden,
+    "yeoh": Yeoh,
 }
 
 
@@ -395,7 +459,7 @@ def make_material(name: str, **constants) -> Material:
     ----------
     name : str
         A key of :data:`MATERIALS` ("neo-hookean", "gent", "mooney-rivlin",
-        "ogden"); case, underscores and spaces do not matter.
+        "ogden", "yeoh"); case, underscores and spaces do not matter.
     **constants
         The law's dimensionless constants, e.g. ``jm=100.0``.
 

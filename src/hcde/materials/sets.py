@@ -5,14 +5,17 @@ the set then gives the law, its constants, ``shear_modulus`` and
 ``relative_permittivity``; any of those keys given in the same table wins over
 the set's value. :data:`MATERIAL_SETS` holds the sets, each with its source,
 the conditions it was identified under, and what this project checked of it;
-``hcde materials`` lists them.
+``hcde materials`` lists them. A set is offered only where its constants could be read
+in a source that is named; :data:`DROPPED_SETS` lists the names of sets that were
+offered before and why they were dropped (a design file naming one gets that reason).
 
 The viscoelastic sets (``vhb4910-hossain2012``, ``vhb4910-wang2016``) give
 their equilibrium branch as the elastic law; their viscous branches stay in
 :mod:`hcde.materials.viscous_sets` (one copy of the numbers), listed by
 :meth:`MaterialSet.describe`. Where design files read viscous branches, such a
 name stands for the parameter set itself (:func:`expand_material_sets` with
-``branches=True``), which brings the branches into the design.
+``branches=True``), which brings the branches into the design. The parameter set's own
+name (``material = "hossain2012"``) is a short name of the same set.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from dataclasses import dataclass, field
 from hcde.errors import ConfigError
 from hcde.materials import MATERIALS, make_material
 from hcde.materials.viscous_sets import parameter_set
+from hcde.units import parse_quantity
 
 
 @dataclass(frozen=True)
@@ -52,6 +56,11 @@ class MaterialSet:
     viscoelastic : str or None
         Key of :data:`hcde.materials.viscous_sets.PARAMETER_SETS` holding the
         viscous branches of the same fit, or None for an elastic set.
+    permittivity_slope : float, default 0.0
+        d eps_r / d prestretch [-] of a permittivity that depends on the prestretch:
+        ``eps_r = relative_permittivity + permittivity_slope * (prestretch - 1)``, with
+        ``relative_permittivity`` the unstretched value. A design file that does not
+        give ``relative_permittivity`` gets it at its membrane's prestretch.
     """
 
     name: str
@@ -64,6 +73,11 @@ class MaterialSet:
     conditions: str
     verification: str
     viscoelastic: str | None = None
+    permittivity_slope: float = 0.0
+
+    def permittivity_at(self, prestretch: float) -> float:
+        """eps_r [-] of the set at an equal-biaxial prestretch [-] (see ``permittivity_slope``)."""
+        return float(self.relative_permittivity + self.permittivity_slope * (prestretch - 1.0))
 
     def design_entries(self) -> dict:
         """The design-file keys this set stands for.
@@ -102,7 +116,9 @@ class MaterialSet:
         -------
         dict
             name, elastomer, law, the law's constants, ``shear_modulus`` [Pa],
-            ``relative_permittivity`` [-], source, conditions, verification and
+            ``relative_permittivity`` [-] (unstretched),
+            ``relative_permittivity_per_prestretch`` [-] (0 for a constant
+            permittivity), source, conditions, verification and
             ``viscoelastic``: None for an elastic set, else the parameter set's
             name, its equilibrium law and its branches (``shear_modulus`` [Pa],
             ``relaxation_time`` [s] each).
@@ -114,6 +130,7 @@ class MaterialSet:
             **{k: float(v) for k, v in self.constants.items()},
             "shear_modulus": self.shear_modulus,
             "relative_permittivity": self.relative_permittivity,
+            "relative_permittivity_per_prestretch": self.permittivity_slope,
             "source": self.source,
             "conditions": self.conditions,
             "verification": self.verification,
@@ -158,6 +175,27 @@ def _from_viscoelastic(name: str, key: str, permittivity: float, permittivity_no
     )
 
 
+#: Wacker Elastosil Film 2030, Yeoh (C10, C20, C30) [Pa] (Hoffstadt et al. 2018, read in
+#: Solano et al.'s Table 1)
+_ELASTOSIL_C = (180.7e3, -16.7e3, 6.6e3)
+
+#: names of sets that were offered before, and why they are not any more
+DROPPED_SETS: dict[str, str] = {
+    "vhb4905": (
+        "it was a copy of the VHB 4910 constants of vhb4910-wang2012, not a fit of VHB 4905: no "
+        "published VHB 4905 constants could be read (M. Mehnert, M. Hossain, P. Steinmann, Eur. "
+        "J. Mech. A/Solids (2019) 103797, and Z. Liao, M. Hossain et al., Int. J. Non-Linear "
+        "Mech. (2020) 103263, exist, but their tables were not seen); name vhb4910-wang2012 to "
+        "take the VHB 4910 constants, or fit your tape's (hcde fit)"),
+    "sylgard186-akbari2013": (
+        "its constants (Gent, mu = 0.59 MPa, Jm = 30.04, eps_r = 2.8) were read only in a "
+        "public code that cites S. Akbari, S. Rosset, H. R. Shea, Appl. Phys. Lett. 102, 071906 "
+        "(2013), and the same code's own Sylgard 186 modulus (Y = 1.2 MPa, mu = 0.40 MPa) "
+        "disagrees with them; the paper was not seen. Give the law and constants of your "
+        "Sylgard 186 (material = \"gent\", jm, shear_modulus, relative_permittivity)"),
+}
+
+
 @functools.lru_cache(maxsize=1)
 def _sets() -> dict[str, MaterialSet]:
     sets = [
@@ -187,31 +225,6 @@ def _sets() -> dict[str, MaterialSet]:
                         "paper ascribes the difference from 12.5 kPa to viscoelasticity"),
             verification="checked against the paper's text (Sec. 6)",
         ),
-        MaterialSet(
-            name="vhb4905",
-            elastomer="3M VHB 4905",
-            law="neo-hookean",
-            constants={},
-            # a stand-in, not a fit of VHB 4905: the constants of vhb4910-wang2012
-            shear_modulus=_TABLE1_MU,
-            relative_permittivity=4.7,
-            source=(_PAPER + ", for VHB 4910; no source of VHB 4905 constants (see verification). "
-                    "VHB 4905 is the 0.5 mm tape of the acrylic of VHB 4910 (1.0 mm)"),
-            conditions=("NOT FITTED TO VHB 4905: the VHB 4910 constants of vhb4910-wang2012 "
-                        "(free stroke of the HCDE actuator at prestretch 4, room temperature), "
-                        "taken for the thinner tape of the same adhesive"),
-            verification=("a placeholder: no published VHB 4905 constants could be read and "
-                          "checked in this project's sources. Characterisations of VHB 4905 "
-                          "exist (M. Mehnert, M. Hossain, P. Steinmann, Experimental and "
-                          "numerical investigations of the electro-viscoelastic behavior of "
-                          "VHB 4905, Eur. J. Mech. A/Solids (2019) 103797, "
-                          "doi:10.1016/j.euromechsol.2019.103797; Z. Liao, M. Hossain et al., "
-                          "On thermo-viscoelastic experimental characterization and numerical "
-                          "modelling of VHB polymer, Int. J. Non-Linear Mech., "
-                          "doi:10.1016/j.ijnonlinmec.2019.103263), but their constants were "
-                          "not seen; take the constants from them, or measure your batch "
-                          "(hcde fit), before relying on this set"),
-        ),
         _from_viscoelastic(
             "vhb4910-hossain2012", "hossain2012", 4.7,
             "eps_r = 4.7 is the paper's VHB 4910 value (Wang et al. 2012), not part of this "
@@ -223,19 +236,39 @@ def _sets() -> dict[str, MaterialSet]:
             "Arruda-Boyce locking stretch 5.99",
         ),
         MaterialSet(
-            name="sylgard186-akbari2013",
-            elastomer="Dow Sylgard 186 (silicone, 10:1 mix)",
-            law="gent",
-            constants={"jm": 30.04},
-            shear_modulus=0.59e6,
-            relative_permittivity=2.8,
-            source=("S. Akbari, S. Rosset, H. R. Shea, Improved electromechanical behavior in "
-                    "castable dielectric elastomer actuators, Appl. Phys. Lett. 102, 071906 (2013)"),
-            conditions=("cast Sylgard 186 membranes, Gent fit to their mechanical response; "
-                        "eps_r = 2.8 for the 10:1 mix"),
-            verification=("mu = 0.59 MPa and Jm = 30.04 checked against a public implementation "
-                          "that cites this paper; eps_r = 2.8 from the same implementation's "
-                          "Sylgard 186 data; the paper itself not seen"),
+            name="elastosil2030-hoffstadt2018",
+            elastomer="Wacker Elastosil Film 2030 (silicone film, 100 µm)",
+            law="yeoh",
+            # C10 = 180.7, C20 = -16.7, C30 = 6.6 kPa: mu = 2 C10, k2 = C20/C10, k3 = C30/C10
+            constants={"k2": _ELASTOSIL_C[1] / _ELASTOSIL_C[0],
+                       "k3": _ELASTOSIL_C[2] / _ELASTOSIL_C[0]},
+            shear_modulus=2.0 * _ELASTOSIL_C[0],
+            # eps_r = 2.76 - 0.28 lambda (Hodgins & Seelecke), 2.48 unstretched
+            relative_permittivity=2.48,
+            permittivity_slope=-0.28,
+            source=("Yeoh constants C10 = 180.7, C20 = -16.7, C30 = 6.6 kPa: T. Hoffstadt, "
+                    "A. Koellnberger, J. Maas, Characterization of enhanced silicone materials "
+                    "for dielectric elastomer transducers, ACTUATOR 2018 (16th Int. Conf. on New "
+                    "Actuators), VDE, pp. 1-4, as tabulated (their Table 1) by C. Solano, "
+                    "Y. Zhang, L. N. Cattafesta III, An electroacoustic lumped element model of a "
+                    "dielectric elastomer membrane; eps_r = 2.76 - 0.28 lambda: M. Hodgins, "
+                    "S. Seelecke, Smart Mater. Struct. 25, 095001 (2016), as quoted by Solano "
+                    "et al. (their Eq. 32)"),
+            conditions=("the conditions of the Yeoh fit (test, strain range, rate, temperature) "
+                        "are in Hoffstadt et al. and were not seen; Solano et al. use the "
+                        "constants for 100 µm films at equal-biaxial prestretches 1.15 and 1.38 "
+                        "under dc voltages up to 5 kV, room conditions. Beyond a stretch of "
+                        "about 1.6 the C30 term dominates: trust the law only where the fit was "
+                        "made"),
+            verification=("the constants as read in Solano et al.'s Table 1 reproduce that "
+                          "paper's calculated resonances of a 25.4 mm square membrane, 417 Hz "
+                          "at prestretch 1.15 and 580 Hz at 1.38 (their Table 4, from their "
+                          "Eqs. 2, 16, 18, 25 and 29) through hcde's Yeoh law, to their "
+                          "rounding (0.5 Hz) with air of 1.225 kg/m^3, which the paper does not "
+                          "give (tests/materials/test_sets.py); Hoffstadt et al.'s paper itself not "
+                          "seen. eps_r is the fit quoted by Solano et al., not checked against "
+                          "Hodgins & Seelecke, whose lambda is a pure-shear prestretch (here "
+                          "taken as the equal-biaxial one, as Solano et al. do)"),
         ),
     ]
     return {s.name: s for s in sets}
@@ -269,13 +302,29 @@ def material_set(name: str) -> MaterialSet:
     Raises
     ------
     hcde.errors.ConfigError
-        For an unknown name; the one-line message lists the known names.
+        For an unknown name (the one-line message lists the known names), or a dropped
+        one (the message says why it was dropped).
     """
     sets = _sets()
     key = str(name).strip().lower()
+    key = short_names().get(key, key)
+    if key in DROPPED_SETS:
+        raise ConfigError(f"material set {key!r} was dropped: {DROPPED_SETS[key]}")
     if key not in sets:
         raise ConfigError(f"unknown material set {name!r}; known: {', '.join(sets)}")
     return sets[key]
+
+
+def short_names() -> dict[str, str]:
+    """Short names of the viscoelastic sets: the parameter set's name -> the set's name.
+
+    Returns
+    -------
+    dict
+        ``{"hossain2012": "vhb4910-hossain2012", "wang2016": "vhb4910-wang2016"}``: a design
+        file's ``material = "hossain2012"`` is the set ``vhb4910-hossain2012``.
+    """
+    return {s.viscoelastic: s.name for s in _sets().values() if s.viscoelastic is not None}
 
 
 def is_material_set(name) -> bool:
@@ -290,8 +339,10 @@ def is_material_set(name) -> bool:
     Returns
     -------
     bool
-        True for the name of a set of :data:`MATERIAL_SETS`; False for a law's
-        name and for any value that is not a string.
+        True for the name of a set of :data:`MATERIAL_SETS`, a short name of one
+        (:func:`short_names`) or a dropped set (:data:`DROPPED_SETS`, which
+        :func:`material_set` then refuses with its reason); False for a law's name and
+        for any value that is not a string.
     """
     if not isinstance(name, str):
         return False
@@ -299,7 +350,7 @@ def is_material_set(name) -> bool:
     key = name.strip().lower()
     if key.replace("_", "-").replace(" ", "-") in MATERIALS:  # a law: no need to build the sets
         return False
-    return key in _sets()
+    return key in _sets() or key in short_names() or key in DROPPED_SETS
 
 
 #: the keys a set fills; a table that gives one of a group keeps its own
@@ -312,7 +363,9 @@ def expand_material_sets(tables: dict, *, branches: bool = False) -> dict:
     In a table whose ``material`` names a set, the set's law replaces the name
     and its constants, ``shear_modulus`` and ``relative_permittivity`` are added
     unless the table gives them (any of shear_modulus, field_unit, c1, c2 counts
-    as giving the modulus).
+    as giving the modulus). A set whose permittivity depends on the prestretch
+    (``permittivity_slope``) gives it at the table's prestretch, and at the prestretch
+    of a [top] or [bottom] table that takes the set from [membrane].
 
     Parameters
     ----------
@@ -353,5 +406,25 @@ def expand_material_sets(tables: dict, *, branches: bool = False) -> dict:
                         entries[key] = value
                 elif key not in given:
                     entries[key] = value
+            _permittivity_at_prestretch(entries, named, given)
         out[table] = entries
+    shared = tables.get("membrane", {})
+    if is_material_set(shared.get("material")) and "relative_permittivity" not in shared:
+        named = material_set(shared["material"])
+        for side in ("top", "bottom"):
+            own = tables.get(side)
+            if own is not None and "material" not in own and named.permittivity_slope:
+                _permittivity_at_prestretch(out[side], named, set(own))
     return out
+
+
+def _permittivity_at_prestretch(entries: dict, named: MaterialSet, given: set) -> None:
+    """The set's permittivity at the table's own prestretch, unless the table gives one."""
+    if not named.permittivity_slope or "relative_permittivity" in given or \
+            "prestretch" not in entries:
+        return
+    try:
+        prestretch = parse_quantity(entries["prestretch"], "dimensionless", "prestretch")
+    except ValueError:  # the design reader reports it, with the table's name
+        return
+    entries["relative_permittivity"] = named.permittivity_at(prestretch)
