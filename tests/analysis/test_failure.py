@@ -62,6 +62,63 @@ def test_margins_of_the_rest_state_are_normalised_by_the_flat_membrane(act):
     assert m.locking is None  # neo-Hookean: no stretch limit
 
 
+def test_the_snap_through_margin_is_the_distance_to_the_maximum_voltage(act):
+    """1 - V / V_max along the branch from rest, <= 0 past the fold; the stability sum beside it."""
+    fold = act.max_voltage()
+    v_max = fold.state.voltage
+    for volts in (0.0, 1000.0, 2220.0, 2840.0, 3035.0):
+        state = act.solve(voltage=volts)
+        m = margins(act, state)
+        assert m.snap_through.margin == pytest.approx(1 - volts / v_max, rel=1e-12, abs=1e-15)
+        assert (m.snap_through.value, m.snap_through.limit, m.snap_through.unit) == \
+            (pytest.approx(volts, abs=1e-9), v_max, "V")
+        # the stability sum: a verdict, not a distance (still ~1 at 7 % below the fold)
+        assert m.stability_sum.kind == "stability_sum" and m.stability_sum.unit == "Pa/m^3"
+        assert m.stability_sum.margin > 0 and m.stability_sum not in m.items()
+    assert margins(act, act.solve(voltage=2840.0)).stability_sum.margin > 0.99
+    # past the fold the states are unstable under voltage control: the margin is <= 0
+    path = voltage_path(act, points=40)
+    past = [s for s in path if s.stable is False]
+    assert past
+    for state in past:
+        m = margins(act, state).snap_through
+        assert m.failed and m.margin == pytest.approx(-(1 - state.voltage / v_max), abs=1e-12)
+    assert "stability_sum" in margins(act, act.rest()).to_dict()
+
+
+def test_the_snap_through_margin_under_a_held_force_or_displacement(act):
+    """Under a punch the distance runs to the punch branch's fold of the load held."""
+    volts = 3000.0
+    branch = act.punch_branch(act.e2_of(volts))
+    top = act.design.top
+    f_max = branch.force[branch.folds["max_force"]] * top.force_unit
+    h0 = act.rest().normalized("top_apex_height")
+    d_max = (h0 - branch.height[branch.folds["max_displacement"]]) * top.length_unit
+    held = act.solve(voltage=volts, force=0.9 * f_max)
+    m = margins(act, held).snap_through
+    assert held.control == "force" and (m.value, m.limit, m.unit) == (
+        pytest.approx(0.9 * f_max, rel=1e-12), pytest.approx(f_max, rel=1e-12), "N")
+    assert m.margin == pytest.approx(0.1, rel=1e-9)
+    pressed = act.solve(voltage=volts, punch_displacement=0.99 * d_max)
+    m = margins(act, pressed).snap_through
+    assert pressed.control == "displacement" and m.unit == "m"
+    assert m.margin == pytest.approx(0.01, rel=1e-7)
+    # no fold to snap through: a punch at zero voltage (Table 1), a held contact radius
+    assert margins(act, act.solve(force=0.01)).snap_through is None
+    assert margins(act, act.solve(contact_radius=2e-3)).snap_through is None
+
+
+def test_the_fold_of_the_snap_through_margin_can_be_given_or_left_out(act):
+    state = act.solve(voltage=2500.0)
+    assert margins(act, state, fold=None).snap_through is None
+    assert margins(act, state, fold=None).stability_sum is not None
+    fold = act.max_voltage()
+    given = margins(act, state, fold=fold).snap_through
+    assert given == margins(act, state).snap_through
+    with pytest.raises(ConfigError, match="fold must be 'auto', None or a Fold"):
+        margins(act, state, fold="yes")
+
+
 def test_breakdown_margin_at_the_apex_of_the_active_membrane(act):
     s = act.solve(voltage=3000.0)
     e_max = s.max_true_field

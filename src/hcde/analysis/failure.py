@@ -14,9 +14,20 @@ kind                      margin
 ``rupture``               (X - max stretch) / (X - 1) for a stretch limit X
 ``locking``               the material's own stretch margin (Gent: 1 - (I-3)/Jm)
 ``material_instability``  min ds1/dl1 / (ds1/dl1 of the flat prestretched membrane)
-``snap_through``          S / (|k_top| + |k_bot|): the stability sum against the
-                          two membranes' stiffnesses (negative when unstable)
+``snap_through``          the distance to the fold that the state's control snaps
+                          through at, as a fraction of the load there:
+                          1 - V / V_max for a free state under voltage (V_max the
+                          maximum voltage of the branch from rest), 1 - F / F_max
+                          under a held force, 1 - d / d_max under a held punch
+                          displacement; <= 0 past the fold (an unstable state);
+                          None where the control has no fold to snap through
 ========================  =======================================================
+
+Beside them, not a failure mode of its own, ``stability_sum`` is the stability sum
+S = dp_top/dV_top + dp_bot/dV_bot against the two membranes' stiffnesses,
+S / (|k_top| + |k_bot|): > 0 where the pair is stable at fixed fluid volume. It says
+*whether* the state is stable, not how far it is from the fold: it stays near 1 far
+below the maximum voltage and drops to 0 only close to it.
 
 Each :class:`Margin` says where the margin is smallest: which membrane, the
 reference radius R / A of that membrane, and the critical value in SI.
@@ -41,7 +52,7 @@ from hcde.analysis.bifurcation import sigma_of, voltage_family
 from hcde.analysis.equilibria import Load, design_total_volume, equilibria, stable_rest
 from hcde.errors import ConfigError, HCDEError
 from hcde.membrane import kernel as K
-from hcde.results import CSV_FLOAT_FORMAT, Path, State
+from hcde.results import CSV_FLOAT_FORMAT, LIMIT_PARAMETERS, Fold, Path, State
 
 #: failure modes, in the order of the map's codes (0 is "none")
 KINDS = ("breakdown", "loss_of_tension", "rupture", "locking", "material_instability",
@@ -159,6 +170,9 @@ class Margins:
     locking: Margin | None
     material_instability: Margin
     snap_through: Margin | None
+    #: the stability sum S / (|k_top| + |k_bot|) (see the module docstring): not a failure
+    #: mode of its own, so not among :meth:`items`
+    stability_sum: Margin | None = None
 
     def items(self) -> list[Margin]:
         return [m for m in (getattr(self, k) for k in KINDS) if m is not None]
@@ -174,7 +188,7 @@ class Margins:
 
     def to_dict(self) -> dict:
         return {k: (None if getattr(self, k) is None else getattr(self, k).to_dict())
-                for k in KINDS}
+                for k in (*KINDS, "stability_sum")}
 
 
 # --- margins from the profiles -------------------------------------------------------------------
@@ -243,7 +257,78 @@ def _profiles_of(act, st, p, B, sb, e2):
     return top, bottom
 
 
-def _snap_margin(act, state: State) -> Margin | None:
+#: the loads a control snaps through at: (load, its unit, the fold of the punch branch)
+_FOLD_LOADS = {"voltage": ("voltage", "V", None),
+               "force": ("force", "N", "max_force"),
+               "apical_displacement": ("apical_displacement", "m", "max_displacement")}
+#: the load of each control that can snap through (a free state is under voltage control)
+_CONTROL_LOADS = {"voltage": "voltage", "rest": "voltage", "path": "voltage",
+                  "force": "force", "displacement": "apical_displacement"}
+
+
+def snap_limit(act, state: State):
+    """The load and its value at the fold that ``state``'s control snaps through at.
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator that solved ``state``.
+    state : State
+        The state.
+
+    Returns
+    -------
+    tuple of (str, float) or None
+        ("voltage", e at the maximum voltage) for a free state (the branch from rest:
+        :meth:`hcde.Actuator.max_voltage`, when it is a fold); ("force", F_max) under a
+        held force and ("apical_displacement", d_max) under a held displacement, from
+        the folds of the punch branch at the state's voltage; loads normalised. None
+        where the control has no fold (a branch that rises to its end, a held contact
+        radius, or no branch).
+    """
+    free = state.reference_contact_radius_n == 0.0
+    load = _CONTROL_LOADS.get(state.control)
+    if load is None or free != (load == "voltage"):
+        return None
+    try:
+        if load == "voltage":
+            fold = act.max_voltage()
+            return None if fold is None or fold.kind != "max_voltage" else ("voltage", fold.value)
+        branch = act.punch_branch(state.e2)
+    except HCDEError:
+        return None
+    i = branch.folds.get(_FOLD_LOADS[load][2])
+    if i is None:
+        return None
+    if load == "force":
+        return "force", float(branch.force[i])
+    return "apical_displacement", state.rest_top_height_n - float(branch.height[i])
+
+
+def _snap_margin(act, state: State, fold) -> Margin | None:
+    """The distance to the fold as a fraction of the load there (see the module docstring)."""
+    if fold is None:
+        return None
+    if fold == "auto":
+        limit = snap_limit(act, state)
+    elif isinstance(fold, Fold) and fold.parameter in _FOLD_LOADS:
+        limit = (fold.parameter, fold.value)
+    else:
+        raise ConfigError(f"fold must be 'auto', None or a Fold of the voltage, the force or the "
+                          f"apical displacement, got {fold!r}")
+    if limit is None:
+        return None
+    key, at_fold = limit
+    now = state.normalized(key)
+    m = 1.0 - now / at_fold if at_fold != 0 else 0.0
+    if state.stable is False:
+        m = -abs(m)  # past the fold: on the branch the control cannot hold
+    scale = LIMIT_PARAMETERS[key][1](state.design)  # the load's SI unit
+    return Margin("snap_through", float(m), "", math.nan, float(state.si(key)),
+                  float(at_fold * scale), _FOLD_LOADS[key][1])
+
+
+def _stability_margin(act, state: State) -> Margin | None:
     S = state.stability
     if not math.isfinite(S):
         return None
@@ -259,11 +344,11 @@ def _snap_margin(act, state: State) -> Margin | None:
         m = -m  # S > 0 but a membrane is unstable at fixed volume
     top = state.design.top
     unit = top.pressure_unit / top.volume_unit
-    return Margin("snap_through", float(m), "", math.nan, float(S * unit), 0.0, "Pa/m^3")
+    return Margin("stability_sum", float(m), "", math.nan, float(S * unit), 0.0, "Pa/m^3")
 
 
 def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | None = None,
-            profiles=None) -> Margins:
+            profiles=None, fold="auto") -> Margins:
     """Every failure margin of a state (see the module docstring for the normalisations).
 
     Parameters
@@ -280,18 +365,34 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
     profiles : tuple of hcde.membrane.model.Profile, optional
         The state's normalised (top, bottom) profiles, if already computed
         (:meth:`hcde.Actuator.raw_profiles`).
+    fold : "auto", None or Fold, default "auto"
+        What the snap-through margin measures the distance to: "auto", the fold that
+        the state's control snaps through at (:func:`snap_limit`: the maximum voltage
+        of the branch from rest for a free state, the punch branch's maximum force or
+        displacement under a held force or displacement); a :class:`~hcde.results.Fold`
+        of the voltage, the force or the apical displacement; None for no snap-through
+        margin (e.g. where the fold of every step would have to be traced).
 
     Returns
     -------
     Margins
         One :class:`Margin` per mode (None for modes that do not apply), each
         normalised to 1 far from failure and <= 0 once failed, with where it is
-        smallest and the critical value in SI.
+        smallest and the critical value in SI (for ``snap_through``, the load now and
+        at the fold); and ``stability_sum`` beside them.
 
     Raises
     ------
     hcde.errors.ConfigError
-        If ``breakdown_field`` or ``stretch_limit`` is invalid.
+        If ``breakdown_field``, ``stretch_limit`` or ``fold`` is invalid.
+
+    Examples
+    --------
+    >>> from hcde import Actuator
+    >>> act = Actuator()
+    >>> m = margins(act, act.solve(voltage=2500.0)).snap_through
+    >>> round(m.margin, 3), round(m.limit)   # 2.5 kV is 18 % below the 3047 V fold
+    (0.179, 3047)
     """
     bf = BreakdownField.of(breakdown_field)
     xl = _check_stretch_limit(stretch_limit)
@@ -325,7 +426,8 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
         b = raw["breakdown"]
         mem, R = where(b)
         breakdown = Margin("breakdown", b[0], mem, R, b[3], b[4], "V/m")
-    return Margins(breakdown, tension, rupture, locking, instab, _snap_margin(act, state))
+    return Margins(breakdown, tension, rupture, locking, instab, _snap_margin(act, state, fold),
+                   _stability_margin(act, state))
 
 
 # --- failures of states and paths ----------------------------------------------------------------
@@ -761,6 +863,7 @@ __all__ = [
     "failure_map",
     "margins",
     "path_failure",
+    "snap_limit",
     "state_failure",
     "voltage_onsets",
 ]

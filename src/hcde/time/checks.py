@@ -79,8 +79,12 @@ class FailureTrack:
 
 
 def step_margins(act, state, *, breakdown_field=None, stretch_limit=None):
-    """{kind: Margin} of one step's state (the modes that apply)."""
-    ms = margins(act, state, breakdown_field=breakdown_field, stretch_limit=stretch_limit)
+    """{kind: Margin} of one step's state (the modes that apply).
+
+    No snap-through margin: its distance to the fold would need the fold of every step's
+    frozen history traced; the stepper locates the snap-through in time itself (t*)."""
+    ms = margins(act, state, breakdown_field=breakdown_field, stretch_limit=stretch_limit,
+                 fold=None)
     return {m.kind: m for m in ms.items()}
 
 
