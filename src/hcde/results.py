@@ -5,12 +5,22 @@ units: lengths / A, pressure / (mu H / A), force / (mu A H); voltage and field
 in the active (bottom) membrane's H sqrt(mu/eps) and sqrt(mu/eps)) and turns it
 into SI on request. :class:`Path` is an ordered list of states with the folds
 found along it; it writes CSV with labelled columns.
+
+In a notebook every result shows itself (:class:`Displayed`): ``_repr_html_`` is a small
+table with units, and ``.plot(ax=None)`` draws it and returns the Axes. The drawing is
+the plotting layer's (matplotlib is imported only there): :mod:`hcde.plotting.results`
+registers one function per kind of result in :data:`PLOTTERS` when it is imported, and
+the first ``.plot()`` imports it (:data:`PLOTTING_MODULE`) if nothing has yet.
 """
 
 from __future__ import annotations
 
+import html
+import importlib
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
@@ -52,8 +62,139 @@ VERDICTS = {
 }
 
 
+# --- how results show themselves -----------------------------------------------------------
+
+#: kind of result ("state", "path", "creep", ...) -> function ``(result, ax=None) -> Axes``,
+#: filled by the plotting layer (:mod:`hcde.plotting.results`) when it is imported
+PLOTTERS: dict[str, Callable] = {}
+
+#: the module that fills :data:`PLOTTERS`; the first ``.plot()`` imports it when nothing has
+#: (by name, as :mod:`hcde.lazy` imports the facade's names: results know no plotting code,
+#: and importing them costs no matplotlib)
+PLOTTING_MODULE = "hcde.plotting.results"
+
+
+def register_plotter(kind: str, function: Callable) -> None:
+    """Make ``function(result, ax=None) -> Axes`` draw the results of ``kind``.
+
+    Parameters
+    ----------
+    kind : str
+        The :attr:`Displayed.plot_kind` of a result type ("state", "path", ...).
+    function : callable
+        Draws the result on ``ax`` (a new figure when None) and returns the Axes.
+    """
+    PLOTTERS[kind] = function
+
+
+def plot_result(kind: str, result, ax=None):
+    """Draw ``result`` with the plotter registered for ``kind`` and return the Axes.
+
+    Raises
+    ------
+    KeyError
+        If no plotter is registered for ``kind``, even after the plotting layer's import.
+    """
+    if kind not in PLOTTERS:
+        importlib.import_module(PLOTTING_MODULE)  # registers the plotting layer's functions
+    try:
+        function = PLOTTERS[kind]
+    except KeyError:
+        raise KeyError(f"no plotter for results of kind {kind!r}") from None
+    return function(result, ax=ax)
+
+
+def html_table(rows, *, caption: str = "", header=("", "value", "unit")) -> str:
+    """A small HTML table: one row per ``(name, value, unit, ...)`` of texts.
+
+    Parameters
+    ----------
+    rows : iterable of tuple
+        The cells of each row, as texts (or numbers, shown with ``str``); escaped.
+    caption : str, optional
+        A caption above the table.
+    header : tuple of str, default ("", "value", "unit")
+        The column headings (as many as the cells of a row).
+
+    Returns
+    -------
+    str
+        ``<table>...</table>``, for a notebook's ``_repr_html_``.
+    """
+    def cells(tag, values):
+        return "".join(f"<{tag} style=\"text-align:{'left' if i == 0 else 'right'}\">"
+                       f"{html.escape(str(v))}</{tag}>" for i, v in enumerate(values))
+
+    body = "".join(f"<tr>{cells('td', row)}</tr>" for row in rows)
+    head = f"<tr>{cells('th', header)}</tr>"
+    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    return f"<table>{cap}<thead>{head}</thead><tbody>{body}</tbody></table>"
+
+
+def number_text(value, digits: int = 5) -> str:
+    """``value`` with ``digits`` significant digits ("-" for None or NaN)."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:.{digits}g}"
+
+
+class Displayed:
+    """What every result type of hcde shows in a notebook.
+
+    A subclass gives :attr:`plot_kind`, :meth:`summary_rows` (and a caption,
+    :meth:`summary_title`); it then has ``_repr_html_`` (a table with units) and
+    ``plot(ax=None)`` (drawn by the plotting layer, see :data:`PLOTTERS`).
+    """
+
+    #: the key of this type's plotter in :data:`PLOTTERS` ("" for a type that is not drawn)
+    plot_kind: ClassVar[str] = ""
+
+    def summary_rows(self) -> list[tuple]:
+        """(quantity, value, unit[, normalised]) texts of the table."""
+        raise NotImplementedError
+
+    def summary_title(self) -> str:
+        """The table's caption."""
+        return type(self).__name__
+
+    def _repr_html_(self) -> str:
+        rows = self.summary_rows()
+        header = ("", "value", "unit", "normalised") if rows and len(rows[0]) == 4 else \
+            ("", "value", "unit")
+        return html_table(rows, caption=self.summary_title(), header=header)
+
+    def plot(self, ax=None):
+        """Draw this result (see the type's plotter in :mod:`hcde.plotting.results`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
+        if not self.plot_kind:
+            raise TypeError(f"a {type(self).__name__} is not drawn")
+        return plot_result(self.plot_kind, self, ax)
+
+
+#: the quantities of a state's table: (key, label, SI unit shown, factor from SI)
+STATE_ROWS = (
+    ("voltage", "voltage", "kV", 1e-3),
+    ("apical_displacement", "apical displacement", "mm", 1e3),
+    ("pressure", "pressure", "Pa", 1.0),
+    ("force", "force", "mN", 1e3),
+    ("contact_radius", "contact radius", "mm", 1e3),
+    ("top_apex_height", "top apex height", "mm", 1e3),
+    ("bottom_apex_height", "bottom apex depth", "mm", 1e3),
+    ("max_true_field", "largest true field", "MV/m", 1e-6),
+)
+
+
 @dataclass(frozen=True)
-class State:
+class State(Displayed):
     """One equilibrium of the actuator, normalised, with SI on request.
 
     States are built by :class:`~hcde.Actuator` (and everything that calls it), not by
@@ -130,6 +271,27 @@ class State:
     status: str = "ok"
     message: str = ""
     steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
+
+    plot_kind: ClassVar[str] = "state"
+
+    def __repr__(self) -> str:
+        return (f"State({self.design.name!r}, voltage={self.voltage:.6g} V, "
+                f"apical_displacement={self.apical_displacement * 1e3:.6g} mm, "
+                f"pressure={self.pressure:.6g} Pa, force={self.force * 1e3:.6g} mN, "
+                f"control={self.control!r}, verdict={self.verdict!r})")
+
+    def summary_title(self) -> str:
+        return (f"State of {self.design.name!r} under {self.control} control: "
+                f"{self.verdict}" + (f" ({self.message})" if self.message else ""))
+
+    def summary_rows(self) -> list[tuple]:
+        units = {key: n_unit for key, _, n_unit in QUANTITIES}
+        rows = [(label, number_text(self.si(key) * factor), unit,
+                 f"{number_text(self.normalized(key))} {units[key]}")
+                for key, label, unit, factor in STATE_ROWS]
+        rows.append(("stable", str(self.stable), "", ""))
+        rows.append(("stability sum", number_text(self.stability), "", "mu H / A^4"))
+        return rows
 
     # --- unit factors ----------------------------------------------------------------
     @property
@@ -405,8 +567,16 @@ LIMIT_PARAMETERS = {
 }
 
 
+#: how a limit point's load is shown: parameter -> (SI unit shown, factor from SI)
+LIMIT_DISPLAY = {"voltage": ("kV", 1e-3), "force": ("mN", 1e3), "punch_height": ("mm", 1e3),
+                 "apical_displacement": ("mm", 1e3), "total_volume": ("mm^3", 1e9)}
+#: the normalised unit of each limit point's load
+LIMIT_NORMALIZED = {"voltage": "H sqrt(mu/eps)", "force": "mu A H", "punch_height": "A",
+                    "apical_displacement": "A", "total_volume": "A^3"}
+
+
 @dataclass(frozen=True)
-class Fold:
+class Fold(Displayed):
     """A limit point: where a branch's load turns back, branches, or ends.
 
     A fold of the load, a branch point of the fluid volume, or the end of a branch the
@@ -450,6 +620,28 @@ class Fold:
         """The load in SI ([V], [N], [m] or [m^3])."""
         return self.value * LIMIT_PARAMETERS[self.parameter][1](self.state.design)
 
+    plot_kind: ClassVar[str] = "state"  # a limit point draws as its state
+
+    def __repr__(self) -> str:
+        unit, factor = LIMIT_DISPLAY[self.parameter]
+        return (f"Fold({self.kind!r}, {self.parameter}={self.si * factor:.6g} {unit}, "
+                f"apical_displacement={self.state.apical_displacement * 1e3:.6g} mm, "
+                f"reason={self.reason!r})")
+
+    def summary_title(self) -> str:
+        return (f"{self.kind.replace('_', ' ')} of {self.state.design.name!r}: "
+                f"{self.reason}")
+
+    def summary_rows(self) -> list[tuple]:
+        unit, factor = LIMIT_DISPLAY[self.parameter]
+        rows = [(self.parameter.replace("_", " ") + " at the limit", number_text(self.si * factor),
+                 unit, f"{number_text(self.value)} {LIMIT_NORMALIZED[self.parameter]}")]
+        return rows + [row for row in self.state.summary_rows() if row[0] != self.parameter]
+
+    def plot(self, ax=None):
+        """Draw the state at the limit point (:meth:`State.plot`)."""
+        return self.state.plot(ax)
+
     def to_dict(self) -> dict:
         """The limit point as plain data.
 
@@ -465,7 +657,7 @@ class Fold:
 
 
 @dataclass
-class Path:
+class Path(Displayed):
     """An ordered list of equilibria, with the folds passed and how the path ended.
 
     Parameters
@@ -488,8 +680,39 @@ class Path:
     status: str = "ok"  #: "ok", or the reason the path stopped early
     message: str = ""
 
+    plot_kind: ClassVar[str] = "path"
+
     def __len__(self):
         return len(self.states)
+
+    def __repr__(self) -> str:
+        folds = ", ".join(repr(f) for f in self.folds)
+        return (f"Path({self.parameter!r}, {len(self.states)} states, "
+                f"folds=[{folds}], status={self.status!r})")
+
+    def summary_title(self) -> str:
+        design = self.states[0].design.name if self.states else "?"
+        return (f"Path of {design!r} in {self.parameter}, {len(self.states)} states: "
+                f"{self.status}" + (f" ({self.message})" if self.message else ""))
+
+    def summary_rows(self) -> list[tuple]:
+        if not self.states:
+            return [("states", "0", "", "")]
+        units = {key: n_unit for key, _, n_unit in QUANTITIES}
+        rows = []
+        for key, label, unit, factor in STATE_ROWS[:4]:
+            si, n = self.array(key), self.array(key, normalized=True)
+            rows.append((f"{label}, first to last",
+                         f"{number_text(si[0] * factor)} to {number_text(si[-1] * factor)}", unit,
+                         f"{number_text(n[0])} to {number_text(n[-1])} {units[key]}"))
+        stable = sum(s.stable is True for s in self.states)
+        rows.append(("stable states", f"{stable} of {len(self.states)}", "", ""))
+        for fold in self.folds:
+            unit, factor = LIMIT_DISPLAY[fold.parameter]
+            rows.append((f"{fold.kind.replace('_', ' ')} ({fold.reason})",
+                         number_text(fold.si * factor), unit,
+                         f"{number_text(fold.value)} {LIMIT_NORMALIZED[fold.parameter]}"))
+        return rows
 
     def __iter__(self):
         return iter(self.states)

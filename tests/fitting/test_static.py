@@ -104,6 +104,18 @@ def test_voltage_stroke_fit_recovers_field_unit_within_its_interval(paper):
     assert lo < MU_V < hi
 
 
+def test_a_fit_result_shows_its_constants_with_their_intervals_and_units(paper):
+    data = MeasuredData(voltage=V30[::3], stroke=_noisy(paper[0][::3], STROKE_NOISE, seed=1))
+    result = fit(data, table1_design(), ("shear_modulus",))
+    html = result._repr_html_()
+    lo, hi = result.ci95["shear_modulus"]
+    value = result.values["shear_modulus"]
+    assert f"{value / 1e3:.5g} [{lo / 1e3:.4g}, {hi / 1e3:.4g}]" in html and ">kPa<" in html
+    rms = result.rms_by_dataset["stroke"]
+    assert f">{rms * 1e6:.4g}</td>" in html and ">µm<" in html
+    assert html.count("<tr>") == 1 + 3  # the header, the constant, the residual, the counts
+
+
 @pytest.mark.slow
 def test_jacobian_intervals_cover_the_truth_at_about_95_percent(paper):
     """20 noise draws: the 95 % interval misses the truth about once."""

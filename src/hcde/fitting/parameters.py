@@ -13,6 +13,7 @@ from hcde.design import EPSILON_0, ActuatorDesign
 from hcde.errors import ConfigError
 from hcde.io.config import KEY_KINDS, override
 from hcde.materials import Gent, MooneyRivlin
+from hcde.units import DISPLAY_UNITS, parse_quantity
 
 #: the constants a bench fit is usually after (any key of hcde.io.config.override works)
 FIT_KEYS = ("shear_modulus", "relative_permittivity", "field_unit", "jm", "prestretch",
@@ -147,3 +148,26 @@ def parameter_bounds(name: str, scale: float) -> tuple[float, float]:
     hi = high / scale if scale > 0 else math.inf
     return lo, hi
 
+
+
+#: the unit kind of a viscous branch's parameters (``branch_1.shear_modulus``, ...)
+BRANCH_KINDS = {"shear_modulus": "pressure", "relaxation_time": "time"}
+
+
+def parameter_rows(names, values: dict, ci95: dict) -> list[tuple[str, str, str]]:
+    """(name, value with its 95 % interval, unit) texts of fitted constants, for a table.
+
+    Each value is shown in the display unit of its kind (kPa, kV, mm, s: those of
+    :func:`hcde.units.format_quantity`); a constant whose kind is not known, in SI.
+    """
+    rows = []
+    for name in names:
+        key = split_key(name)[1]
+        kind = KEY_KINDS.get(key) or BRANCH_KINDS.get(key, "dimensionless")
+        unit = DISPLAY_UNITS[kind]
+        factor = 1.0 if unit == "1" else parse_quantity(f"1 {unit}", kind, name)
+        value = values.get(name, math.nan) / factor
+        low, high = ci95.get(name, (math.nan, math.nan))
+        rows.append((name, f"{value:.5g} [{low / factor:.4g}, {high / factor:.4g}]",
+                     "" if unit == "1" else unit))
+    return rows

@@ -99,12 +99,14 @@ from hcde.fitting.parameters import (
     apply_parameters,
     design_value,
     parameter_bounds,
+    parameter_rows,
     split_key,
 )
 from hcde.io.config import KEY_KINDS, design_to_dict
 from hcde.io.data import MeasuredData
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.protocols.bench import experiment
+from hcde.results import Displayed
 from hcde.units import SI_UNITS, as_si
 
 #: identifiability: least / largest singular value of the weighted-residual Jacobian (in
@@ -137,7 +139,7 @@ _MAX_CORRELATION = 0.9999
 
 
 @dataclass(frozen=True)
-class FitResult:
+class FitResult(Displayed):
     """A least-squares fit of design constants to bench data (all values SI).
 
     Built by :func:`fit`. The dicts of constants are keyed by the design-file names of
@@ -218,6 +220,18 @@ class FitResult:
     max_voltage: float | None = None  #: of the fitted design [V]
     #: what ends its stable branch: "max_voltage" (snap-through), "branch_end", "trace_end"
     max_voltage_kind: str | None = None
+
+    def summary_title(self) -> str:
+        return f"Fit of {', '.join(self.names)}: {self.status}" + (
+            f" ({self.message})" if self.message else "")
+
+    def summary_rows(self) -> list[tuple]:
+        rows = parameter_rows(self.names, self.values, self.ci95)
+        for name, rms in self.rms_by_dataset.items():
+            unit, factor = ("µm", 1e6) if name == "stroke" else ("mN", 1e3)
+            rows.append((f"rms residual, {name}", f"{rms * factor:.4g}", unit))
+        rows.append(("points, degrees of freedom", f"{self.n_points}, {self.dof}", ""))
+        return rows
 
     @property
     def success(self) -> bool:

@@ -68,12 +68,14 @@ import numpy as np
 
 from hcde.design import ActuatorDesign, table1_design
 from hcde.errors import ConfigError, HCDEError, NotConverged, SolverError
+from hcde.fitting.parameters import parameter_rows
 from hcde.fitting.static import apply_parameters, bootstrap_intervals, design_value, jsonable
 from hcde.io.config import KEY_KINDS, design_to_dict
 from hcde.io.data import TimeSeriesData
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.viscous_sets import PARAMETER_SETS
 from hcde.membrane.model import DEFAULT_STEPS
+from hcde.results import Displayed
 from hcde.time.creep import ViscoelasticActuator
 from hcde.units import SI_UNITS, as_si
 
@@ -301,7 +303,7 @@ def model_values(design: ActuatorDesign, times, load: TimeLoad, *, steps: int = 
 
 
 @dataclass(frozen=True)
-class TimeFitResult:
+class TimeFitResult(Displayed):
     """A least-squares fit of viscous branches (and design constants) to a time series.
 
     ``values``, ``ci95``, ``stderr`` are keyed by parameter name (``branch_1.shear_modulus``
@@ -337,6 +339,17 @@ class TimeFitResult:
     @property
     def kind(self) -> str:
         return self.load.kind if self.load is not None else self.data.kind
+
+    def summary_title(self) -> str:
+        return f"Fit of a {self.kind} series, {', '.join(self.names)}: {self.status}" + (
+            f" ({self.message})" if self.message else "")
+
+    def summary_rows(self) -> list[tuple]:
+        rows = parameter_rows(self.names, self.values, self.ci95)
+        unit, factor = ("µm", 1e6) if self.kind == "creep" else ("mN", 1e3)
+        rows.append(("rms residual", f"{self.rms_residual * factor:.4g}", unit))
+        rows.append(("points, degrees of freedom", f"{self.n_points}, {self.dof}", ""))
+        return rows
 
     def normalized(self) -> dict:
         """``branch_i.shear_modulus_normalized``: G_i / mu of the fitted design [-]."""

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -44,9 +45,10 @@ from hcde.materials.viscous_history import prestretch_history
 from hcde.membrane import kernel as K
 from hcde.membrane.history import HistoryMembrane, history_grid
 from hcde.membrane.model import DEFAULT_STEPS
-from hcde.results import State
+from hcde.results import Displayed, State
 from hcde.time import checks, stepper
 from hcde.time.checks import end_cause
+from hcde.time.tables import time_rows
 
 
 class FrozenActuator(Actuator):
@@ -107,7 +109,7 @@ def with_contact(state: State) -> State:
 
 
 @dataclass
-class CreepResult:
+class CreepResult(Displayed):
     """A creep curve under a held step voltage (SI unless noted).
 
     Attributes
@@ -154,6 +156,14 @@ class CreepResult:
     #: cannot integrate further ("loss_of_tension", ...); None when it did not end early
     end_cause: str | None = None
 
+    plot_kind: ClassVar[str] = "creep"
+
+    def summary_title(self) -> str:
+        return f"Creep of {self.rest.design.name!r} over {self.time[-1]:.4g} s"
+
+    def summary_rows(self) -> list[tuple]:
+        return time_rows(self, "apical_displacement", "stroke", "mm", 1e3)
+
     def columns(self) -> dict[str, np.ndarray]:
         """Labelled columns for a CSV (``status`` when the steps were checked)."""
         cols = {"time [s]": self.time, "apical_displacement [m]": self.apical_displacement,
@@ -165,7 +175,7 @@ class CreepResult:
 
 
 @dataclass
-class RelaxResult:
+class RelaxResult(Displayed):
     """Force relaxation under a punch pressed at t = 0 and held (SI).
 
     Attributes
@@ -197,6 +207,15 @@ class RelaxResult:
     #: per output time: "ok", a failure kind, or "snapped" (:mod:`hcde.time.checks`)
     status: list = field(default_factory=list)
     first_failure: dict | None = None  #: the earliest failed margin and its time [s]
+
+    plot_kind: ClassVar[str] = "relaxation"
+
+    def summary_title(self) -> str:
+        return (f"Force relaxation of {self.rest.design.name!r}, punch held at "
+                f"{self.punch_height * 1e3:.4g} mm above the ring")
+
+    def summary_rows(self) -> list[tuple]:
+        return time_rows(self, "force", "punch force", "mN", 1e3)
 
     def columns(self) -> dict[str, np.ndarray]:
         """Labelled columns for a CSV (``status`` when the steps were checked)."""

@@ -33,16 +33,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
 from hcde.errors import ConfigError, NoEquilibrium
 from hcde.materials.viscous import branch_energy, dissipation_rate, relaxed_target
-from hcde.results import State
+from hcde.results import Displayed, State
 from hcde.time import checks, stepper
 from hcde.time.checks import SNAP_THROUGH, end_cause
 from hcde.time.creep import FrozenActuator, StepGuesses, ViscoelasticActuator
 from hcde.time.loads import Ramp
+from hcde.time.tables import number_text, time_rows
 
 
 def radial_weights(radii: np.ndarray) -> np.ndarray:
@@ -101,7 +103,7 @@ class CycleEnergy:
 
 
 @dataclass
-class DriveResult:
+class DriveResult(Displayed):
     """A drive by a voltage waveform (SI).
 
     Attributes
@@ -147,6 +149,19 @@ class DriveResult:
     failures: checks.FailureTrack | None = field(default=None, repr=False)
     #: why the run ended early (:data:`END_CAUSES`), None when it reached the end
     end_cause: str | None = None
+
+    plot_kind: ClassVar[str] = "drive"
+
+    def summary_title(self) -> str:
+        return f"Drive of {self.rest.design.name!r} over {self.time[-1]:.4g} s"
+
+    def summary_rows(self) -> list[tuple]:
+        rows = time_rows(self, "apical_displacement", "stroke", "mm", 1e3)
+        rows.insert(0, ("largest voltage", number_text(float(np.nanmax(self.voltage)) * 1e-3),
+                        "kV"))
+        for k, c in enumerate(self.cycles):
+            rows.append((f"cycle {k + 1}: dissipated", number_text(c.dissipation * 1e6), "µJ"))
+        return rows
 
     def columns(self) -> dict:
         """Labelled columns for a CSV (status as text)."""
@@ -379,7 +394,7 @@ def snap_voltage_by_rate(va: ViscoelasticActuator, rates, *, rtol: float = 1e-5,
 
 
 @dataclass
-class SnapMap:
+class SnapMap(Displayed):
     """The snap-through time over the step voltage (SI).
 
     voltage : ndarray  the step voltages [V]
@@ -397,6 +412,18 @@ class SnapMap:
     glassy_max_voltage: float
     duration: float
     rtol: float
+
+    plot_kind: ClassVar[str] = "snap_map"
+
+    def summary_title(self) -> str:
+        return f"Snap-through times of {len(self.voltage)} step voltages"
+
+    def summary_rows(self) -> list[tuple]:
+        rows = [("relaxed maximum voltage", number_text(self.relaxed_max_voltage * 1e-3), "kV"),
+                ("glassy maximum voltage", number_text(self.glassy_max_voltage * 1e-3), "kV")]
+        rows += [(f"t* at {v * 1e-3:.5g} kV", number_text(t), "s")
+                 for v, t in zip(self.voltage, self.snap_time)]
+        return rows
 
     def columns(self) -> dict:
         return {"voltage [V]": self.voltage, "snap_through_time [s]": self.snap_time,

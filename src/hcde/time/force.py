@@ -20,18 +20,20 @@ equilibrium: the stroke snaps, and the stepper locates that time.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
 from hcde.errors import ConfigError, HCDEError, NoEquilibrium
 from hcde.materials.viscous import relaxed_target
-from hcde.results import State
+from hcde.results import Displayed, State
 from hcde.time import stepper
 from hcde.time.creep import FrozenActuator, StepRecord, ViscoelasticActuator, with_contact
+from hcde.time.tables import time_rows
 
 
 @dataclass
-class ForceResult:
+class ForceResult(Displayed):
     """The stroke under a punch force held from t = 0 (SI).
 
     time : ndarray  output times [s]
@@ -55,6 +57,14 @@ class ForceResult:
     status: list = field(default_factory=list)
     first_failure: dict | None = None
     run: stepper.TimeResult | None = field(default=None, repr=False)
+
+    plot_kind: ClassVar[str] = "held_force"
+
+    def summary_title(self) -> str:
+        return f"Stroke of {self.rest.design.name!r} under {self.force * 1e3:.4g} mN held"
+
+    def summary_rows(self) -> list[tuple]:
+        return time_rows(self, "apical_displacement", "stroke", "mm", 1e3)
 
     def columns(self) -> dict:
         cols = {"time [s]": self.time, "apical_displacement [m]": self.apical_displacement,
