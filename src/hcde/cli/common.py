@@ -117,3 +117,19 @@ def kind_of(text: str, kinds: tuple[str, ...], name: str) -> str:
 # the printers of every front end (re-exported for the commands)
 print_json = output.print_json
 progress_bar = output.progress_bar
+
+
+#: the units of every command's text output, one per kind of quantity (SI stays in JSON and
+#: CSV): kind -> (unit, factor from SI)
+TEXT_UNITS = {"length": ("mm", 1e3), "voltage": ("kV", 1e-3), "force": ("mN", 1e3),
+              "pressure": ("Pa", 1.0), "field": ("MV/m", 1e-6), "energy": ("µJ", 1e6),
+              "volume": ("mm^3", 1e9), "time": ("s", 1.0), "frequency": ("Hz", 1.0)}
+
+
+def shown(value_si, kind: str, digits: int = 6) -> str:
+    """An SI value in the text output's unit of its kind: ``shown(4.5e-4, "length")`` is
+    ``"0.45 mm"`` (``digits`` significant digits; "none" for None)."""
+    if value_si is None:
+        return "none"
+    unit, factor = TEXT_UNITS[kind]
+    return f"{value_si * factor:.{digits}g} {unit}"

@@ -6,6 +6,7 @@ from hcde.actuator.loads import LOAD_KINDS
 from hcde.analysis import reports
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
+from hcde.io.vtk import write_vtk
 
 #: the punch loads, their kinds (:data:`hcde.actuator.loads.LOAD_KINDS`) and their help
 _PUNCH = tuple((key, LOAD_KINDS[key], text) for key, text in (
@@ -14,6 +15,15 @@ _PUNCH = tuple((key, LOAD_KINDS[key], text) for key, text in (
     ("punch_displacement", "punch face below the rest apex height (e.g. '0.5 mm')"),
     ("force", "force on the punch (e.g. '20 mN')"),
 ))
+
+
+#: the quantities of the text output and their kinds (shown in mm, kV, mN, MV/m)
+TEXT_KINDS = {"voltage": "voltage", "pressure": "pressure", "apical_displacement": "length",
+              "force": "force", "contact_radius": "length", "max_true_field": "field",
+              "top_apex_height": "length", "bottom_apex_height": "length"}
+#: the normalised unit of each kind, with --normalized
+NORMALIZED_UNITS = {"voltage": "H sqrt(mu/eps)", "pressure": "mu H / A", "length": "A",
+                    "force": "mu A H", "field": "sqrt(mu/eps)"}
 
 
 def register(sub) -> None:
@@ -26,6 +36,9 @@ def register(sub) -> None:
         group.add_argument("--" + key.replace("_", "-"), dest=key, default=None, help=text)
     p.add_argument("--breakdown-field", default=None,
                    help="breakdown field for the failure margins (e.g. '2e8 V/m')")
+    p.add_argument("--vtk", metavar="FILE", default=None,
+                   help="also write both membranes as VTK surfaces of revolution (.vtu or "
+                        ".vtk; needs meshio: pip install 'hcde[vtk]')")
     common.add_common_options(p)
     p.set_defaults(func=run)
 
@@ -61,21 +74,25 @@ def run(args) -> int:
     state = act.solve(normalized=args.normalized, **loads)
     reports.check_states([state], "solve")
     report = state_report(act, state, args)
+    if args.vtk is not None:
+        write_vtk(state, args.vtk)
+        report["vtk"] = args.vtk
     if args.json:
         common.print_json(report)
         return reports.exit_status(state, report)
     suffix = "_normalized" if args.normalized else ""
-    units = {"voltage": "V", "pressure": "Pa", "apical_displacement": "m", "force": "N",
-             "contact_radius": "m", "max_true_field": "V/m", "top_apex_height": "m",
-             "bottom_apex_height": "m"}
+
+    def value(key, kind):
+        if args.normalized:
+            return f"{report[key + suffix]:.6g} {NORMALIZED_UNITS[kind]}"
+        return common.shown(report[key], kind)
+
     print(f"design: {act.design.name}")
-    for key, unit in units.items():
-        value = report[key + suffix]
-        print(f"  {key:22s} {value:.6g} {'' if args.normalized else unit}")
+    for key, kind in TEXT_KINDS.items():
+        print(f"  {key:22s} {value(key, kind)}")
     print(f"  {'stable':22s} {report['stable']}  (stability sum {report['stability']:.4g})")
     if "max_voltage" in report:
-        mv = report["max_voltage" + suffix]
-        print(f"  {'max_voltage':22s} {mv:.6g} {'' if args.normalized else 'V'}  "
+        print(f"  {'max_voltage':22s} {value('max_voltage', 'voltage')}  "
               f"({report['max_voltage_kind']}: {report['max_voltage_reason']})")
     print(f"  {'residual':22s} {report['residual']:.2e}")
     verdict = state.verdict
@@ -85,4 +102,6 @@ def run(args) -> int:
         print(f"  {'first failure':22s} {failure.get('kind')} on the {failure.get('membrane')} "
               f"membrane: {failure.get('value'):.6g} {failure.get('unit')} against the limit "
               f"{failure.get('limit'):.6g} {failure.get('unit')}")
+    if args.vtk is not None:
+        print(f"  {'vtk':22s} {args.vtk}")
     return reports.exit_status(state, report)
