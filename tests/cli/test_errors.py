@@ -145,7 +145,7 @@ def test_based_on_lists_what_the_file_takes_on_stderr(tmp_path, capsys):
     assert json.loads(captured.out)["design"] == "stiff"
     note = captured.err.strip()
     assert note.startswith(f"hcde: note: {design} takes from its based_on set: ring_radius = "
-                           "10 mm, prestretch = 4.0, thickness = 60.6 um, material = neo-hookean")
+                           "10 mm, prestretch = 4.0, thickness = 60.6 µm, material = neo-hookean")
     assert "relative_permittivity = 4.7, apex_height = 1.78 mm" in note
     assert "shear_modulus" not in note
 

@@ -36,7 +36,7 @@ def test_no_file_gives_table1_and_based_on_table1_lists_what_it_takes(tmp_path):
     design = loads_design(T1)
     assert design == table1 and design.name == "table1"
     assert dict(design.inherited) == {
-        "ring_radius": "10 mm", "prestretch": "4.0", "thickness": "60.6 um",
+        "ring_radius": "10 mm", "prestretch": "4.0", "thickness": "60.6 µm",
         "material": "neo-hookean", "shear_modulus": format_quantity(table1.top.shear_modulus,
                                                                     "pressure"),
         "relative_permittivity": "4.7", "apex_height": "1.78 mm",
@@ -94,7 +94,7 @@ def test_based_on_lists_per_membrane_what_it_takes():
     design = loads_design(T1 + '[membrane]\nshear_modulus = "15 kPa"\n[bottom]\nthickness = '
                           '"50 um"\n[fluid]\nvolume = "500 mm^3"\n')
     inherited = dict(design.inherited)
-    assert inherited["top.thickness"] == "60.6 um"
+    assert inherited["top.thickness"] == "60.6 µm"
     assert "thickness" not in inherited and "bottom.thickness" not in inherited
     assert "shear_modulus" not in inherited and "apex_height" not in inherited
     assert design.bottom.thickness == 50e-6 and design.top.thickness == 60.6e-6
@@ -363,7 +363,7 @@ def test_dump_then_load_gives_an_equal_design(design, tmp_path):
 def test_dump_writes_membrane_table_for_identical_membranes():
     text = dump_design(table1_design())
     assert "[membrane]" in text and "[top]" not in text
-    assert 'thickness = "60.6 um"' in text
+    assert 'thickness = "60.6 µm"' in text
     assert 'ring_radius = "10 mm"' in text
     assert 'apex_height = "1.78 mm"' in text
     assert 'material = "neo-hookean"' in text

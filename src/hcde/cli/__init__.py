@@ -17,7 +17,7 @@ import os
 import sys
 
 from hcde import __version__
-from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed
+from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed, use_progress
 from hcde.errors import HCDEError
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
@@ -106,6 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
+    use_progress(args)
     ended = False
     try:
         result = args.func(args)

@@ -11,7 +11,7 @@ from hcde.analysis.bifurcation import (
     switching_voltage,
 )
 from hcde.analysis.equilibria import Load, design_total_volume, equilibria
-from hcde.cli import COMMANDS, common
+from hcde.cli import COMMANDS, common, progress
 from hcde.errors import ConfigError, HCDEError
 from hcde.io.data import output_directory
 from hcde.plotting.stability import plot_bifurcation, save
@@ -34,11 +34,16 @@ def register(sub) -> None:
     p.add_argument("--no-switching", action="store_true",
                    help="skip the switching voltage and force of a bistable design")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
-def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, object]:
-    """The JSON report and the diagram."""
+def report(act, *, points: int = 200, switching: bool = True,
+           stages=None) -> tuple[dict, object]:
+    """The JSON report and the diagram (``stages``: a :class:`hcde.cli.progress.Stages` told
+    of each stage, or None)."""
+    tell = stages.next if stages is not None else (lambda stage: None)
+    tell("bifurcation diagram")
 
     diagram = bifurcation_diagram(act, points=points)
     d = act.design
@@ -53,6 +58,7 @@ def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, obj
         out.update(critical_kind=crit.kind, critical_volume=crit.si,
                    critical_volume_normalized=crit.value)
         # the rest apex height of the design whose rest state holds the critical volume
+        tell("rest apex height at the critical volume")
         try:
             h = rest_apex_height(act, crit.value, guess=s.normalized("top_apex_height"))
             out.update(critical_apex_height=h * d.top.length_unit,
@@ -71,6 +77,7 @@ def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, obj
     total = design_total_volume(act)
     out["volume"] = total * d.top.volume_unit
     out["volume_normalized"] = total
+    tell("rest states")
     eq = equilibria(act, Load())
     out["rest_states"] = eq.to_dicts()
     stable = eq.stable
@@ -78,6 +85,7 @@ def report(act, *, points: int = 200, switching: bool = True) -> tuple[dict, obj
     if switching and len(stable) >= 2:
         for key, fn in (("switching_voltage", switching_voltage),
                         ("switching_force", switching_force)):
+            tell(key.replace("_", " "))
             try:
                 sw = fn(act, stable[0])
                 out[key] = sw.si
@@ -95,7 +103,9 @@ def run(args) -> int:
 
         raise ConfigError(f"--points must be >= 3, got {args.points}")
     act = common.make_actuator(args)
-    out, diagram = report(act, points=args.points, switching=not args.no_switching)
+    with progress.stages("bistability", None) as stages:
+        out, diagram = report(act, points=args.points, switching=not args.no_switching,
+                              stages=stages)
 
     folder = output_directory(args.out)
     csv, png = folder / "bistability.csv", folder / "bistability.png"
@@ -119,9 +129,9 @@ def run(args) -> int:
             print(f"  rest apex height there: {out.get('critical_apex_height_message', '-')}")
     print(f"  design volume {out['volume'] * 1e9:.6g} mm^3: "
           f"{'bistable' if out['bistable'] else 'one stable rest state'}")
-    for key, unit, k in (("switching_voltage", "V", 1.0), ("switching_force", "mN", 1e3)):
+    for key, kind in (("switching_voltage", "voltage"), ("switching_force", "force")):
         v = out.get(key)
         if v is not None and not (isinstance(v, float) and math.isnan(v)):
-            print(f"  {key.replace('_', ' ')} {v * k:.6g} {unit}")
+            print(f"  {key.replace('_', ' ')} {common.shown(v, kind)}")
     print(f"  wrote {csv} and {png}")
     return 0

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -117,6 +118,19 @@ def kind_of(text: str, kinds: tuple[str, ...], name: str) -> str:
 # the printers of every front end (re-exported for the commands)
 print_json = output.print_json
 progress_bar = output.progress_bar
+
+
+def add_progress_option(parser) -> None:
+    """``--progress`` / ``--no-progress``: a bar on stderr while the command works (shown on a
+    terminal by default); stdout keeps only the command's output (e.g. its --json)."""
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="show the progress on stderr, or hide it with --no-progress "
+                             "(default: shown when stderr is a terminal)")
+
+
+def use_progress(args) -> None:
+    """Show progress as the parsed options say (``--progress`` / ``--no-progress``)."""
+    output.set_progress(getattr(args, "progress", None))
 
 
 #: the units of every command's text output, one per kind of quantity (SI stays in JSON and

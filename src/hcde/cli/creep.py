@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from hcde.cli import COMMANDS, common
+from hcde.cli import COMMANDS, common, progress
 from hcde.cli.timecommon import finish
 from hcde.errors import ConfigError
 from hcde.plotting.time import plot_creep
@@ -42,6 +42,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for creep.csv and creep.png")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -77,10 +78,12 @@ def creep_report(args, design=None) -> tuple[dict, object]:
 
 
 def run(args) -> int:
-    out, result = creep_report(args)
+    with progress.time_steps("creep"):
+        out, result = creep_report(args)
     voltage = out["voltage"]
     return finish(args, out, result, "creep", plot_creep,
-                  f"design: {out['design']}  step voltage {voltage:.6g} V held from t = 0",
+                  f"design: {out['design']}  step voltage {common.shown(voltage, 'voltage')} held "
+                  "from t = 0",
                   lambda st: f"apical displacement {st.apical_displacement * 1e3:.6g} mm",
                   [("displacement [mm]", 18, [d * 1e3 for d in result.apical_displacement],
                     ".8g"),

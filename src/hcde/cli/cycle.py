@@ -67,9 +67,11 @@ def run(args) -> int:
     if args.json:
         common.print_json(out)
         return 0
-    print(f"design: {act.design.name}  cycle to {to:.6g} {'' if args.normalized else 'V'}")
+    shown_to = f"{to:.6g} (normalised)" if args.normalized else common.shown(to, "voltage")
+    print(f"design: {act.design.name}  cycle to {shown_to}")
     for j in jumps:
-        print(f"  jump ({j['phase']}) at {j['kind'].replace('_', ' ')} {j['voltage']:.6g} V: "
+        print(f"  jump ({j['phase']}) at {j['kind'].replace('_', ' ')} "
+              f"{common.shown(j['voltage'], 'voltage')}: "
               f"top apex {j['top_apex_height_before'] * 1e3:.4g} mm -> "
               + ("failure" if j["top_apex_height_after"] is None
                  else f"{j['top_apex_height_after'] * 1e3:.4g} mm"))

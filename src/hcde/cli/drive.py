@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hcde.cli import COMMANDS, common
+from hcde.cli import COMMANDS, common, progress
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.io.waveform import read_waveform
@@ -67,6 +67,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for drive.csv/png (and hysteresis.csv/png)")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -140,9 +141,10 @@ def run(args) -> int:
     bf = (None if args.breakdown_field is None
           else common.quantity(args.breakdown_field, "field", "--breakdown-field"))
     max_step = (cycles[0][1] - cycles[0][0]) / args.steps_per_cycle if cycles else None
-    result = drive(va, wf, points=points, rtol=args.rtol, method=args.method,
-                   max_step=max_step, breakdown_field=bf, stretch_limit=args.stretch_limit)
-    vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
+    with progress.time_steps("drive"):
+        result = drive(va, wf, points=points, rtol=args.rtol, method=args.method,
+                       max_step=max_step, breakdown_field=bf, stretch_limit=args.stretch_limit)
+        vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
     out = {
         "design": design.name,
         "waveform": wf.describe(),
@@ -187,34 +189,57 @@ def run(args) -> int:
     return 0
 
 
+#: the text of each entry of a waveform's ``describe()`` [SI] in the text output
+WAVEFORM_TEXT = {
+    "rate": lambda v: f"{v * 1e-3:.6g} kV/s",
+    "to": lambda v: common.shown(v, "voltage"),
+    "start": lambda v: common.shown(v, "voltage"),
+    "amplitude": lambda v: common.shown(v, "voltage"),
+    "offset": lambda v: common.shown(v, "voltage"),
+    "frequency": lambda v: common.shown(v, "frequency"),
+    "cycles": lambda v: f"{v:g}",
+    "phase_deg": lambda v: f"{v:g} deg",
+    "duration": lambda v: common.shown(v, "time"),
+}
+
+
+def waveform_text(described: dict) -> str:
+    """``amplitude 1 kV, offset 1.5 kV, frequency 1 Hz, cycles 2, phase 0 deg (sine)``: a
+    waveform's ``describe()`` with units (the phase's key without its ``_deg``)."""
+    parts = [f"{key.removesuffix('_deg')} {WAVEFORM_TEXT.get(key, str)(value)}"
+             for key, value in described.items() if key != "waveform"]
+    return ", ".join(parts) + f" ({described['waveform']})"
+
+
 def _print(out, result, design) -> None:
-    w = out["waveform"]
-    print(f"design: {design.name}  waveform: " + ", ".join(f"{k} {v}" for k, v in w.items()
-                                                           if k != "waveform") + f" ({w['waveform']})")
+    print(f"design: {design.name}  waveform: {waveform_text(out['waveform'])}")
     if out["relaxed_max_voltage"] is not None and out["glassy_max_voltage"] is not None:
-        print(f"  maximum voltage: relaxed {out['relaxed_max_voltage']:.6g} V, glassy "
-              f"{out['glassy_max_voltage']:.6g} V")
+        print(f"  maximum voltage: relaxed {common.shown(out['relaxed_max_voltage'], 'voltage')}, "
+              f"glassy {common.shown(out['glassy_max_voltage'], 'voltage')}")
     if result.snap_through_time is not None:
         what = ("snaps through" if result.end_cause == "snap_through"
                 else f"ends ({result.end_cause})")
         print(f"  {what} at t* = {result.snap_through_time:.6g} s, "
-              f"V = {result.snap_through_voltage:.6g} V")
+              f"V = {common.shown(result.snap_through_voltage, 'voltage')}")
     else:
         print("  no snap-through")
     ff = result.first_failure
-    print("  first failure: " + ("none" if ff is None else f"{ff['kind']} at t = {ff['time']:.6g} s "
-                                 f"({ff['membrane']} membrane)"))
+    where = f" ({ff['membrane']} membrane)" if ff is not None and ff.get("membrane") else ""
+    print("  first failure: " + ("none" if ff is None else
+                                 f"{ff['kind']} at t = {ff['time']:.6g} s{where}"))
     for c in result.cycles:
-        print(f"  cycle {c.start:.4g}-{c.end:.4g} s: dissipated {c.dissipation:.6g} J (branches), "
-              f"loop area {c.electrical_work:.6g} J, stored change {c.stored_change:.3g} J")
-    print(f"  {'time [s]':>12s} {'voltage [V]':>12s} {'displacement [mm]':>18s} {'status':>10s}")
+        print(f"  cycle {c.start:.4g}-{c.end:.4g} s: dissipated "
+              f"{common.shown(c.dissipation, 'energy')} (branches), loop area "
+              f"{common.shown(c.electrical_work, 'energy')}, stored change "
+              f"{common.shown(c.stored_change, 'energy', 3)}")
+    print(f"  {'time [s]':>12s} {'voltage [kV]':>12s} {'displacement [mm]':>18s} {'status':>10s}")
     idx = np.unique(np.linspace(0, len(result.time) - 1, min(len(result.time), 25)).astype(int))
     for i in idx:
         d = result.apical_displacement[i]
-        print(f"  {result.time[i]:12.6g} {result.voltage[i]:12.6g} "
+        print(f"  {result.time[i]:12.6g} {result.voltage[i] * 1e-3:12.6g} "
               f"{d * 1e3 if math.isfinite(d) else float('nan'):18.8g} {result.status[i]:>10s}")
     if "files" in out:
         print("  wrote " + ", ".join(out["files"].values()))
 
 
-__all__ = ["physical", "register", "run", "waveform_of"]
+__all__ = ["WAVEFORM_TEXT", "physical", "register", "run", "waveform_of", "waveform_text"]

@@ -47,6 +47,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=".", metavar="DIR",
                    help="directory for the map files (default: .)")
     common.add_common_options(p)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -125,7 +126,7 @@ def run(args) -> int:
     print(f"  first failure over {fmap.volumes.size} fluid volumes: "
           + ", ".join(f"{k} x{v}" for k, v in sorted(modes.items())))
     if own is not None and own["voltage"] is not None:
-        print(f"  at the design's volume: {own['mode']} at {own['voltage']:.6g} V")
+        print(f"  at the design's volume: {own['mode']} at {common.shown(own['voltage'], 'voltage')}")
     elif own is not None:
         print(f"  at the design's volume: {own['mode']}")
     print(f"  wrote {csv}, {onsets} and {png}")

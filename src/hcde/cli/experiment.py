@@ -107,6 +107,38 @@ def _cell(value) -> str:
     return f"{value:.6g}" if np.isfinite(value) else ""
 
 
+#: the columns of the text tables: (name, SI column of the frame, its normalised column,
+#: the text unit, its factor from SI)
+FREE_COLUMNS = (
+    ("voltage", "voltage [V]", "voltage / (H sqrt(mu/eps))", "kV", 1e-3),
+    ("stroke", "stroke [m]", "stroke / A", "mm", 1e3),
+    ("blocking_force", "blocking_force [N]", "blocking_force / (mu A H)", "mN", 1e3),
+    ("contact_radius", "contact_radius [m]", "contact_radius / A", "mm", 1e3),
+)
+WORK_COLUMNS = (
+    ("voltage", "voltage [V]", "voltage / (H sqrt(mu/eps))", "kV", 1e-3),
+    ("stroke", "stroke [m]", "stroke / A", "mm", 1e3),
+    ("blocking_force", "blocking_force [N]", "blocking_force / (mu A H)", "mN", 1e3),
+    ("loaded_force", "loaded_force [N]", "loaded_force / (mu A H)", "mN", 1e3),
+    ("work_free", "work_free [J]", "work_free / (mu A^2 H)", "µJ", 1e6),
+    ("work", "work [J]", "work / (mu A^2 H)", "µJ", 1e6),
+)
+
+
+def _print_table(frame, columns, normalized: bool) -> None:
+    """One table of the text output: mm, kV, mN, µJ (``normalized``: the paper's units,
+    the normalised columns' names as headers), a status per row."""
+    titles = [norm if normalized else f"{name} [{unit}]" for name, _, norm, unit, _ in columns]
+    widths = [max(12, len(t)) for t in titles]
+    print("  " + " ".join(f"{t:>{w}s}" for t, w in zip(titles, widths)) + f" {'status':>10s}")
+    for _, row in frame.iterrows():
+        cells = []
+        for (_, si, norm, _, factor), w in zip(columns, widths):
+            value = row[norm] if normalized else row[si] * factor
+            cells.append(f"{_cell(value):>{w}s}")
+        print("  " + " ".join(cells) + f" {row['status']:>10s}")
+
+
 def _check_ok_rows(records: list[dict], what: str) -> None:
     """A row marked ok must have finite numbers (a failed row's NaN says "no value")."""
     for record in records:
@@ -157,23 +189,10 @@ def run(args) -> int:
             out["work"] = loaded.work_records()
         common.print_json(out)
         return 0
-    n = args.normalized
-    cols = [("voltage", "V", "H sqrt(mu/eps)"), ("stroke", "m", "A"),
-            ("blocking_force", "N", "mu A H"), ("contact_radius", "m", "A")]
-    header = [f"{k} / ({u})" if n and " " in u else f"{k} / {u}" if n else f"{k} [{s}]"
-              for k, s, u in cols]
-    print(",".join(header + ["status"]))
-    for _, row in result.frame.iterrows():
-        vals = [row[h] for h in header]
-        print(",".join(_cell(v) for v in vals) + f",{row['status']}")
+    print(f"design: {act.design.name}" + ("" if act_force is None else
+                                          f"  force design: {act_force.design.name}"))
+    _print_table(result.frame, FREE_COLUMNS, args.normalized)
     if loaded is not None:
         print()
-        wcols = ["voltage [V]", "stroke [m]", "blocking_force [N]", "loaded_force [N]",
-                 "work_free [J]", "work [J]"]
-        if n:
-            wcols = ["voltage / (H sqrt(mu/eps))", "stroke / A", "blocking_force / (mu A H)",
-                     "loaded_force / (mu A H)", "work_free / (mu A^2 H)", "work / (mu A^2 H)"]
-        print(",".join(wcols + ["status"]))
-        for _, row in loaded.work.iterrows():
-            print(",".join(_cell(row[c]) for c in wcols) + f",{row['status']}")
+        _print_table(loaded.work, WORK_COLUMNS, args.normalized)
     return 0

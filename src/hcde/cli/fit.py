@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from hcde.cli import COMMANDS, common
+from hcde.cli import COMMANDS, common, progress
 from hcde.errors import ConfigError
 from hcde.fitting.static import fit, model_curves
 from hcde.fitting.time import parameter_kind, time_curve, time_fit
@@ -87,6 +87,7 @@ def register(sub) -> None:
     p.add_argument("--max-nfev", type=int, default=200,
                    help="model evaluations allowed to the optimiser (default 200)")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -132,7 +133,7 @@ def _summary_lines(result) -> list[str]:
             text += f"   bootstrap [{fmt(blo)}, {fmt(bhi)}]"
         lines.append(text)
     for k, v in result.rms_by_dataset.items():
-        unit = {"stroke": ("um", 1e6), "force": ("mN", 1e3), "force_v": ("mN", 1e3)}[k]
+        unit = {"stroke": ("µm", 1e6), "force": ("mN", 1e3), "force_v": ("mN", 1e3)}[k]
         lines.append(f"  rms residual ({k}) {v * unit[1]:.4g} {unit[0]}")
     if result.data.skipped:
         lines.append(f"  {result.data.skipped_message()}")
@@ -174,19 +175,23 @@ def run(args) -> int:
     names = parse_names(args.fit)
     initial = parse_initial(args.initial)
     design = common.load_design_arg(args)
-    bar = common.progress_bar(args.bootstrap, "bootstrap") if args.bootstrap else None
-    try:
-        result = fit(data, design, names, initial=initial, bootstrap=args.bootstrap,
-                     seed=args.seed, steps=DEFAULT_STEPS if args.steps is None else args.steps,
-                     max_nfev=args.max_nfev, force_at=args.force_at, throw=True,
-                     progress=(lambda i, n: bar.update(1)) if bar is not None else None)
-    finally:
-        if bar is not None:
-            bar.close()
-    # everything is computed before the first file appears; StagedOutputs writes all or none
-
-    curves = model_curves(result.design, data, datasets=tuple(result.rms_by_dataset),
-                          steps=DEFAULT_STEPS if args.steps is None else args.steps)
+    with progress.stages("fit", None) as stages:
+        stages.next("least squares")
+        bar = common.progress_bar(args.bootstrap, "bootstrap") if args.bootstrap else None
+        try:
+            result = fit(data, design, names, initial=initial, bootstrap=args.bootstrap,
+                         seed=args.seed,
+                         steps=DEFAULT_STEPS if args.steps is None else args.steps,
+                         max_nfev=args.max_nfev, force_at=args.force_at, throw=True,
+                         progress=(lambda i, n: bar.update(1)) if bar is not None else None)
+        finally:
+            if bar is not None:
+                bar.close()
+        # everything is computed before the first file appears; StagedOutputs writes all or
+        # none
+        stages.next("model curves")
+        curves = model_curves(result.design, data, datasets=tuple(result.rms_by_dataset),
+                              steps=DEFAULT_STEPS if args.steps is None else args.steps)
     return write_report(args, result, plot_fit(result, curves), _summary_lines)
 
 
@@ -251,7 +256,7 @@ def _time_summary_lines(result) -> list[str]:
         lines.append(text)
     for name, why in result.not_identifiable.items():
         lines.append(f"  not identifiable: {name}: {why}")
-    unit = ("um", 1e6) if result.kind == "creep" else ("mN", 1e3)
+    unit = ("µm", 1e6) if result.kind == "creep" else ("mN", 1e3)
     lines.append(f"  rms residual {result.rms_residual * unit[1]:.4g} {unit[0]}   "
                  f"({result.nfev} model evaluations, {result.elapsed:.3g} s)")
     if result.data.skipped:
@@ -272,16 +277,17 @@ def run_time(args, data) -> int:
     punch = common.quantity(args.punch_displacement, "length", "--punch-displacement")
     design = common.load_design_arg(args)
     steps = DEFAULT_STEPS if args.steps is None else args.steps
-    bar = common.progress_bar(args.bootstrap, "bootstrap") if args.bootstrap else None
-    try:
-        result = time_fit(data, design, branches=args.branches, parameters=names,
-                          voltage=voltage, punch_displacement=punch, initial=initial,
-                          bootstrap=args.bootstrap, seed=args.seed, steps=steps,
-                          per_decade=args.per_decade, rtol=args.rtol, max_nfev=args.max_nfev,
-                          throw=True,
-                          progress=(lambda i, n: bar.update(1)) if bar is not None else None)
-    finally:
-        if bar is not None:
-            bar.close()
-    curve = time_curve(result, steps=steps, per_decade=args.per_decade, rtol=args.rtol)
+    with progress.time_steps("fit"):
+        bar = common.progress_bar(args.bootstrap, "bootstrap") if args.bootstrap else None
+        try:
+            result = time_fit(data, design, branches=args.branches, parameters=names,
+                              voltage=voltage, punch_displacement=punch, initial=initial,
+                              bootstrap=args.bootstrap, seed=args.seed, steps=steps,
+                              per_decade=args.per_decade, rtol=args.rtol,
+                              max_nfev=args.max_nfev, throw=True,
+                              progress=(lambda i, n: bar.update(1)) if bar is not None else None)
+        finally:
+            if bar is not None:
+                bar.close()
+        curve = time_curve(result, steps=steps, per_decade=args.per_decade, rtol=args.rtol)
     return write_report(args, result, plot_time_fit(result, curve), _time_summary_lines)

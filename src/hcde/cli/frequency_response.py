@@ -102,7 +102,7 @@ def run(args) -> int:
         fluid_density=_si(args.fluid_density, "kg/m^3", "--fluid-density"),
         fluid_viscosity=_si(args.fluid_viscosity, "Pa*s", "--fluid-viscosity"),
         branches=branches, mesh=mesh)
-    out = {"design": act.design.name, **resp.to_dict()}
+    out = with_normalized_twins({"design": act.design.name, **resp.to_dict()}, act.design)
     if args.viscoelastic is not None:
         out["viscoelastic"] = args.viscoelastic
     if args.out is not None:
@@ -110,20 +110,59 @@ def run(args) -> int:
     if args.json:
         common.print_json(out)
         return 0
-    print(f"design: {act.design.name}  bias {resp.bias:.6g} V")
-    for key, unit in (("static_gain", "m/V"), ("static_gain_fd", "m/V"), ("glassy_gain", "m/V"),
-                      ("resonance_frequency", "Hz"), ("natural_frequency", "Hz"),
-                      ("bandwidth_3db", "Hz"),
-                      ("quality_factor", ""), ("effective_mass", "kg"), ("fluid_mass", "kg"),
-                      ("membrane_mass", "kg"), ("stiffness", "N/m"), ("drive", "N/V")):
+    print(f"design: {act.design.name}  bias {common.shown(resp.bias, 'voltage')}")
+    for key, (unit, factor) in TEXT.items():
         v = out[key]
-        text = "null" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.6g}"
-        print(f"  {key:22s} {text} {unit}")
+        text = ("null" if v is None or (isinstance(v, float) and not math.isfinite(v))
+                else f"{v * factor:.6g}")
+        print(f"  {key:22s} {text} {unit}".rstrip())
     for m in out["messages"]:
         print(f"  note: {m}")
     if "files" in out:
         print(f"  wrote {out['files']['csv']} and {out['files']['png']}")
     return 0
+
+
+#: the summary's lines of the text output: key -> (unit, factor from SI); mm, kV, mN as in
+#: every command's text (the JSON stays SI)
+TEXT = {
+    "static_gain": ("mm/kV", 1e6), "static_gain_fd": ("mm/kV", 1e6),
+    "glassy_gain": ("mm/kV", 1e6), "resonance_frequency": ("Hz", 1.0),
+    "natural_frequency": ("Hz", 1.0), "bandwidth_3db": ("Hz", 1.0),
+    "quality_factor": ("", 1.0), "effective_mass": ("g", 1e3), "fluid_mass": ("g", 1e3),
+    "membrane_mass": ("g", 1e3), "stiffness": ("mN/mm", 1.0), "drive": ("mN/kV", 1e6),
+}
+
+#: the keys of the JSON that have a normalised twin, with their unit as a function of the
+#: design (the paper's units: A, H sqrt(mu/eps), mu A H); frequencies, masses and times have
+#: none, as the normalisation of the quasi-static equations has no time scale
+NORMALIZED_UNITS = {
+    "bias": lambda d: d.bottom.voltage_unit,
+    "stroke_gain": lambda d: d.top.length_unit / d.bottom.voltage_unit,
+    "static_gain": lambda d: d.top.length_unit / d.bottom.voltage_unit,
+    "static_gain_fd": lambda d: d.top.length_unit / d.bottom.voltage_unit,
+    "glassy_gain": lambda d: d.top.length_unit / d.bottom.voltage_unit,
+    "stiffness": lambda d: d.top.force_unit / d.top.length_unit,
+    "glassy_stiffness": lambda d: d.top.force_unit / d.top.length_unit,
+    "drive": lambda d: d.top.force_unit / d.bottom.voltage_unit,
+}
+
+
+def with_normalized_twins(out: dict, design) -> dict:
+    """``out`` with ``name_normalized`` beside each key of :data:`NORMALIZED_UNITS` (a
+    number or a list of numbers; None stays None), in the order of the keys."""
+
+    def scaled(value, unit):
+        if isinstance(value, list):
+            return [scaled(v, unit) for v in value]
+        return None if value is None else value / unit
+
+    twinned = {}
+    for key, value in out.items():
+        twinned[key] = value
+        if key in NORMALIZED_UNITS:
+            twinned[key + "_normalized"] = scaled(value, NORMALIZED_UNITS[key](design))
+    return twinned
 
 
 def _write(resp, directory) -> dict:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hcde.cli import COMMANDS, common
+from hcde.cli import COMMANDS, common, progress
 from hcde.cli.creep import output_times
 from hcde.cli.timecommon import finish, limit_reports, viscoelastic_actuator
 from hcde.errors import ConfigError
@@ -44,6 +44,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for relax.csv and relax.png")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -54,8 +55,10 @@ def run(args) -> int:
     d = common.quantity(args.punch_displacement, "length", "--punch-displacement")
     voltage = common.quantity(args.voltage, "voltage", "--voltage")
     design, va, bf = viscoelastic_actuator(args)
-    result = va.relax(d, times, voltage=voltage, rtol=args.rtol, method=args.method,
-                      breakdown_field=bf)
+    with progress.time_steps("relax"):
+        result = va.relax(d, times, voltage=voltage, rtol=args.rtol, method=args.method,
+                          breakdown_field=bf)
+        limits = limit_reports(va, result, args, "relax")
     out = {
         "design": design.name, "voltage": voltage, "punch_displacement": d,
         "punch_height": result.punch_height,
@@ -63,7 +66,7 @@ def run(args) -> int:
         "pressure": result.pressure,
         "status": result.status,
         "first_failure": result.first_failure,
-        **limit_reports(va, result, args, "relax"),
+        **limits,
         "snap_through_time": result.snap_through_time,
         "method": args.method, "rtol": args.rtol,
         "time_steps": None if result.run is None else result.run.n_steps,
@@ -85,14 +88,16 @@ def run_force(args, times) -> int:
         raise ConfigError(f"--force must be > 0, got {args.force!r}")
     voltage = common.quantity(args.voltage, "voltage", "--voltage")
     design, va, bf = viscoelastic_actuator(args)
-    result = held_force(va, force, times, voltage=voltage, rtol=args.rtol, method=args.method,
-                        breakdown_field=bf)
+    with progress.time_steps("relax"):
+        result = held_force(va, force, times, voltage=voltage, rtol=args.rtol,
+                            method=args.method, breakdown_field=bf)
+        limits = limit_reports(va, result, args, "relax")
     out = {
         "design": design.name, "voltage": voltage, "force": force,
         "time": result.time, "apical_displacement": result.apical_displacement,
         "contact_radius": result.contact_radius, "pressure": result.pressure,
         "status": result.status, "first_failure": result.first_failure,
-        **limit_reports(va, result, args, "relax"),
+        **limits,
         "snap_through_time": result.snap_through_time,
         "method": args.method, "rtol": args.rtol,
         "time_steps": None if result.run is None else result.run.n_steps,

@@ -28,6 +28,7 @@ def register(sub) -> None:
     p.add_argument("--points", type=int, default=None,
                    help="states per path (default 100)")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 

@@ -39,6 +39,7 @@ def register(sub) -> None:
     p.add_argument("--out", default=None, metavar="DIR",
                    help="directory for snap_map.csv and snap_map.png")
     common.add_common_options(p, normalized=False)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -89,10 +90,11 @@ def run(args) -> int:
     if args.json:
         common.print_json(out)
         return 0
-    print(f"design: {design.name}  maximum voltage: relaxed {vr:.6g} V, glassy {vg:.6g} V")
-    print(f"  {'voltage [V]':>12s} {'t* [s]':>14s}")
+    print(f"design: {design.name}  maximum voltage: relaxed {common.shown(vr, 'voltage')}, "
+          f"glassy {common.shown(vg, 'voltage')}")
+    print(f"  {'voltage [kV]':>12s} {'t* [s]':>14s}")
     for v, t in zip(smap.voltage, smap.snap_time):
-        print(f"  {v:12.6g} " + (f"{t:14.6g}" if math.isfinite(t)
+        print(f"  {v * 1e-3:12.6g} " + (f"{t:14.6g}" if math.isfinite(t)
                                  else f"{'holds over ' + format(smap.duration, 'g') + ' s':>14s}"))
     if "files" in out:
         print(f"  wrote {out['files']['csv']} and {out['files']['png']}")

@@ -15,8 +15,9 @@ import argparse
 from pathlib import Path
 
 from hcde.cli import COMMANDS
-from hcde.cli.common import note_inherited, print_json
+from hcde.cli.common import add_progress_option, note_inherited, print_json
 from hcde.errors import ConfigError
+from hcde.io.output import progress_shown
 from hcde.plotting.surveys import save_figures
 from hcde.surveys.run import check_worker_count, run_survey, terminate_on_sigterm
 from hcde.surveys.spec import load_survey
@@ -54,7 +55,7 @@ def add_engine_options(parser) -> None:
     parser.add_argument("--chunk-size", metavar="N", type=int, default=None,
                         help="points per task and per checkpoint write (default: automatic)")
     parser.add_argument("--json", action="store_true", help="print the summary as JSON")
-    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_progress_option(parser)
 
 
 def load_survey_arg(args):
@@ -78,7 +79,7 @@ def engine_kwargs(args) -> dict:
         raise ConfigError(f"--chunk-size must be >= 1, got {args.chunk_size}")
     return {"workers": args.workers, "scheduler": args.scheduler,
             "local_cluster": args.local_cluster,
-            "progress": False if args.no_progress else None}
+            "progress": progress_shown()}
 
 
 def register(subparsers) -> None:

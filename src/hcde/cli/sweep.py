@@ -35,6 +35,7 @@ def register(sub) -> None:
     p.add_argument("--quantity", choices=("displacement", "force"), default=None,
                    help="punch sweeps with --normalized: what --to is (default displacement)")
     common.add_common_options(p)
+    common.add_progress_option(p)
     p.set_defaults(func=run)
 
 
@@ -89,9 +90,9 @@ def run(args) -> int:
     else:
         print(f"{kind} sweep: {len(path)} states, status {path.status}")
         for f in path.folds:
-            print(f"  fold ({f.kind}): voltage {f.state.voltage:.6g} V "
-                  f"({f.state.normalized('voltage'):.6g}), displacement "
-                  f"{f.state.apical_displacement:.6g} m")
+            print(f"  fold ({f.kind}): voltage {common.shown(f.state.voltage, 'voltage')} "
+                  f"({f.state.normalized('voltage'):.6g} normalised), displacement "
+                  f"{common.shown(f.state.apical_displacement, 'length')}")
         if path.message:
             print(f"  {path.message}")
         failure = summary.get("first_failure")
@@ -103,12 +104,13 @@ def run(args) -> int:
 
 
 def _failure_text(failure: dict) -> str:
-    """``snap_through at voltage 3046.76 V, displacement 0.000837 m``: the finite parts
+    """``snap_through at voltage 3.04676 kV, displacement 0.837 mm``: the finite parts
     only (the report's dict holds NaN for what does not apply)."""
     text = str(failure.get("kind", "failure"))
     load = failure.get("load") or {}
-    at = [f"{key.replace('_', ' ')} {load[key]:.6g} {unit}"
-          for key, unit in (("voltage", "V"), ("apical_displacement", "m"), ("force", "N"))
+    at = [f"{key.replace('_', ' ')} {common.shown(load[key], kind)}"
+          for key, kind in (("voltage", "voltage"), ("apical_displacement", "length"),
+                            ("force", "force"))
           if isinstance(load.get(key), float) and math.isfinite(load[key])]
     if at:
         text += " at " + ", ".join(at)

@@ -152,12 +152,12 @@ _ALL_CONSTANTS = frozenset(k for keys in MATERIAL_CONSTANTS.values() for k in ke
 # keys that set mu: a [top] table giving one of them replaces all of them from [membrane]
 _MODULUS_KEYS = frozenset({"shear_modulus", "field_unit", "c1", "c2"})
 # units suggested when a unit is missing, where the kind's display unit would be odd
-_EXAMPLE_UNITS = {"thickness": "um"}
+_EXAMPLE_UNITS = {"thickness": "µm"}
 # densities not written by dump_design when they are the defaults (a design without them)
 _DEFAULT_MEMBRANE_DENSITY = MembraneDesign.__dataclass_fields__["density"].default
 _DEFAULT_FLUID_DENSITY = ActuatorDesign.__dataclass_fields__["fluid_density"].default
 # units written by dump_design (format_quantity's display units otherwise)
-_DUMP_UNITS = {"thickness": "um"}
+_DUMP_UNITS = {"thickness": "µm"}
 
 
 @functools.lru_cache(maxsize=1)

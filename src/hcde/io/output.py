@@ -43,16 +43,63 @@ def print_json(obj) -> None:
     sys.stdout.write(json_text(obj))
 
 
-def progress_bar(total: int, desc: str, *, disable: bool | None = None):
-    """A tqdm bar on stderr (hidden when stderr is not a terminal, unless forced)."""
+#: whether progress (bars and notices such as the first-compile message) is shown on stderr:
+#: None on a terminal only (the default), True always, False never (``--no-progress``)
+PROGRESS: dict[str, bool | None] = {"shown": None}
+
+
+def set_progress(shown: bool | None) -> None:
+    """Show progress on stderr always (True), never (False) or on a terminal only (None)."""
+    PROGRESS["shown"] = shown
+
+
+def progress_shown() -> bool:
+    """Whether progress is shown now (see :func:`set_progress`)."""
+    shown = PROGRESS["shown"]
+    return sys.stderr.isatty() if shown is None else bool(shown)
+
+
+def progress_bar(total: int | None, desc: str, *, disable: bool | None = None,
+                 unit: str = "it"):
+    """A tqdm bar on stderr (``total`` None: a count without an end), shown as
+    :func:`progress_shown` says unless ``disable`` is given."""
     from tqdm import tqdm  # lazy: tqdm costs ~50 ms at import, and most commands are quick
 
     if disable is None:
-        disable = not sys.stderr.isatty()
+        disable = not progress_shown()
     # no monitor thread: hcde's bars are updated often, and a process with a second thread
     # cannot safely fork (hcde reproduce draws in a forked process)
     tqdm.monitor_interval = 0
-    return tqdm(total=total, desc=desc, disable=disable, file=sys.stderr, leave=False)
+    return tqdm(total=total, desc=desc, disable=disable, file=sys.stderr, leave=False, unit=unit)
 
 
-__all__ = ["clean", "json_text", "print_json", "progress_bar"]
+def notice(text: str) -> None:
+    """One line on stderr for a person waiting (e.g. "compiling the kernels, first run
+    only"): written above any progress bar, and not at all when progress is hidden."""
+    if not progress_shown():
+        return
+    from tqdm import tqdm  # lazy: tqdm costs ~50 ms at import, and most commands are quick
+
+    tqdm.write(text.rstrip("\n"), file=sys.stderr)
+
+
+class _Notices:
+    """A text stream whose lines go to :func:`notice`."""
+
+    def write(self, text: str) -> int:
+        for line in text.splitlines():
+            if line.strip():
+                notice(line)
+        return len(text)
+
+    def flush(self) -> None:
+        sys.stderr.flush()
+
+
+#: a text stream for a message that should behave like progress (:func:`notice`): e.g.
+#: ``print(message, file=NOTICES)``, or the first-compile message's stream
+NOTICES = _Notices()
+
+
+__all__ = ["NOTICES", "PROGRESS", "clean", "json_text", "notice", "print_json", "progress_bar",
+           "progress_shown", "set_progress"]

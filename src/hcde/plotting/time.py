@@ -81,7 +81,7 @@ def plot_drive(result, *, axes=None):
 
 def plot_hysteresis(result, *, ax=None):
     """Stroke [mm] against voltage [kV] at the accepted steps, one line per cycle, each
-    labelled with the energy it dissipates [uJ]."""
+    labelled with the energy it dissipates [µJ]."""
     if ax is None:
         ax = new_axes((5.8, 4.4))[1]
     t = np.asarray(result.step_time)
@@ -90,7 +90,7 @@ def plot_hysteresis(result, *, ax=None):
     for k, c in enumerate(result.cycles):
         sel = (t >= c.start) & (t <= c.end)
         ax.plot(v[sel], d[sel], "-", lw=1.2, color=f"C{k % 10}",
-                label=f"cycle {k + 1}: {c.dissipation * 1e6:.4g} uJ dissipated")
+                label=f"cycle {k + 1}: {c.dissipation * 1e6:.4g} µJ dissipated")
     if not result.cycles:
         ax.plot(v, d, "C0-", lw=1.2)
     ax.set_xlabel("voltage [kV]")

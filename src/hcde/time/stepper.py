@@ -60,6 +60,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -200,6 +201,28 @@ def _dd3(ts, ys, deriv0):
     return (d012 - d123) / (t0 - t3)
 
 
+#: what follows the steps of every integration (a progress bar, see :func:`watching`)
+WATCHERS: list[Callable] = []
+
+
+@contextmanager
+def watching(callback: Callable):
+    """Call ``callback(t0, t, t_end)`` [s] once as each integration inside the block starts
+    (t = t0) and after each of its accepted steps: how long work shows its progress
+    (hcde's command line draws a bar with it). The callback must not raise.
+    """
+    WATCHERS.append(callback)
+    try:
+        yield callback
+    finally:
+        WATCHERS.remove(callback)
+
+
+def _tell_watchers(t0: float, t: float, t_end: float) -> None:
+    for watcher in WATCHERS:
+        watcher(t0, t, t_end)
+
+
 def integrate(
     equilibrium: Callable,
     target: Callable,
@@ -331,6 +354,7 @@ def integrate(
     events = []
     i_out = 0
     t = float(t0)
+    _tell_watchers(t, t, t_end)
 
     def finish(status, snap=None, bracket=None, n_steps=0, n_rej=0):
         ta = np.array(out_t)
@@ -495,6 +519,7 @@ def integrate(
         hist.append((t, a_new, o_new))
         if len(hist) > 3:
             hist.pop(0)
+        _tell_watchers(t0, t, t_end)
         if fixed_step is None:
             fac = 0.9 * err ** (-1.0 / (order + 1)) if err > 0 else max_growth
             h_next = h * min(max_growth, max(0.2, fac))
