@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from hcde.errors import DataError
+from hcde.errors import ConfigError, DataError
 from hcde.io.data import (
     MeasuredData,
     StagedOutputs,
@@ -15,8 +16,10 @@ from hcde.io.data import (
     data_text,
     parse_data,
     read_data,
+    read_measurements,
     write_data,
 )
+from hcde.io.examples import EXAMPLE_FILES, example_path
 
 # --- reading -----------------------------------------------------------------------------
 
@@ -231,3 +234,21 @@ def test_data_text_round_trips_units():
     text = data_text(data, units={"force": "N"})
     assert text.splitlines()[0] == "stroke [mm], force [N]"
     np.testing.assert_allclose(parse_data(text).force, data.force, rtol=1e-12)
+
+
+# --- the example files installed with the package ------------------------------------------------
+
+
+def test_the_installed_example_files_are_the_repository_examples():
+    examples = Path(__file__).resolve().parents[2] / "examples"
+    assert set(EXAMPLE_FILES) == {p.name for p in examples.glob("*.csv")}
+    for name in EXAMPLE_FILES:
+        installed = example_path(name)
+        assert installed.read_bytes() == (examples / name).read_bytes(), name
+        assert installed.read_text().startswith("# SYNTHETIC DATA"), name
+    assert read_measurements(example_path("synthetic_voltage_stroke.csv")).kind == "voltage_stroke"
+
+
+def test_an_unknown_example_file_is_a_one_line_error():
+    with pytest.raises(ConfigError, match="no example file 'bench.csv'; the example files are"):
+        example_path("bench.csv")
