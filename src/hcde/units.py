@@ -404,6 +404,29 @@ def _decimal_text(value: Decimal) -> str:
     return f"{'-' if sign else ''}{mantissa}e{adjusted}"
 
 
+#: the units of hcde's text (printed output and messages), one per kind of quantity (SI
+#: stays in JSON and CSV): kind -> (unit, factor from SI)
+TEXT_UNITS = {"length": ("mm", 1e3), "voltage": ("kV", 1e-3), "force": ("mN", 1e3),
+              "pressure": ("Pa", 1.0), "field": ("MV/m", 1e-6), "energy": ("µJ", 1e6),
+              "volume": ("mm^3", 1e9), "time": ("s", 1.0), "frequency": ("Hz", 1.0)}
+
+
+def shown(value_si, kind: str, digits: int = 6) -> str:
+    """An SI value in the text unit of its kind (:data:`TEXT_UNITS`), rounded to ``digits``
+    significant digits: ``shown(4.5e-4, "length")`` is ``"0.45 mm"``; "none" for None.
+
+    Examples
+    --------
+    >>> from hcde.units import shown
+    >>> shown(3046.76, "voltage")
+    '3.04676 kV'
+    """
+    if value_si is None:
+        return "none"
+    unit, factor = TEXT_UNITS[kind]
+    return f"{value_si * factor:.{digits}g} {unit}"
+
+
 def format_quantity(value_si: float, kind: str, unit: str | None = None) -> str:
     """Text of an SI value of ``kind`` in ``unit`` (default a display unit: mm, kPa, kV, ...).
 

@@ -119,7 +119,7 @@ def test_fold_is_where_the_stability_sum_vanishes(act, fold):
 
 
 def test_voltage_above_the_maximum_is_an_error_naming_it(act, fold):
-    with pytest.raises(FoldPassed, match="maximum voltage 3046") as info:
+    with pytest.raises(FoldPassed, match="maximum voltage 3.04676 kV") as info:
         act.solve(voltage=1.01 * fold.state.voltage)
     assert info.value.limit == pytest.approx(fold.state.voltage)
     # just below the maximum is fine and stable

@@ -24,7 +24,7 @@ def test_cli_experiment_writes_the_table_and_the_figure(tmp_path, capsys):
     out = tmp_path / "exp"
     assert main(["experiment", "--voltages", "1kV,2000V,4kV", "--out", str(out)]) == 0
     captured = capsys.readouterr()
-    assert captured.err.count("\n") == 1 and "4000 V: beyond_max_voltage" in captured.err
+    assert captured.err.count("\n") == 1 and "4 kV: beyond_max_voltage" in captured.err
     assert sorted(p.name for p in out.iterdir()) == ["experiment.csv", "experiment.png"]
     frame = pd.read_csv(out / "experiment.csv")
     assert list(frame["status"]) == ["ok", "ok", "beyond_max_voltage"]

@@ -45,6 +45,7 @@ from hcde.errors import (
 from hcde.membrane.outputs import KERNEL_ENDS
 from hcde.results import Fold, State
 from hcde.solvers.arclength import Continuation, Monitor, Node, trace
+from hcde.units import shown
 
 #: smallest contact radius / A that a punch state resolves (smaller: the free state)
 B_RESOLVED = 1e-6
@@ -603,9 +604,10 @@ def trace_punch_branch(act, e2: float = 0.0, *, stop=None, b_max: float = 0.98) 
 
     def where(node):
         d = h_rest - float(node.aux[1])
-        return (f"at reference contact radius {node.x[2] * top.length_unit:.6g} m, force "
-                f"{node.aux[4] * top.force_unit:.6g} N ({node.aux[4]:.6g} mu A H), punch "
-                f"displacement {d * top.length_unit:.6g} m ({d:.6g} A)")
+        return (f"at reference contact radius {shown(node.x[2] * top.length_unit, 'length')}, "
+                f"force {shown(node.aux[4] * top.force_unit, 'force')} ({node.aux[4]:.6g} "
+                f"mu A H), punch displacement {shown(d * top.length_unit, 'length')} "
+                f"({d:.6g} A)")
 
     monitors = [
         Monitor("max_force", lambda n: float(n.daux[4]), terminal=False, sharp=True,
@@ -676,17 +678,19 @@ def _unreachable(act, branch: PunchBranch, key: str, value: float) -> str:
         d = h0 - branch.height
         i = int(np.argmax(d))
         turn = " (a limit point: the punch path turns back)" if i < len(d) - 1 else ""
-        return (f"punch displacement {(h0 - value) * top.length_unit:.6g} m "
+        return (f"punch displacement {shown((h0 - value) * top.length_unit, 'length')} "
                 f"({h0 - value:.6g} A) cannot be reached: along the punch path the "
-                f"displacement reaches at most {d[i] * top.length_unit:.6g} m ({d[i]:.6g} A) "
-                f"at reference contact radius {branch.B[i] * top.length_unit:.4g} m{turn}; "
+                f"displacement reaches at most {shown(d[i] * top.length_unit, 'length')} "
+                f"({d[i]:.6g} A) at reference contact radius "
+                f"{shown(branch.B[i] * top.length_unit, 'length', 4)}{turn}; "
                 f"{branch.end_message}")
     q = getattr(branch, key)
-    unit, factor = {"force": ("N", top.force_unit), "contact": ("m", top.length_unit)}[key]
+    kind, factor = {"force": ("force", top.force_unit),
+                    "contact": ("length", top.length_unit)}[key]
     n_unit = {"force": "mu A H", "contact": "A"}[key]
     name = {"force": "force", "contact": "contact radius"}[key]
-    return (f"punch {name} {value * factor:.6g} {unit} ({value:.6g} {n_unit}) cannot be "
-            f"reached: the punch path reaches at most {q.max() * factor:.6g} {unit} "
+    return (f"punch {name} {shown(value * factor, kind)} ({value:.6g} {n_unit}) cannot be "
+            f"reached: the punch path reaches at most {shown(q.max() * factor, kind)} "
             f"({q.max():.6g} {n_unit}); {branch.end_message}")
 
 
@@ -708,17 +712,19 @@ def punch_guess(act, e2, *, B=None, height=None, force=None, contact=None) -> np
             if key == "force":
                 f_max = branch.force[i]
                 raise FoldPassed(
-                    f"punch force {value * top.force_unit:.6g} N ({value:.6g} mu A H) is above "
-                    f"the maximum force {f_max * top.force_unit:.6g} N ({f_max:.6g} mu A H) that "
-                    f"the punch path from rest holds, at punch displacement "
-                    f"{(h0 - branch.height[i]) * top.length_unit:.6g} m: under force control "
+                    f"punch force {shown(value * top.force_unit, 'force')} ({value:.6g} mu A H) "
+                    f"is above the maximum force {shown(f_max * top.force_unit, 'force')} "
+                    f"({f_max:.6g} mu A H) that the punch path from rest holds, at punch "
+                    f"displacement {shown((h0 - branch.height[i]) * top.length_unit, 'length')}"
+                    ": under force control "
                     "the actuator snaps through there", limit=f_max * top.force_unit,
                     limit_name="max_force")
             d_max = h0 - branch.height[i]
             raise FoldPassed(
-                f"punch displacement {(h0 - value) * top.length_unit:.6g} m is beyond the "
-                f"largest displacement {d_max * top.length_unit:.6g} m of the punch path from "
-                f"rest (it turns back there, at force {branch.force[i] * top.force_unit:.6g} N)",
+                f"punch displacement {shown((h0 - value) * top.length_unit, 'length')} is "
+                f"beyond the largest displacement {shown(d_max * top.length_unit, 'length')} "
+                f"of the punch path from rest (it turns back there, at force "
+                f"{shown(branch.force[i] * top.force_unit, 'force')})",
                 limit=d_max * top.length_unit, limit_name="max_displacement")
         raise NoEquilibrium(_unreachable(act, branch, key, value))
     if g[2] <= 0:
@@ -754,9 +760,10 @@ def stable_voltage_state(act, e2: float, *, guess=None) -> State:
         what = ("snap-through" if fold.kind == "max_voltage"
                 else f"the branch ends: {branch.end_message}")
         raise FoldPassed(
-            f"voltage {math.sqrt(e2) * act.design.bottom.voltage_unit:.6g} V "
+            f"voltage {shown(math.sqrt(e2) * act.design.bottom.voltage_unit, 'voltage')} "
             f"({math.sqrt(e2):.6g} normalised) is above the maximum voltage "
-            f"{vmax.voltage:.6g} V ({vmax.normalized('voltage'):.6g} normalised) at apical "
+            f"{shown(vmax.voltage, 'voltage')} ({vmax.normalized('voltage'):.6g} normalised) "
+            f"at apical "
             f"displacement {vmax.apical_displacement * 1e3:.4g} mm: no stable equilibrium on "
             f"the branch from rest ({what})",
             limit=vmax.voltage, limit_name="max_voltage",

@@ -19,6 +19,7 @@ from hcde.materials.kernels import builtin_derivs
 from hcde.membrane.characteristics import STRETCH_MARGIN
 from hcde.membrane.outputs import OUT
 from hcde.solvers.arclength import Monitor
+from hcde.units import shown
 
 #: ds1/dl1 [mu] at which the voltage branch ends at the material's electromechanical
 #: instability: closer to it the membrane equations are singular (the l1' line divides by it)
@@ -185,8 +186,8 @@ def voltage_monitors(act, h0: float) -> list[Monitor]:
 
     def where(node):
         e, d = math.sqrt(max(node.x[3], 0.0)), h0 - float(node.aux[1])
-        return (f"at voltage {e * vunit:.6g} V ({e:.6g} normalised), apical displacement "
-                f"{d * lunit:.6g} m ({d:.6g} A)")
+        return (f"at voltage {shown(e * vunit, 'voltage')} ({e:.6g} normalised), apical "
+                f"displacement {shown(d * lunit, 'length')} ({d:.6g} A)")
 
     return [
         Monitor("max_voltage", lambda n: float(n.dx[3]), terminal=False,

@@ -75,6 +75,7 @@ from hcde.results import (
     column_label,
     normalized_label,
 )
+from hcde.units import shown
 
 # --- families of the pair -----------------------------------------------------------------------
 
@@ -511,7 +512,7 @@ def switching_voltage(act, start: State | None = None) -> Switch:
     after = _landing(act, Load(fold.state.e2), total_of(start), fold.state, -1)
     if after is None:
         raise NoEquilibrium(f"no stable state to switch to at the maximum voltage "
-                            f"{fold.si:.6g} V: snap-through to failure")
+                            f"{shown(fold.si, 'voltage')}: snap-through to failure")
     return Switch("voltage", fold, start, after)
 
 
@@ -527,7 +528,7 @@ def switching_force(act, start: State | None = None) -> Switch:
     load = Load(start.e2, force=fold.value)
     after = _landing(act, load, total_of(start), fold.state, -1)
     if after is None:
-        raise NoEquilibrium(f"no stable state under the maximum force {fold.si:.6g} N")
+        raise NoEquilibrium(f"no stable state under the maximum force {shown(fold.si, 'force')}")
     return Switch("force", fold, start, after)
 
 
@@ -679,7 +680,7 @@ def hysteresis_cycle(act, to: float, *, points: int = 50, start: State | None = 
             if after is None:
                 status = "failed"
                 message = (f"no stable state beyond the {fold.kind.replace('_', ' ')} "
-                           f"{fold.si:.6g} V: snap-through to failure")
+                           f"{shown(fold.si, 'voltage')}: snap-through to failure")
                 break
             states.append(after)
             phases.append("jump")

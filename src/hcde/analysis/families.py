@@ -38,6 +38,7 @@ from hcde.results import (
     Fold,
     State,
 )
+from hcde.units import shown
 
 AUX = {k: i for i, k in enumerate(PAIR_OUTPUTS)}
 
@@ -292,8 +293,8 @@ def voltage_family(act, start: State | None = None, *, direction: int = 1,
 
     def where(node):
         e, d = math.sqrt(max(node.x[3], 0.0)), h_ref - float(node.aux[1])
-        return (f"at voltage {e * vunit:.6g} V ({e:.6g} normalised), apical displacement "
-                f"{d * lunit:.6g} m ({d:.6g} A)")
+        return (f"at voltage {shown(e * vunit, 'voltage')} ({e:.6g} normalised), apical "
+                f"displacement {shown(d * lunit, 'length')} ({d:.6g} A)")
 
     curve = trace_curve(fun, x0, np.array([0.0, 0.0, 0.0, float(np.sign(direction) or 1)]),
                         scales=D, max_step=max_step, first_step=0.05, stop=stop,

@@ -16,6 +16,7 @@ from hcde.actuator.branches import punch_guess
 from hcde.actuator.ramps import ramp_states
 from hcde.errors import ConfigError, NoEquilibrium, SolverError
 from hcde.results import Path, State
+from hcde.units import shown
 
 
 def voltage_path(act, *, points: int = 100, to: float | None = None,
@@ -108,7 +109,8 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
     if to is not None:
         vmax = fold.state
         status = "beyond_max_voltage"
-        message = (f"requested voltage exceeds the maximum voltage {vmax.voltage:.6g} V "
+        message = (f"requested voltage exceeds the maximum voltage "
+                   f"{shown(vmax.voltage, 'voltage')} "
                    f"({vmax.normalized('voltage'):.6g} normalised); the path continues past "
                    "the limit on the branch that is unstable under voltage control")
     arc = branch.arc
@@ -132,7 +134,8 @@ def voltage_path(act, *, points: int = 100, to: float | None = None,
         k = int(np.searchsorted(s_values, fold_sigma))
         states.insert(k, fold.state)
     end_d = branch.end_displacement
-    end_note = (f"the branch ends at displacement {end_d * act.design.top.length_unit:.6g} m "
+    end_note = (f"the branch ends at displacement "
+                f"{shown(end_d * act.design.top.length_unit, 'length')} "
                 f"({end_d:.6g} A): {branch.end_message}")
     message = f"{message}; {end_note}" if message else end_note
     return Path(states, "arclength", folds, status, message)
@@ -196,8 +199,9 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
         if not (math.isfinite(dn) and h0 - h_free < dn < h0):
             raise ConfigError(
                 f"to_displacement must lie between the free stroke at this voltage "
-                f"({(h0 - h_free) * top.length_unit:.6g} m) and the rest apex height "
-                f"({h0 * top.length_unit:.6g} m), got {to_displacement!r}")
+                f"({shown((h0 - h_free) * top.length_unit, 'length')}) and the rest apex "
+                f"height ({shown(h0 * top.length_unit, 'length')}), got {to_displacement!r}"
+                + ("" if normalized else " m"))
         target_h = h0 - dn
         branch = act.punch_branch(e2)
         punch_guess(act, e2, height=target_h)  # beyond the branch's own fold: FoldPassed

@@ -7,6 +7,7 @@ import math
 import sys
 from pathlib import Path
 
+from hcde import units
 from hcde.actuator import Actuator
 from hcde.errors import ConfigError
 from hcde.io import output
@@ -133,17 +134,7 @@ def use_progress(args) -> None:
     output.set_progress(getattr(args, "progress", None))
 
 
-#: the units of every command's text output, one per kind of quantity (SI stays in JSON and
-#: CSV): kind -> (unit, factor from SI)
-TEXT_UNITS = {"length": ("mm", 1e3), "voltage": ("kV", 1e-3), "force": ("mN", 1e3),
-              "pressure": ("Pa", 1.0), "field": ("MV/m", 1e-6), "energy": ("µJ", 1e6),
-              "volume": ("mm^3", 1e9), "time": ("s", 1.0), "frequency": ("Hz", 1.0)}
-
-
-def shown(value_si, kind: str, digits: int = 6) -> str:
-    """An SI value in the text output's unit of its kind: ``shown(4.5e-4, "length")`` is
-    ``"0.45 mm"`` (``digits`` significant digits; "none" for None)."""
-    if value_si is None:
-        return "none"
-    unit, factor = TEXT_UNITS[kind]
-    return f"{value_si * factor:.{digits}g} {unit}"
+#: the units of every command's text output (:data:`hcde.units.TEXT_UNITS`) and their
+#: printer (:func:`hcde.units.shown`), re-exported for the commands
+TEXT_UNITS = units.TEXT_UNITS
+shown = units.shown

@@ -107,7 +107,7 @@ from hcde.io.data import MeasuredData
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.protocols.bench import experiment
 from hcde.results import Displayed
-from hcde.units import SI_UNITS, as_si
+from hcde.units import SI_UNITS, as_si, shown
 
 #: identifiability: least / largest singular value of the weighted-residual Jacobian (in
 #: relative changes of the constants), and the largest |correlation| of two constants
@@ -730,7 +730,7 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
         message = f"the model fails at {n_failed} data point(s) of the fitted design: {first}"
     if n_beyond:
         status = "beyond_max_voltage"
-        v_text = f"{vmax:.6g} V" if vmax is not None else "?"
+        v_text = shown(vmax, "voltage") if vmax is not None else "?"
         if vkind in (None, "max_voltage"):
             message = (f"{n_beyond} data voltage(s) lie above the maximum voltage {v_text} of "
                        "the fitted design (snap-through): the model has no free stroke there")

@@ -39,7 +39,7 @@ from hcde.design import ActuatorDesign
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
 from hcde.io.data import atomic_write_text
 from hcde.results import CSV_FLOAT_FORMAT, State
-from hcde.units import as_si_array
+from hcde.units import as_si_array, shown
 
 #: column labels of :attr:`ExperimentResult.frame`: (key, SI unit, normalised unit)
 EXPERIMENT_COLUMNS = (
@@ -82,7 +82,8 @@ def _overall_status(rows: list[dict]) -> tuple[str, str]:
     if not failed:
         return "ok", ""
     status = "failed" if len(failed) == len(rows) else "partial"
-    listed = "; ".join(f"{r[si_label('voltage', 'V')]:.6g} V: {r['status']}" for r in failed)
+    listed = "; ".join(f"{shown(r[si_label('voltage', 'V')], 'voltage')}: {r['status']}"
+                       for r in failed)
     return status, f"{len(failed)} of {len(rows)} voltages failed ({listed})"
 
 
@@ -704,8 +705,8 @@ def force_stroke(act, voltages, *, to_displacement: float | None = None, points:
                 w_free = _force_integral(act, 0.0, 0.0, sn, quad_points)
             else:
                 status = "stroke_beyond_apex"
-                message = (f"free stroke {sn * A:.6g} m reaches the rest apex height "
-                           f"{h0n * A:.6g} m: no blocking state")
+                message = (f"free stroke {shown(sn * A, 'length')} reaches the rest apex "
+                           f"height {shown(h0n * A, 'length')}: no blocking state")
             if sn < Dn and vn > 0:
                 on = punch_path(act, voltage=vn, to_displacement=Dn, points=points,
                                 normalized=True)
