@@ -85,7 +85,19 @@ _MARGINS_SI = dict(left=0.13, right=0.86, bottom=0.11, top=0.84)
 _MARGINS_SI_X = dict(left=0.13, right=0.96, bottom=0.11, top=0.84)
 _MARGINS = dict(left=0.13, right=0.96, bottom=0.11, top=0.92)
 _MARGINS_SHAPES = dict(left=0.1, right=0.98, bottom=0.13, top=0.91)
-_LAYOUT = {"fig5a": _MARGINS_SI, "fig5b": _MARGINS_SI, "fig5c": _MARGINS_SI,
+_MARGINS_SI_TWO = dict(left=0.13, right=0.74, bottom=0.11, top=0.84)
+#: where the second right axis of Fig. 5c (the punch curve's SI pressure) sits, in axes
+#: fractions
+FIG5C_PUNCH_AXIS = 1.22
+#: where each field panel's legend goes (Figs. 6e and 6f: their stresses fill the upper
+#: left and the lower right, so the legend goes above the curves, in the room that
+#: LEGEND_HEADROOM makes)
+LEGEND_PLACES = {"fig6a": dict(loc="upper center", ncols=3),
+                 "fig6e": dict(loc="upper center", ncols=3),
+                 "fig6f": dict(loc="upper center", ncols=3)}
+#: the y range of a panel as a multiple of its curves' range, for the legend above them
+LEGEND_HEADROOM = {"fig6e": 1.45, "fig6f": 1.45}
+_LAYOUT = {"fig5a": _MARGINS_SI, "fig5b": _MARGINS_SI, "fig5c": _MARGINS_SI_TWO,
            "fig6a": _MARGINS_SHAPES, "fig7a": _MARGINS_SHAPES, "fig7b": _MARGINS_SI_X}
 _FIGSIZE = {"fig6a": (7.0, 3.6), "fig7a": (7.0, 3.6)}
 
@@ -294,9 +306,11 @@ def fig5c_frame(data: Sec6):
     v = data.voltage_path.to_frame()
     v.insert(0, "branch", _branch_column(data))
     v.insert(0, "loading", "voltage")
-    p = data.punch_path.to_frame()
+    # under the punch, voltage off: the force design's path (Fig. 5b's), so that its SI
+    # pressure is at the shear modulus of its forces
+    p = data.blocking_path.to_frame()
     p.insert(0, "branch", ["stable" if s.stable is not False else "unstable"
-                           for s in data.punch_path.states])
+                           for s in data.blocking_path.states])
     p.insert(0, "loading", "punch")
     return pd.concat([v, p], ignore_index=True)
 
@@ -442,11 +456,23 @@ def draw(panel: str, data: Sec6, ax=None):
     elif panel == "fig5c":
         P.plot_path(data.voltage_path, y="pressure", ax=ax, stable=~data.unstable,
                     annotate=False, color="C0", label="under voltage (no punch)")
-        P.plot_path(data.punch_path, y="pressure", ax=ax, color="C3",
+        # the punch curve of the force design (Fig. 5b's forces): its SI pressure at its μ
+        P.plot_path(data.blocking_path, y="pressure", ax=ax, color="C3",
                     label="under the punch (voltage off)")
+        mu_v = design.top.shear_modulus
+        mu_f = data.act_force.design.top.shear_modulus
+        si_f = _si_factors(data.act_force.design)
+        same = math.isclose(si_f["pressure_Pa"], si["pressure_Pa"], rel_tol=1e-12)
         P.add_si_axes(ax, x=("apical displacement [mm]", si["length_mm"]),
-                      y=(f"pressure [Pa] (μ = {design.top.shear_modulus / 1e3:.1f} kPa)",
-                         si["pressure_Pa"]))
+                      y=(f"pressure [Pa] (μ = {mu_v / 1e3:.4g} kPa"
+                         + (")" if same else ", voltage curve)"), si["pressure_Pa"]))
+        if not same:
+            k = si_f["pressure_Pa"]
+            sec = ax.secondary_yaxis(FIG5C_PUNCH_AXIS,
+                                     functions=(lambda v, k=k: v * k, lambda v, k=k: v / k))
+            sec.set_ylabel(f"pressure [Pa] (μ = {mu_f / 1e3:.4g} kPa, punch curve)",
+                           fontsize=9, color="C3")
+            sec.tick_params(axis="y", colors="C3")
         ax.legend(fontsize=8)
     elif panel == "fig6a" or panel in FIELD_PANELS:
         colors = P.sequential_colors(len(data.field_states))
@@ -458,9 +484,12 @@ def draw(panel: str, data: Sec6, ax=None):
             key = FIELD_PANELS[panel][0]
             P.plot_profiles([b for _, b in data.field_profiles], key, labels=labels,
                             colors=colors, ax=ax)
-        where = dict(loc="upper center", ncols=3) if panel == "fig6a" else {}
+        where = LEGEND_PLACES.get(panel, {})
         ax.legend(fontsize=7, title="voltage Φ / (H √(μ/ε))",
                   title_fontsize=7, **where)
+        if panel in LEGEND_HEADROOM:  # room above the curves for the legend
+            low, high = ax.get_ylim()
+            ax.set_ylim(low, low + (high - low) * LEGEND_HEADROOM[panel])
     elif panel == "fig7a":
         colors = P.sequential_colors(len(data.contact_states), "plasma")
         labels = [f"B/A = {s.normalized('reference_contact_radius'):.2f}, "
