@@ -150,11 +150,23 @@ class Displayed:
     plot_kind: ClassVar[str] = ""
 
     def summary_rows(self) -> list[tuple]:
-        """(quantity, value, unit[, normalised]) texts of the table."""
+        """The rows of the table that ``_repr_html_`` shows.
+
+        Returns
+        -------
+        list of tuple
+            (quantity, value, unit[, normalised]) texts, one tuple per row.
+        """
         raise NotImplementedError
 
     def summary_title(self) -> str:
-        """The table's caption."""
+        """The caption of the table that ``_repr_html_`` shows.
+
+        Returns
+        -------
+        str
+            The caption (by default the type's name).
+        """
         return type(self).__name__
 
     def _repr_html_(self) -> str:
@@ -639,7 +651,17 @@ class Fold(Displayed):
         return rows + [row for row in self.state.summary_rows() if row[0] != self.parameter]
 
     def plot(self, ax=None):
-        """Draw the state at the limit point (:meth:`State.plot`)."""
+        """Draw the state at the limit point (:meth:`State.plot`).
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes, optional
+            Where to draw; a new figure when None.
+
+        Returns
+        -------
+        matplotlib.axes.Axes
+        """
         return self.state.plot(ax)
 
     def to_dict(self) -> dict:

@@ -389,6 +389,7 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
     Examples
     --------
     >>> from hcde import Actuator
+    >>> from hcde.analysis.failure import margins
     >>> act = Actuator()
     >>> m = margins(act, act.solve(voltage=2500.0)).snap_through
     >>> round(m.margin, 3), round(m.limit)   # 2.5 kV is 18 % below the 3047 V fold

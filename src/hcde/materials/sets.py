@@ -76,7 +76,18 @@ class MaterialSet:
     permittivity_slope: float = 0.0
 
     def permittivity_at(self, prestretch: float) -> float:
-        """eps_r [-] of the set at an equal-biaxial prestretch [-] (see ``permittivity_slope``)."""
+        """The relative permittivity of the set at an equal-biaxial prestretch.
+
+        Parameters
+        ----------
+        prestretch : float
+            The equal-biaxial prestretch [-].
+
+        Returns
+        -------
+        float
+            eps_r [-]: ``relative_permittivity + permittivity_slope (prestretch - 1)``.
+        """
         return float(self.relative_permittivity + self.permittivity_slope * (prestretch - 1.0))
 
     def design_entries(self) -> dict:
