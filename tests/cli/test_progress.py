@@ -12,7 +12,7 @@ import termios
 
 import pytest
 
-from hcde.cli import build_parser, main, progress
+from hcde.cli import build_parser, common, main, progress
 from hcde.io import output
 from hcde.time import stepper
 
@@ -154,3 +154,22 @@ def test_stages_name_each_stage(capsys):
         assert stages.bar.n == 1
     err = capsys.readouterr().err
     assert "bistability: bifurcation diagram" in err and "bistability: rest states" in err
+
+
+def test_the_first_compile_is_announced_once_as_progress(design, capsys, monkeypatch):
+    numba_events = pytest.importorskip("numba.core.event")
+    assert main(creep_args(design, "--no-progress")) == 0  # loads numba: the listener is on
+    assert common.FIRST_COMPILE["registered"]
+    monkeypatch.setitem(common.FIRST_COMPILE, "said", False)
+    capsys.readouterr()
+    output.set_progress(False)  # hidden: nothing said
+    numba_events.start_event("numba:compile")
+    numba_events.end_event("numba:compile")
+    assert common.FIRST_COMPILE_TEXT not in capsys.readouterr().err
+    common.FIRST_COMPILE["said"] = False
+    output.set_progress(True)
+    for _ in range(2):  # numba compiles many functions: one notice
+        numba_events.start_event("numba:compile")
+        numba_events.end_event("numba:compile")
+    captured = capsys.readouterr()
+    assert captured.err.count(common.FIRST_COMPILE_TEXT) == 1 and captured.out == ""

@@ -17,7 +17,13 @@ import os
 import sys
 
 from hcde import __version__
-from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed, use_progress
+from hcde.cli.common import (
+    allow_quick_exit,
+    announce_first_compile,
+    flush_notes,
+    quick_exit_allowed,
+    use_progress,
+)
 from hcde.errors import HCDEError
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
@@ -107,6 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
     use_progress(args)
+    announce_first_compile()
     ended = False
     try:
         result = args.func(args)

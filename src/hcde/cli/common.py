@@ -134,6 +134,36 @@ def use_progress(args) -> None:
     output.set_progress(getattr(args, "progress", None))
 
 
+#: the first-compile notice: whether its listener is registered, whether it was said
+FIRST_COMPILE = {"registered": False, "said": False}
+FIRST_COMPILE_TEXT = ("hcde: compiling the model's kernels (the first run only: numba caches "
+                      "them for the next runs) ...")
+
+
+def announce_first_compile() -> None:
+    """Say once on stderr, as progress (:func:`hcde.io.output.notice`), that numba compiles
+    the kernels, when it does (a first run, or a new custom law): the work of a command is
+    silent until then. Nothing is imported for it: a command that has not loaded numba
+    compiles nothing."""
+    if FIRST_COMPILE["registered"] or "numba" not in sys.modules:
+        return
+    # lazy: numba's event API, only once a command has loaded numba itself (hcde --help,
+    # hcde materials never do)
+    from numba.core import event
+
+    class FirstCompile(event.Listener):
+        def on_start(self, ev) -> None:
+            if not FIRST_COMPILE["said"]:
+                FIRST_COMPILE["said"] = True
+                output.notice(FIRST_COMPILE_TEXT)
+
+        def on_end(self, ev) -> None:
+            pass
+
+    event.register("numba:compile", FirstCompile())
+    FIRST_COMPILE["registered"] = True
+
+
 #: the units of every command's text output (:data:`hcde.units.TEXT_UNITS`) and their
 #: printer (:func:`hcde.units.shown`), re-exported for the commands
 TEXT_UNITS = units.TEXT_UNITS
