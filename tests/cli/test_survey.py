@@ -4,6 +4,7 @@ errors, a bad output directory."""
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -50,6 +51,14 @@ def test_cli_optimize_the_example(tmp_path, capsys):
     assert data["problem"]["max_voltage"] == 3000.0
     assert load_design(out / "optimum.toml").apex_height == data["best"]["parameters"][
         "apex_height"]
+    # the text: kV, and each parameter in its text unit (mm), as every command's text
+    assert main(argv[:-1]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("optimum of free_stroke at 2.5 kV: ")
+    height = data["best"]["parameters"]["apex_height"]
+    assert re.search(r"^  apex_height = (\d+\.\d+) mm$", text, re.M), text
+    assert float(re.search(r"apex_height = ([\d.]+) mm", text).group(1)) == pytest.approx(
+        height * 1e3, rel=1e-5)
 
 
 @pytest.mark.parametrize(("content", "words"), [

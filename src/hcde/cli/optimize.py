@@ -27,8 +27,9 @@ from __future__ import annotations
 import argparse
 
 from hcde.cli import COMMANDS
-from hcde.cli.common import print_json
+from hcde.cli.common import TEXT_UNITS, print_json, shown
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
+from hcde.io.config import KEY_KINDS
 from hcde.surveys.optimize import optimize, problem_from_survey
 from hcde.surveys.run import terminate_on_sigterm
 from hcde.units import format_quantity
@@ -85,11 +86,13 @@ def run(args) -> int:
         value = float(f"{value:.6g}")
         return format_quantity(value, kind) if kind else f"{value:g} J"
 
-    print(f"optimum of {problem.objective} at {problem.voltage:g} V: "
+    print(f"optimum of {problem.objective} at {shown(problem.voltage, 'voltage')}: "
           f"{show(optimum.best.objective)} (survey best {show(optimum.survey_best.objective)}, "
           f"{100 * optimum.improvement:+.1f} %), {optimum.evaluations} evaluations")
     for name, value in optimum.best.values.items():
-        print(f"  {name} = {value!r}")
+        kind = KEY_KINDS.get(name.rsplit(".", 1)[-1], "dimensionless")
+        text = shown(value, kind) if kind in TEXT_UNITS else f"{value:.6g}"
+        print(f"  {name} = {text}")
     for key, path in data["files"].items():
         print(f"  {key}: {path}")
     return 0
