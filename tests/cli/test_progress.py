@@ -12,7 +12,7 @@ import termios
 
 import pytest
 
-from hcde.cli import build_parser, common, main, progress
+from hcde.cli import build_parser, main, progress
 from hcde.io import output
 from hcde.time import stepper
 
@@ -156,20 +156,12 @@ def test_stages_name_each_stage(capsys):
     assert "bistability: bifurcation diagram" in err and "bistability: rest states" in err
 
 
-def test_the_first_compile_is_announced_once_as_progress(design, capsys, monkeypatch):
-    numba_events = pytest.importorskip("numba.core.event")
-    assert main(creep_args(design, "--no-progress")) == 0  # loads numba: the listener is on
-    assert common.FIRST_COMPILE["registered"]
-    monkeypatch.setitem(common.FIRST_COMPILE, "said", False)
-    capsys.readouterr()
-    output.set_progress(False)  # hidden: nothing said
-    numba_events.start_event("numba:compile")
-    numba_events.end_event("numba:compile")
-    assert common.FIRST_COMPILE_TEXT not in capsys.readouterr().err
-    common.FIRST_COMPILE["said"] = False
+def test_notices_such_as_the_first_compile_line_follow_the_progress_option(capsys):
+    # hcde.cli.run gives hcde.jit.announce_compiling this stream on a terminal
+    output.set_progress(False)
+    print("hcde: compiling", file=output.NOTICES, flush=True)
+    assert capsys.readouterr().err == ""
     output.set_progress(True)
-    for _ in range(2):  # numba compiles many functions: one notice
-        numba_events.start_event("numba:compile")
-        numba_events.end_event("numba:compile")
+    print("hcde: compiling", file=output.NOTICES, flush=True)
     captured = capsys.readouterr()
-    assert captured.err.count(common.FIRST_COMPILE_TEXT) == 1 and captured.out == ""
+    assert captured.err == "hcde: compiling\n" and captured.out == ""

@@ -80,7 +80,7 @@ def test_survey_dataset_has_units_dims_and_status(small_reference):
             try:
                 stroke = act.solve(voltage=3000.0).apical_displacement
             except FoldPassed:
-                assert status[i, j].startswith("free_stroke: FoldPassed")
+                assert status[i, j].startswith("infeasible: free_stroke: FoldPassed")
                 assert math.isnan(ds["free_stroke"].values[i, j])
             else:
                 assert status[i, j] == "ok"

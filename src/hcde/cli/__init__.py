@@ -19,12 +19,13 @@ import sys
 from hcde import __version__
 from hcde.cli.common import (
     allow_quick_exit,
-    announce_first_compile,
     flush_notes,
     quick_exit_allowed,
     use_progress,
 )
 from hcde.errors import HCDEError
+from hcde.io.output import NOTICES
+from hcde.jit import announce_compiling
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
 #: command is the module's name with dashes (snap_map: ``hcde snap-map``)
@@ -39,6 +40,7 @@ COMMANDS = {
     "fit": "fit design constants (shear_modulus, ...) to measured data",
     "survey": "map metrics of designs over a grid or a sample of parameters",
     "optimize": "best design of a survey's box for an objective under constraints",
+    "cell": "a Braille cell of the design's dot against a specification (fit, travel, force)",
     "creep": "creep under a step voltage held from t = 0 (viscoelastic membranes)",
     "relax": "force relaxation under a held punch, or stroke creep under a held force",
     "drive": "drive by a voltage waveform: ramp (snap voltage), sine (hysteresis), or a "
@@ -52,7 +54,8 @@ COMMANDS = {
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # argparse's own usage errors: one line, exit 2
-        self.exit(2, f"hcde: error: {message}\n")
+        # "argument --points: must be ..." reads as the API's "points: must be ..."
+        self.exit(2, f"hcde: error: {message.removeprefix('argument ')}\n")
 
 
 def _command_of(argv: list[str]) -> str | None:
@@ -90,8 +93,12 @@ def run() -> None:
     left to stop) may say so (:func:`hcde.cli.common.allow_quick_exit`): the process then
     ends without Python's teardown of its modules, which with numba, matplotlib and pandas
     loaded takes ~0.4 s after the last output. ``main`` itself never exits (it is called
-    in-process by tests and scripts).
+    in-process by tests and scripts). On a terminal, a run that compiles the kernels (the
+    first one) says so as it starts compiling (:func:`hcde.jit.announce_compiling`), as
+    progress does (:data:`hcde.io.output.NOTICES`: above a bar, not with --no-progress).
     """
+    if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
+        announce_compiling(NOTICES)
     code = main()
     if code == 0 and quick_exit_allowed():
         try:
@@ -106,14 +113,18 @@ def run() -> None:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     parser = build_parser(argv)
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # a usage error, said on stderr: its status (--help exits 0)
+        if exc.code in (0, None):
+            raise
+        return exc.code if isinstance(exc.code, int) else 2
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
     allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
     use_progress(args)
-    announce_first_compile()
     ended = False
     try:
         result = args.func(args)

@@ -59,8 +59,9 @@ from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design,
 from hcde.errors import ConfigError
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, Yeoh, make_material
 from hcde.materials.branches import ViscousBranch
-from hcde.materials.sets import MATERIAL_SETS, expand_material_sets
-from hcde.materials.viscous_sets import PARAMETER_SETS
+from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
+from hcde.materials.viscous_sets import PARAMETER_SETS, parameter_set
+from hcde.specs import specs_from_table
 from hcde.units import SI_UNITS, format_quantity, parse_quantity
 
 try:  # Python >= 3.11
@@ -135,7 +136,7 @@ FLUID_EXTRA_KEYS: tuple[str, ...] = ("density",)
 HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
 TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
-                                   "history")
+                                   "history", "spec")
 
 #: what every membrane needs (any one key of a group), then the fluid's need
 REQUIRED_MEMBRANE_KEYS: tuple[tuple[str, ...], ...] = (
@@ -287,7 +288,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
         if key not in TOP_LEVEL_KEYS:
             raise ConfigError(
                 f"{key}: unknown top-level key or table; allowed: name, based_on, [membrane], "
-                "[top], [bottom], [fluid], [history]"
+                "[top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
     for table in ("membrane", "top", "bottom", "fluid", "history"):
@@ -332,7 +333,8 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     if name is None:
         unnamed_table1 = replace(design, name=_table1().name) == _table1()
         design = replace(design, name=_table1().name if unnamed_table1 else default_name)
-    return replace(design, inherited=tuple(inherited.items()))
+    spec = specs_from_table(data["spec"]) if "spec" in data else ()
+    return replace(design, inherited=tuple(inherited.items()), spec=spec)
 
 
 def _side_keys(tables: dict, side: str) -> set:
@@ -777,6 +779,8 @@ def design_to_dict(design: ActuatorDesign) -> dict:
                if getattr(design, k) is not None}
     if history:
         out["history"] = history
+    if design.spec:
+        out["spec"] = dict(design.spec)
     return out
 
 
@@ -946,3 +950,51 @@ def override(design: ActuatorDesign, key: str, value_si: float) -> ActuatorDesig
         elif message.startswith(f"{name} must"):
             message = message[len(name) + 1 :]
         raise type(exc)(f"{key}: {message}") from exc
+
+
+def with_material_set(design: ActuatorDesign, key: str, name: str, *,
+                      branches: bool = True) -> ActuatorDesign:
+    """A copy of a design with a membrane's material replaced by a named material set.
+
+    The set (``hcde materials``) gives the law and its constants, ``shear_modulus`` and
+    ``relative_permittivity``; with ``branches`` a viscoelastic set also gives its viscous
+    branches (an elastic set, none). The geometry (ring radius, prestretch, thickness) and
+    the fluid are kept.
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The design to change.
+    key : str
+        ``"material"`` (both membranes), ``"top.material"`` or ``"bottom.material"``.
+    name : str
+        A key of :data:`hcde.materials.sets.MATERIAL_SETS`, e.g. ``"vhb4910-wang2016"``.
+    branches : bool, default True
+        Whether a viscoelastic set brings its viscous branches.
+
+    Returns
+    -------
+    ActuatorDesign
+        The changed design (checked again).
+
+    Raises
+    ------
+    hcde.errors.ConfigError
+        For a key other than those, or an unknown set (the message lists the known ones).
+    """
+    scope, _, base = str(key).strip().rpartition(".")
+    if base != "material" or scope not in ("", "membrane", "top", "bottom"):
+        raise ConfigError(f"{key}: not a material key; give material, top.material or "
+                          "bottom.material")
+    named = material_set(name)
+    extra = ()
+    if branches and named.viscoelastic is not None:
+        extra = tuple(parameter_set(named.viscoelastic).branches)
+
+    def changed(membrane: MembraneDesign) -> MembraneDesign:
+        return replace(membrane, material=named.material(), shear_modulus=named.shear_modulus,
+                       relative_permittivity=named.relative_permittivity, branches=extra)
+
+    top = changed(design.top) if scope != "bottom" else design.top
+    bottom = changed(design.bottom) if scope != "top" else design.bottom
+    return replace(design, top=top, bottom=bottom)
