@@ -83,7 +83,8 @@ def state_mesh(state, *, segments: int = 72):
     hcde.errors.ConfigError
         If ``segments`` is not an integer >= 3, or meshio is not installed.
     """
-    try:  # lazy: meshio is an optional dependency (the vtk extra), needed only to export
+    try:
+        # lazy: meshio is an optional dependency (the vtk extra), needed only to export
         import meshio
     except ImportError:
         raise ConfigError('writing VTK files needs meshio: pip install "hcde[vtk]"') from None
