@@ -130,8 +130,11 @@ def test_a_material_set_replaces_the_law_modulus_and_permittivity():
     assert both.top.shear_modulus == pytest.approx(15.36e3) and both.top.ring_radius == 0.01
     assert len(both.top.branches) > 0  # a viscoelastic set brings its branches
     assert with_material_set(base, "material", "vhb4910-wang2016", branches=False).top.branches == ()
-    top = with_material_set(base, "top.material", "sylgard186-akbari2013")
-    assert top.top.shear_modulus == pytest.approx(590e3) and top.bottom == base.bottom
+    # (the Sylgard set of main's version was dropped on the everyday branch: its constants
+    # had no source that could be read; the silicone set is Elastosil's)
+    top = with_material_set(base, "top.material", "elastosil2030-hoffstadt2018")
+    assert top.top.shear_modulus == pytest.approx(361.4e3) and top.bottom == base.bottom
+    assert top.top.material.name == "yeoh"
     with pytest.raises(ValueError, match="unknown material set 'rubber'"):
         with_material_set(base, "material", "rubber")
     with pytest.raises(ValueError, match="not a material key"):
@@ -149,17 +152,18 @@ def test_the_ranges_and_the_maximum_follow_the_design(server):
     status, body, _ = get(server, "/api/solve", {"prestretch": "3",
                                                  "voltage": f"{three['ranges']['voltage'][1]} V"})
     assert status == 200 and json.loads(body)["max_voltage"] == three["max_voltage"]
-    # the prestretch a Gent set allows, the apex height a smaller ring allows
-    _, sylgard, _ = get(server, "/api/info", {"material": "sylgard186-akbari2013",
-                                              "prestretch": "2", "ring_radius": "5 mm"})
-    sylgard = json.loads(sylgard)
-    top = sylgard["ranges"]["top"]["prestretch"][1]
-    offered = {m["name"]: m["max_prestretch"] for m in sylgard["materials"]}
+    # the prestretch a Gent law allows, the apex height a smaller ring allows (a Gent set
+    # with Jm = 30: the Sylgard set that had it was dropped on the everyday branch)
+    gent_30 = {"material": "vhb4910-wang2016", "jm": "30"}
+    _, gent, _ = get(server, "/api/info", {**gent_30, "prestretch": "2", "ring_radius": "5 mm"})
+    gent = json.loads(gent)
+    top = gent["ranges"]["top"]["prestretch"][1]
+    offered = {m["name"]: m["max_prestretch"] for m in gent["materials"]}
     # Jm = 30: the chains lock near 4.06; 30 % of the margin is left to the inflation
-    assert top == offered["sylgard186-akbari2013"] == pytest.approx(3.46, abs=0.01)
-    assert sylgard["ranges"]["apex_height"][1] == pytest.approx(0.6 * 5e-3)
-    status, body, _ = get(server, "/api/info", {"material": "sylgard186-akbari2013",
-                                                "prestretch": f"{top:.6f}"})
+    assert top == pytest.approx(3.46, abs=0.01)
+    assert all(1.5 < v <= 6.0 for v in offered.values()) and "sylgard186-akbari2013" not in offered
+    assert gent["ranges"]["apex_height"][1] == pytest.approx(0.6 * 5e-3)
+    status, body, _ = get(server, "/api/info", {**gent_30, "prestretch": f"{top:.6f}"})
     assert status == 200 and json.loads(body)["max_voltage"] > 0
 
 

@@ -17,8 +17,14 @@ import os
 import sys
 
 from hcde import __version__
-from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed
+from hcde.cli.common import (
+    allow_quick_exit,
+    flush_notes,
+    quick_exit_allowed,
+    use_progress,
+)
 from hcde.errors import HCDEError
+from hcde.io.output import NOTICES
 from hcde.jit import announce_compiling
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
@@ -88,10 +94,11 @@ def run() -> None:
     ends without Python's teardown of its modules, which with numba, matplotlib and pandas
     loaded takes ~0.4 s after the last output. ``main`` itself never exits (it is called
     in-process by tests and scripts). On a terminal, a run that compiles the kernels (the
-    first one) says so as it starts compiling (:func:`hcde.jit.announce_compiling`).
+    first one) says so as it starts compiling (:func:`hcde.jit.announce_compiling`), as
+    progress does (:data:`hcde.io.output.NOTICES`: above a bar, not with --no-progress).
     """
     if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
-        announce_compiling()
+        announce_compiling(NOTICES)
     code = main()
     if code == 0 and quick_exit_allowed():
         try:
@@ -117,6 +124,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     allow_quick_exit(False)  # until the command says otherwise
     flush_notes(show=False)
+    use_progress(args)
     ended = False
     try:
         result = args.func(args)

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from hcde import limits
+from hcde import limits, units
 from hcde.actuator import Actuator
 from hcde.errors import ConfigError
 from hcde.io import output
@@ -147,3 +147,22 @@ def kind_of(text: str, kinds: tuple[str, ...], name: str) -> str:
 # the printers of every front end (re-exported for the commands)
 print_json = output.print_json
 progress_bar = output.progress_bar
+
+
+def add_progress_option(parser) -> None:
+    """``--progress`` / ``--no-progress``: a bar on stderr while the command works (shown on a
+    terminal by default); stdout keeps only the command's output (e.g. its --json)."""
+    parser.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                        help="show the progress on stderr, or hide it with --no-progress "
+                             "(default: shown when stderr is a terminal)")
+
+
+def use_progress(args) -> None:
+    """Show progress as the parsed options say (``--progress`` / ``--no-progress``)."""
+    output.set_progress(getattr(args, "progress", None))
+
+
+#: the units of every command's text output (:data:`hcde.units.TEXT_UNITS`) and their
+#: printer (:func:`hcde.units.shown`), re-exported for the commands
+TEXT_UNITS = units.TEXT_UNITS
+shown = units.shown

@@ -37,8 +37,9 @@ import argparse
 from pathlib import Path
 
 from hcde.cli import COMMANDS, common
-from hcde.cli.common import print_json
+from hcde.cli.common import TEXT_UNITS, print_json, shown
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
+from hcde.io.config import KEY_KINDS
 from hcde.plotting.surveys import plot_pareto
 from hcde.surveys.metrics import OBJECTIVES
 from hcde.surveys.optimize import optimize, problem_from_survey
@@ -109,19 +110,21 @@ def run(args) -> int:
         value = float(f"{value:.6g}")
         return format_quantity(value, kind) if kind else f"{value:g} J"
 
-    where = (f"at the stroke {format_quantity(problem.stroke, 'length')}" if problem.at_stroke
-             else f"at {problem.voltage:g} V")
+    where = (f"at the stroke {shown(problem.stroke, 'length')}" if problem.at_stroke
+             else f"at {shown(problem.voltage, 'voltage')}")
     sb = optimum.survey_best
     against = ("no feasible survey point" if sb is None else
                f"survey best {show(sb.objective)}, {100 * optimum.improvement:+.1f} %")
     print(f"optimum of {problem.objective} {where}: {show(optimum.best.objective)} "
           f"({against}), {optimum.evaluations} evaluations")
     for name, value in optimum.best.values.items():
-        print(f"  {name} = {value!r}")
+        kind = KEY_KINDS.get(name.rsplit(".", 1)[-1], "dimensionless")
+        text = shown(value, kind) if kind in TEXT_UNITS else f"{value:.6g}"
+        print(f"  {name} = {text}")
     if problem.at_stroke:
         best = data["best"]
-        print(f"  voltage at the stroke {best['voltage_at_stroke']:.6g} V, peak true field "
-              f"{best['peak_true_field']:.4g} V/m; active constraints: "
+        print(f"  voltage at the stroke {shown(best['voltage_at_stroke'], 'voltage')}, peak "
+              f"true field {shown(best['peak_true_field'], 'field', 4)}; active constraints: "
               f"{', '.join(best['active_constraints']) or 'none'}")
     for key, path in data["files"].items():
         print(f"  {key}: {path}")

@@ -100,13 +100,15 @@ from hcde.fitting.parameters import (
     apply_parameters,
     design_value,
     parameter_bounds,
+    parameter_rows,
     split_key,
 )
 from hcde.io.config import KEY_KINDS, design_to_dict
 from hcde.io.data import MeasuredData
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.protocols.bench import experiment
-from hcde.units import SI_UNITS, as_si
+from hcde.results import Displayed
+from hcde.units import SI_UNITS, as_si, shown
 
 #: identifiability: least / largest singular value of the weighted-residual Jacobian (in
 #: relative changes of the constants), and the largest |correlation| of two constants
@@ -138,7 +140,7 @@ _MAX_CORRELATION = 0.9999
 
 
 @dataclass(frozen=True)
-class FitResult:
+class FitResult(Displayed):
     """A least-squares fit of design constants to bench data (all values SI).
 
     Built by :func:`fit`. The dicts of constants are keyed by the design-file names of
@@ -219,6 +221,18 @@ class FitResult:
     max_voltage: float | None = None  #: of the fitted design [V]
     #: what ends its stable branch: "max_voltage" (snap-through), "branch_end", "trace_end"
     max_voltage_kind: str | None = None
+
+    def summary_title(self) -> str:
+        return f"Fit of {', '.join(self.names)}: {self.status}" + (
+            f" ({self.message})" if self.message else "")
+
+    def summary_rows(self) -> list[tuple]:
+        rows = parameter_rows(self.names, self.values, self.ci95)
+        for name, rms in self.rms_by_dataset.items():
+            unit, factor = ("µm", 1e6) if name == "stroke" else ("mN", 1e3)
+            rows.append((f"rms residual, {name}", f"{rms * factor:.4g}", unit))
+        rows.append(("points, degrees of freedom", f"{self.n_points}, {self.dof}", ""))
+        return rows
 
     @property
     def success(self) -> bool:
@@ -716,7 +730,7 @@ def fit(data: MeasuredData, design: ActuatorDesign | None = None, parameters=("f
         message = f"the model fails at {n_failed} data point(s) of the fitted design: {first}"
     if n_beyond:
         status = "beyond_max_voltage"
-        v_text = f"{vmax:.6g} V" if vmax is not None else "?"
+        v_text = shown(vmax, "voltage") if vmax is not None else "?"
         if vkind in (None, "max_voltage"):
             message = (f"{n_beyond} data voltage(s) lie above the maximum voltage {v_text} of "
                        "the fitted design (snap-through): the model has no free stroke there")

@@ -51,7 +51,10 @@ from numba import njit
 
 from hcde.errors import ConfigError, SolverError
 from hcde.materials.kernels import builtin_derivs3
-from hcde.membrane.kernel import APEX, grid_node
+from hcde.membrane.shotgrid import APEX, grid_node
+
+#: the grid's node radius, compiled to inline where the shot below calls it
+_grid_node = njit(grid_node, inline="always", error_model="numpy")
 
 #: the perturbation's state: rows of its output
 DR, DZ, DTHETA, DS1, DV = 0, 1, 2, 3, 4
@@ -165,7 +168,7 @@ def _integrate(mp, l0, p, e2, n, C, starts, out, bias_end, prof, bias_prof):
     f2 = np.empty(6)
     f3 = np.empty(6)
     f4 = np.empty(6)
-    R = grid_node(APEX, 0.0, n, 0, 0)
+    R = _grid_node(APEX, 0.0, n, 0, 0)
     if not _bias_start(mp, R, l0, p, e2, y):
         return 1
     u = np.empty((nc, ncol, 5), dtype=np.complex128)
@@ -188,7 +191,7 @@ def _integrate(mp, l0, p, e2, n, C, starts, out, bias_end, prof, bias_prof):
                 for m in range(5):
                     prof[j, c, 0, m] = u[j, c, m]
     for i in range(n - 1):
-        R1 = grid_node(APEX, 0.0, n, 0, i + 1)
+        R1 = _grid_node(APEX, 0.0, n, 0, i + 1)
         h = R1 - R
         Rm = R + 0.5 * h
         _bias_rhs(mp, R, y, e2, p, k1, f1)
