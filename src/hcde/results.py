@@ -9,6 +9,7 @@ found along it; it writes CSV with labelled columns.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -59,6 +60,39 @@ def overhanging(top_out, bottom_out) -> tuple[str, ...]:
     """
     return tuple(name for name, out in (("top", top_out), ("bottom", bottom_out))
                  if float(out[OUT.theta_end]) > 0.5 * math.pi)
+
+
+def unit_scales(design: ActuatorDesign) -> dict[str, float]:
+    """The SI factor of every quantity of :data:`QUANTITIES` for a design.
+
+    A quantity in SI is its normalised value times its factor (the voltage: e times
+    H sqrt(mu/eps) of the bottom membrane; lengths, pressure, force and volumes in the top
+    membrane's units; the field in the bottom membrane's sqrt(mu/eps)).
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The design whose unit factors are wanted.
+
+    Returns
+    -------
+    dict
+        key of :data:`QUANTITIES` -> SI factor.
+    """
+    top, bot = design.top, design.bottom
+    return {
+        "voltage": bot.voltage_unit,
+        "pressure": top.pressure_unit,
+        "apical_displacement": top.length_unit,
+        "top_apex_height": top.length_unit,
+        "bottom_apex_height": top.length_unit,
+        "force": top.force_unit,
+        "contact_radius": top.length_unit,
+        "reference_contact_radius": top.length_unit,
+        "max_true_field": bot.field_unit,
+        "top_volume": top.volume_unit,
+        "bottom_volume": top.volume_unit,
+    }
 
 
 #: The verdicts a state can carry: verdict -> (exit status, meaning).
@@ -155,22 +189,10 @@ class State:
     steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
 
     # --- unit factors ----------------------------------------------------------------
-    @property
+    @functools.cached_property
     def _scales(self) -> dict[str, float]:
-        top, bot = self.design.top, self.design.bottom
-        return {
-            "voltage": bot.voltage_unit,
-            "pressure": top.pressure_unit,
-            "apical_displacement": top.length_unit,
-            "top_apex_height": top.length_unit,
-            "bottom_apex_height": top.length_unit,
-            "force": top.force_unit,
-            "contact_radius": top.length_unit,
-            "reference_contact_radius": top.length_unit,
-            "max_true_field": bot.field_unit,
-            "top_volume": top.volume_unit,
-            "bottom_volume": top.volume_unit,
-        }
+        # once per state (the design is frozen): SI = normalised x factor
+        return unit_scales(self.design)
 
     def normalized(self, key: str) -> float:
         """A quantity of :data:`QUANTITIES` in the normalised units.
@@ -300,9 +322,11 @@ class State:
             two stretches and the :attr:`margins`.
         """
         d: dict = {}
+        scales = self._scales
         for key, _, _ in QUANTITIES:
-            d[key] = self.si(key)
-            d[key + "_normalized"] = self.normalized(key)
+            value = self.normalized(key)
+            d[key] = value * scales[key]
+            d[key + "_normalized"] = value
         d.update(
             stable=self.stable,
             stability=self.stability,
@@ -341,6 +365,84 @@ class State:
                                                 normalized=normalized),
                 MembraneProfile.from_normalized("bottom", bottom, self.design.bottom,
                                                 normalized=normalized))
+
+
+MARGIN_KEYS = ("min_s1", "min_s2", "min_ds1_dl1", "max_stretch")
+
+
+def state_table(states) -> dict[str, np.ndarray]:
+    """The numbers of :meth:`State.to_dict` over many states, a column at a time.
+
+    Every column is computed in one pass over the states' fields and the kernel's
+    outputs (no profile, no per-value unit lookup): the unit factors of a design are
+    taken once (:func:`unit_scales`), and a quantity in SI is its normalised column
+    times its factor, the same product as :meth:`State.si`, so that every value equals
+    the state's own to the last bit.
+
+    Parameters
+    ----------
+    states : sequence of State
+        The states (of one design or of several).
+
+    Returns
+    -------
+    dict
+        key -> numpy.ndarray of float, one entry per state: for each key of
+        :data:`QUANTITIES` the SI column and ``key + "_normalized"``; then
+        ``stability``, ``residual``, ``top_stretch``, ``bottom_stretch`` and the
+        :attr:`State.margins` (``min_s1``, ``min_s2``, ``min_ds1_dl1``, ``max_stretch``).
+    """
+    n = len(states)
+    size = OUT.size
+    top = np.empty((n, size))
+    bottom = np.empty((n, size))
+    fields = np.empty((n, 7))
+    designs: dict[int, tuple] = {}
+    factor = np.empty((n, len(QUANTITIES) + 2))
+    for i, s in enumerate(states):
+        # the named outputs (a viscous shot appends its own after them)
+        top[i] = s.top_out[:size]
+        bottom[i] = s.bottom_out[:size]
+        fields[i] = (s.e2, s.pressure_n, s.top_stretch, s.reference_contact_radius_n,
+                     s.rest_top_height_n, s.stability, s.residual)
+        row = designs.get(id(s.design))
+        if row is None:
+            sc = unit_scales(s.design)
+            a_ratio = s.design.bottom.length_unit / s.design.top.length_unit
+            row = designs[id(s.design)] = (*(sc[key] for key, _, _ in QUANTITIES),
+                                           a_ratio, a_ratio**3)
+        factor[i] = row
+    e2, p, st, ref, h_rest, stability, residual = fields.T
+    a_ratio, a_ratio3 = factor[:, -2], factor[:, -1]
+    e = np.sqrt(np.maximum(e2, 0.0))
+    b = st * ref
+    normalized = {
+        "voltage": e,
+        "pressure": p,
+        "apical_displacement": h_rest + top[:, OUT.z_end],
+        "top_apex_height": -top[:, OUT.z_end],
+        "bottom_apex_height": -bottom[:, OUT.z_end] * a_ratio,
+        "force": math.pi * b * b * p,
+        "contact_radius": b,
+        "reference_contact_radius": ref,
+        "max_true_field": e * bottom[:, OUT.max_areal],
+        "top_volume": top[:, OUT.volume],
+        "bottom_volume": bottom[:, OUT.volume] * a_ratio3,
+    }
+    table: dict[str, np.ndarray] = {}
+    for j, (key, _, _) in enumerate(QUANTITIES):
+        table[key] = normalized[key] * factor[:, j]
+        table[key + "_normalized"] = normalized[key]
+    table["stability"] = stability
+    table["residual"] = residual
+    table["top_stretch"] = st
+    table["bottom_stretch"] = np.array([s.bottom_stretch for s in states], float)
+    table["min_s1"] = np.minimum(top[:, OUT.min_s1], bottom[:, OUT.min_s1])
+    table["min_s2"] = np.minimum(top[:, OUT.min_s2], bottom[:, OUT.min_s2])
+    table["min_ds1_dl1"] = np.minimum(top[:, OUT.min_ds1_dl1], bottom[:, OUT.min_ds1_dl1])
+    table["max_stretch"] = np.max([top[:, OUT.max_l1], top[:, OUT.max_l2],
+                                   bottom[:, OUT.max_l1], bottom[:, OUT.max_l2]], axis=0)
+    return table
 
 
 #: fields of a membrane profile: (name, SI unit, what the normalised value is divided by)
@@ -544,9 +646,11 @@ class Path:
         numpy.ndarray
             The quantity of every state, in order (SI, or normalised).
         """
-        if normalized:
-            return np.array([s.normalized(key) for s in self.states])
-        return np.array([s.si(key) for s in self.states])
+        if key not in {k for k, _, _ in QUANTITIES}:
+            raise KeyError(key)
+        if not self.states:
+            return np.array([])
+        return state_table(self.states)[key + "_normalized" if normalized else key]
 
     def to_frame(self):
         """The path as a table: SI columns and their normalised twins.
@@ -562,19 +666,36 @@ class Path:
         # lazy: pandas costs ~0.3 s at import, and only tables need it
         import pandas as pd
 
-        cols: dict[str, list] = {}
+        return pd.DataFrame(self.columns())
+
+    def columns(self) -> dict:
+        """The columns of :meth:`to_frame`, without pandas: label -> values.
+
+        A column at a time from :func:`state_table` (the unit factors once per design,
+        not once per value): the float columns as numpy arrays, ``stable``, ``status``,
+        ``verdict`` and ``overhang`` as lists.
+
+        Returns
+        -------
+        dict
+            The labels of :meth:`to_frame`, in its order, each with one value per state.
+        """
+        states = self.states
+        table = state_table(states) if states else {}
+        none = np.array([], float)
+        cols: dict[str, list | np.ndarray] = {}
         for key, si_unit, n_unit in QUANTITIES:
-            cols[column_label(key, si_unit)] = [s.si(key) for s in self.states]
-            cols[normalized_label(key, n_unit)] = [s.normalized(key) for s in self.states]
-        cols["stable"] = [s.stable for s in self.states]
-        cols["stability"] = [s.stability for s in self.states]
-        cols["status"] = [s.status for s in self.states]
-        cols["verdict"] = [s.verdict for s in self.states]
-        cols["overhang"] = [s.overhang for s in self.states]
-        cols["residual"] = [s.residual for s in self.states]
-        for k in ("min_s1", "min_s2", "min_ds1_dl1", "max_stretch"):
-            cols[k] = [s.margins[k] for s in self.states]
-        return pd.DataFrame(cols)
+            cols[column_label(key, si_unit)] = table.get(key, none)
+            cols[normalized_label(key, n_unit)] = table.get(key + "_normalized", none)
+        cols["stable"] = [s.stable for s in states]
+        cols["stability"] = table.get("stability", none)
+        cols["status"] = [s.status for s in states]
+        cols["verdict"] = [s.verdict for s in states]
+        cols["overhang"] = [s.overhang for s in states]
+        cols["residual"] = table.get("residual", none)
+        for k in MARGIN_KEYS:
+            cols[k] = table.get(k, none)
+        return cols
 
     def to_csv(self, path) -> None:
         """Write :meth:`to_frame` as CSV (15 significant digits).

@@ -41,6 +41,7 @@ from hcde.analysis.bifurcation import sigma_of, voltage_family
 from hcde.analysis.equilibria import Load, design_total_volume, equilibria, stable_rest
 from hcde.errors import ConfigError, HCDEError
 from hcde.membrane import kernel as K
+from hcde.membrane.outputs import OUT
 from hcde.results import CSV_FLOAT_FORMAT, Path, State
 
 #: failure modes, in the order of the map's codes (0 is "none")
@@ -328,6 +329,130 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
     return Margins(breakdown, tension, rupture, locking, instab, _snap_margin(act, state))
 
 
+# --- margins from the kernel's extremes ---------------------------------------------------------
+
+#: a margin from the kernel's extremes at or below this sends its state to the profiles.
+#: The kernel's extremes are the fields at the nodes of the shot's grid, the profiles' the
+#: same nodes and the start before them: the apex (R = 0), added here from the apex
+#: stretch, or the contact disc inside a punch's rim, whose fields are the rim's. What
+#: is left is round-off (the same formulas, compiled and in numpy: ~1e-15)
+SCREEN_MARGIN = 1e-9
+
+
+def kernel_margins(act, states, *, breakdown_field=None,
+                   stretch_limit: float | None = None) -> dict[str, np.ndarray | None]:
+    """Each mode's margin at every state from the kernel's extremes (no profile).
+
+    The shots that solved a state track the least s1, s2 and ds1/dl1 and the largest
+    stretches and areal stretch along each membrane (:data:`hcde.membrane.outputs.OUT`);
+    with the apex's own fields (from its stretch) the margins of the modes that depend
+    only on them follow, normalised as :func:`margins` normalises them, and equal those
+    from the profiles to round-off (see :data:`SCREEN_MARGIN`).
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator that solved the states.
+    states : sequence of State
+        The states.
+    breakdown_field : float or callable or BreakdownField, optional
+        Breakdown field of the active membrane [V/m].
+    stretch_limit : float, optional
+        Largest allowed principal stretch [-], > 1.
+
+    Returns
+    -------
+    dict
+        kind -> numpy.ndarray of the margins (one per state) for "loss_of_tension",
+        "material_instability", "rupture" (None without a stretch limit) and
+        "breakdown" (None without a breakdown field, or one whose margin along the
+        membrane is not least where the areal stretch is largest: a function, or a
+        power above 1).
+    """
+    bf = BreakdownField.of(breakdown_field)
+    xl = _check_stretch_limit(stretch_limit)
+    pair = act.pair
+    # the named outputs (a viscous shot appends its own after them)
+    top = np.array([s.top_out[:OUT.size] for s in states]).reshape(len(states), OUT.size)
+    bottom = np.array([s.bottom_out[:OUT.size] for s in states]).reshape(len(states), OUT.size)
+    out: dict[str, np.ndarray | None] = {}
+    e2 = np.array([s.e2 for s in states], float)
+    # the apex of a membrane that starts there (the top under a punch starts on its rim)
+    apexes = ((top, pair.top, np.array([s.top_stretch for s in states], float), 0.0,
+               np.array([s.reference_contact_radius_n == 0.0 for s in states], bool)),
+              (bottom, pair.bottom, np.array([s.bottom_stretch for s in states], float), e2,
+               np.ones(len(states), bool)))
+    tension, instability, stretch = [], [], []
+    for outs, mem, lam, field, at_apex in apexes:
+        s_ref, k_ref = _flat_references(mem)
+        # the apex is equi-biaxial: l1 = l2 = lam, l1 l2^2 = lam^3
+        w1, w2, w11, _ = (np.asarray(w, float) for w in mem.material.derivatives(lam, lam))
+        s_apex = np.minimum(w1, w2) - field * lam**3
+        least_s = np.minimum(outs[:, OUT.min_s1], outs[:, OUT.min_s2])
+        least_k = outs[:, OUT.min_ds1_dl1]
+        largest = np.maximum(outs[:, OUT.max_l1], outs[:, OUT.max_l2])
+        least_s = np.where(at_apex, np.minimum(least_s, s_apex), least_s)
+        least_k = np.where(at_apex, np.minimum(least_k, w11 - field * lam * lam), least_k)
+        stretch.append(np.where(at_apex, np.maximum(largest, lam), largest))
+        tension.append(least_s / s_ref)
+        instability.append(least_k / k_ref)
+    out["loss_of_tension"] = np.minimum(*tension)
+    out["material_instability"] = np.minimum(*instability)
+    out["rupture"] = None
+    if xl is not None:
+        out["rupture"] = (xl - np.maximum(*stretch)) / (xl - 1.0)
+    out["breakdown"] = None
+    if bf is not None and bf.function is None and bf.exponent <= 1.0:
+        # 1 - e a sqrt(mu/eps) / (e0 a^k) falls as the areal stretch a rises (k <= 1)
+        lam = apexes[1][2]
+        areal = np.maximum(bottom[:, OUT.max_areal], lam * lam)
+        e = np.sqrt(np.maximum(e2, 0.0))
+        field_si = e * areal * act.design.bottom.field_unit
+        out["breakdown"] = 1.0 - field_si / bf(areal)
+    return out
+
+
+def may_fail(act, states, *, breakdown_field=None,
+             stretch_limit: float | None = None) -> dict[str, np.ndarray]:
+    """Per mode, the states whose margin may be failed (a superset of those failed).
+
+    From the kernel's extremes (:func:`kernel_margins`, within :data:`SCREEN_MARGIN` of
+    zero or below) and the stability sum (a snap-through margin is failed where the sum
+    is <= 0 or the state is unstable); a mode the extremes cannot decide (the locking of
+    a law with a stretch limit, a breakdown field that is a function) marks every state.
+
+    Returns
+    -------
+    dict
+        kind of :data:`KINDS` -> numpy.ndarray of bool, one per state.
+    """
+    n = len(states)
+    est = kernel_margins(act, states, breakdown_field=breakdown_field,
+                         stretch_limit=stretch_limit)
+    flags = {}
+    for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown"):
+        if est[kind] is not None:
+            flags[kind] = ~(est[kind] > SCREEN_MARGIN)  # NaN: to the profiles
+        elif kind == "rupture" and stretch_limit is None:
+            flags[kind] = np.zeros(n, bool)
+        elif kind == "breakdown" and breakdown_field is None:
+            flags[kind] = np.zeros(n, bool)
+        else:
+            flags[kind] = np.ones(n, bool)
+    limited = False
+    for mem in (act.pair.top, act.pair.bottom):
+        lam = mem.prestretch
+        probe = np.asarray(mem.material.stretch_margin(np.array([lam, 2.0 * lam]),
+                                                       np.array([lam, 1.0])), float)
+        limited = limited or bool(np.any(np.isfinite(probe)))
+    flags["locking"] = np.full(n, limited)
+    S = np.array([s.stability for s in states], float)
+    unstable = np.array([s.stable is False for s in states], bool)
+    with np.errstate(invalid="ignore"):
+        flags["snap_through"] = np.isfinite(S) & ((S <= 0.0) | unstable)
+    return flags
+
+
 # --- failures of states and paths ----------------------------------------------------------------
 
 
@@ -424,7 +549,9 @@ def state_failure(act, state: State, *, breakdown_field=None, stretch_limit=None
 def path_failure(act, path: Path, *, breakdown_field=None, stretch_limit=None) -> Failure | None:
     """The first failure along a sweep: its kind, where on the membrane and at what load.
 
-    Margins are evaluated at every state and the first zero crossing is
+    Margins are screened at every state from the kernel's extremes of the shots that
+    solved it (:func:`may_fail`); the states where a mode may have failed get their
+    margins from the profiles (:func:`margins`), and the first zero crossing is
     interpolated linearly between neighbouring states (``position`` is the
     fractional state index); a fold of the path (snap-through under the
     path's control) counts as a failure where it is passed; if nothing failed
@@ -433,18 +560,27 @@ def path_failure(act, path: Path, *, breakdown_field=None, stretch_limit=None) -
     states = list(path.states)
     if not states:
         return None
-    series = []
-    for s in states:
-        series.append(margins(act, s, breakdown_field=breakdown_field,
-                              stretch_limit=stretch_limit))
+    bf = BreakdownField.of(breakdown_field)
+    xl = _check_stretch_limit(stretch_limit)
+    # the margins of a state from its profiles only where the kernel's extremes say that
+    # a mode may have failed there (and at the state before it, for the crossing)
+    suspects = may_fail(act, states, breakdown_field=bf, stretch_limit=xl)
+    series: dict[int, Margins] = {}
+
+    def at(i: int) -> Margins:
+        if i not in series:
+            series[i] = margins(act, states[i], breakdown_field=bf, stretch_limit=xl)
+        return series[i]
+
     best: tuple[float, str, Margin | None] | None = None
     for kind in KINDS:
-        vals = [getattr(m, kind) for m in series]
-        for i, m in enumerate(vals):
+        for i in np.flatnonzero(suspects[kind]):
+            i = int(i)
+            m = getattr(at(i), kind)
             if m is None or not m.failed:
                 continue
             pos = float(i)
-            prev = vals[i - 1] if i > 0 else None
+            prev = getattr(at(i - 1), kind) if i > 0 else None
             if kind == "snap_through":
                 pos = _fold_position(path, i)
             elif prev is not None and not prev.failed and prev.margin != m.margin:
@@ -758,8 +894,11 @@ __all__ = [
     "FailureMap",
     "Margin",
     "Margins",
+    "SCREEN_MARGIN",
     "failure_map",
+    "kernel_margins",
     "margins",
+    "may_fail",
     "path_failure",
     "state_failure",
     "voltage_onsets",

@@ -13,7 +13,7 @@ import numpy as np
 from hcde.analysis.equilibria import equilibria, load_of
 from hcde.analysis.failure import path_failure, state_failure
 from hcde.errors import HCDEError, SolverError
-from hcde.results import VERDICTS, State
+from hcde.results import VERDICTS, State, state_table
 
 
 def check_finite(values, what: str) -> None:
@@ -29,10 +29,20 @@ def check_finite(values, what: str) -> None:
 
 
 def check_states(states, what: str) -> None:
-    """:func:`check_finite` on every state's SI and normalised values."""
-    for i, state in enumerate(states):
-        if state is not None:
-            check_finite(state.to_dict(), what if len(states) == 1 else f"{what}, state {i}")
+    """:func:`check_finite` on every state's SI and normalised values.
+
+    The numbers are checked a column at a time (:func:`hcde.results.state_table`); a
+    state with a non-finite one is then reported by :func:`check_finite` on its own
+    :meth:`~hcde.results.State.to_dict`, which names the fields.
+    """
+    present = [(i, s) for i, s in enumerate(states) if s is not None]
+    if not present:
+        return
+    table = state_table([s for _, s in present])
+    finite = np.logical_and.reduce([np.isfinite(column) for column in table.values()])
+    for k in np.flatnonzero(~finite):
+        i, state = present[k]
+        check_finite(state.to_dict(), what if len(states) == 1 else f"{what}, state {i}")
 
 
 def state_report(act, state: State, *, breakdown_field=None) -> dict:

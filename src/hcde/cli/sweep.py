@@ -10,6 +10,7 @@ from hcde.analysis.reports import sweep_report
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import write_output
+from hcde.io.output import csv_text
 from hcde.results import CSV_FLOAT_FORMAT
 
 
@@ -122,7 +123,8 @@ def _failure_text(failure: dict) -> str:
 def _write_csv(path, target: str) -> None:
     """The path's CSV at ``target``: all of it, or a one-line error (never half a file)."""
 
-    write_output(target, path.to_frame().to_csv(index=False, float_format=CSV_FLOAT_FORMAT))
+    # the table a column at a time, without pandas (the same text as Path.to_csv)
+    write_output(target, csv_text(path.columns(), float_format=CSV_FLOAT_FORMAT))
 
 
 def _summary(act, path, kind, out, breakdown=None) -> dict:

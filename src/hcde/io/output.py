@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 
 import numpy as np
@@ -43,6 +44,61 @@ def print_json(obj) -> None:
     sys.stdout.write(json_text(obj))
 
 
+def csv_text(columns: dict, *, float_format: str = "%.15g") -> str:
+    """The CSV text of a table given as columns, as pandas' ``to_csv(index=False)`` writes it.
+
+    A column at a time: a float column (a numpy array of floats) is formatted with
+    ``float_format`` in one pass, NaN as an empty field; any other column is a sequence
+    of bools, strings or None (an empty field). Fields are quoted where they must be
+    (as csv.QUOTE_MINIMAL quotes them) and lines end with ``os.linesep``, as pandas ends them; the text
+    is that of ``pandas.DataFrame(columns).to_csv(index=False, float_format=...)`` to the
+    byte, without pandas.
+
+    Parameters
+    ----------
+    columns : dict
+        label -> column (numpy array of floats, or a sequence of bool, str or None), all
+        of one length.
+    float_format : str, default "%.15g"
+        The format of a float.
+
+    Returns
+    -------
+    str
+    """
+    labels = list(columns)
+    if not labels:
+        return ""
+    lists, formats, floats, is_float = [], [], [], []
+    for values in columns.values():
+        is_float.append(isinstance(values, np.ndarray) and values.dtype.kind == "f")
+        if is_float[-1]:
+            lists.append(values.tolist())
+            formats.append(float_format)
+            floats.append(values)
+        else:
+            lists.append([_csv_field("" if v is None else str(v)) for v in values])
+            formats.append("%s")
+    # one format per row, all its fields at once; a row with a NaN field by field (empty)
+    row = ",".join(formats)
+    nan_rows = (np.flatnonzero(np.isnan(np.column_stack(floats)).any(axis=1)).tolist()
+                if floats and len(floats[0]) else [])
+    lines = [",".join(_csv_field(label) for label in labels)]
+    lines += [row % fields for fields in zip(*lists)]
+    for i in nan_rows:
+        lines[i + 1] = ",".join(("" if v != v else float_format % v) if f else v
+                                for f, v in zip(is_float, (column[i] for column in lists)))
+    end = os.linesep
+    return end.join(lines) + end
+
+
+def _csv_field(text: str) -> str:
+    """A CSV field quoted as csv.QUOTE_MINIMAL quotes it."""
+    if any(c in text for c in ',"\r\n'):
+        return '"' + text.replace('"', '""') + '"'
+    return text
+
+
 def progress_bar(total: int, desc: str, *, disable: bool | None = None):
     """A tqdm bar on stderr (hidden when stderr is not a terminal, unless forced)."""
     from tqdm import tqdm  # lazy: tqdm costs ~50 ms at import, and most commands are quick
@@ -55,4 +111,4 @@ def progress_bar(total: int, desc: str, *, disable: bool | None = None):
     return tqdm(total=total, desc=desc, disable=disable, file=sys.stderr, leave=False)
 
 
-__all__ = ["clean", "json_text", "print_json", "progress_bar"]
+__all__ = ["clean", "csv_text", "json_text", "print_json", "progress_bar"]
