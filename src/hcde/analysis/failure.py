@@ -383,16 +383,16 @@ def kernel_margins(act, states, *, breakdown_field=None,
               (bottom, pair.bottom, np.array([s.bottom_stretch for s in states], float), e2,
                np.ones(len(states), bool)))
     tension, instability, stretch = [], [], []
-    for outs, mem, lam, field, at_apex in apexes:
+    for outs, mem, lam, e2_m, at_apex in apexes:
         s_ref, k_ref = _flat_references(mem)
         # the apex is equi-biaxial: l1 = l2 = lam, l1 l2^2 = lam^3
         w1, w2, w11, _ = (np.asarray(w, float) for w in mem.material.derivatives(lam, lam))
-        s_apex = np.minimum(w1, w2) - field * lam**3
+        s_apex = np.minimum(w1, w2) - e2_m * lam**3
         least_s = np.minimum(outs[:, OUT.min_s1], outs[:, OUT.min_s2])
         least_k = outs[:, OUT.min_ds1_dl1]
         largest = np.maximum(outs[:, OUT.max_l1], outs[:, OUT.max_l2])
         least_s = np.where(at_apex, np.minimum(least_s, s_apex), least_s)
-        least_k = np.where(at_apex, np.minimum(least_k, w11 - field * lam * lam), least_k)
+        least_k = np.where(at_apex, np.minimum(least_k, w11 - e2_m * lam * lam), least_k)
         stretch.append(np.where(at_apex, np.maximum(largest, lam), largest))
         tension.append(least_s / s_ref)
         instability.append(least_k / k_ref)
