@@ -668,12 +668,17 @@ class Path:
 
         return pd.DataFrame(self.columns())
 
-    def columns(self) -> dict:
+    def columns(self, table: dict | None = None) -> dict:
         """The columns of :meth:`to_frame`, without pandas: label -> values.
 
         A column at a time from :func:`state_table` (the unit factors once per design,
         not once per value): the float columns as numpy arrays, ``stable``, ``status``,
         ``verdict`` and ``overhang`` as lists.
+
+        Parameters
+        ----------
+        table : dict, optional
+            The path's :func:`state_table`, if already computed.
 
         Returns
         -------
@@ -681,7 +686,8 @@ class Path:
             The labels of :meth:`to_frame`, in its order, each with one value per state.
         """
         states = self.states
-        table = state_table(states) if states else {}
+        if table is None:
+            table = state_table(states) if states else {}
         none = np.array([], float)
         cols: dict[str, list | np.ndarray] = {}
         for key, si_unit, n_unit in QUANTITIES:

@@ -28,17 +28,19 @@ def check_finite(values, what: str) -> None:
                           "design or the load is outside what it can compute")
 
 
-def check_states(states, what: str) -> None:
+def check_states(states, what: str, *, table: dict | None = None) -> None:
     """:func:`check_finite` on every state's SI and normalised values.
 
-    The numbers are checked a column at a time (:func:`hcde.results.state_table`); a
-    state with a non-finite one is then reported by :func:`check_finite` on its own
-    :meth:`~hcde.results.State.to_dict`, which names the fields.
+    The numbers are checked a column at a time (:func:`hcde.results.state_table`, or
+    ``table``, that of ``states`` when none is None); a state with a non-finite one is
+    then reported by :func:`check_finite` on its own :meth:`~hcde.results.State.to_dict`,
+    which names the fields.
     """
     present = [(i, s) for i, s in enumerate(states) if s is not None]
     if not present:
         return
-    table = state_table([s for _, s in present])
+    if table is None or len(present) != len(states):
+        table = state_table([s for _, s in present])
     finite = np.logical_and.reduce([np.isfinite(column) for column in table.values()])
     for k in np.flatnonzero(~finite):
         i, state = present[k]

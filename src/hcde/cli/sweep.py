@@ -11,7 +11,7 @@ from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import write_output
 from hcde.io.output import csv_text
-from hcde.results import CSV_FLOAT_FORMAT
+from hcde.results import CSV_FLOAT_FORMAT, state_table
 
 
 def register(sub) -> None:
@@ -78,9 +78,11 @@ def run(args) -> int:
                               progress=progress, **{key: to})
     finally:
         bar.close()
-    reports.check_states(path.states, f"{kind} sweep")
+    # the numbers of every state a column at a time, once: checked, then written
+    table = state_table(path.states) if path.states else {}
+    reports.check_states(path.states, f"{kind} sweep", table=table)
     if args.out:
-        _write_csv(path, args.out)
+        _write_csv(path, args.out, table)
     breakdown = None
     if args.breakdown_field is not None:
         breakdown = common.quantity(args.breakdown_field, "field", "--breakdown-field")
@@ -120,11 +122,12 @@ def _failure_text(failure: dict) -> str:
     return text
 
 
-def _write_csv(path, target: str) -> None:
-    """The path's CSV at ``target``: all of it, or a one-line error (never half a file)."""
+def _write_csv(path, target: str, table=None) -> None:
+    """The path's CSV at ``target``: all of it, or a one-line error (never half a file);
+    ``table`` is the path's :func:`~hcde.results.state_table` if already computed."""
 
     # the table a column at a time, without pandas (the same text as Path.to_csv)
-    write_output(target, csv_text(path.columns(), float_format=CSV_FLOAT_FORMAT))
+    write_output(target, csv_text(path.columns(table), float_format=CSV_FLOAT_FORMAT))
 
 
 def _summary(act, path, kind, out, breakdown=None) -> dict:
