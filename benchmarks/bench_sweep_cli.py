@@ -21,8 +21,9 @@ from a small apex radius (the leading terms of the apex series), the pair's thre
 equations (both clamps, the fluid volume) are solved by ``fsolve`` from the previous
 state, and the row's extremes (least s1, s2, ds1/dl1, largest stretch and field) are
 read off the two solutions' steps. It is timed over ``--plain-states`` consecutive
-states of the same N-point sweep (each from its predecessor), the median kept; its
-strokes are checked against hcde's.
+states in the middle of the same N-point sweep (each from its predecessor, three times,
+the least disturbed kept), the median over the states reported; its apex heights are
+checked against hcde's.
 
 No test asserts a wall time; this script prints the figures.
 """
@@ -123,9 +124,13 @@ def plain_sweep(points, states):
     plain_shot(x[0], x[1], 0.0)  # scipy's own first call
     times, gaps = [], []
     for v in volts[first:first + states]:
-        t = time.process_time()
-        row = plain_state((v / unit) ** 2, x, total)
-        times.append(time.process_time() - t)
+        # each row three times from the same start, the least disturbed kept (as for hcde)
+        least = math.inf
+        for _ in range(3):
+            t = time.process_time()
+            row = plain_state((v / unit) ** 2, x, total)
+            least = min(least, time.process_time() - t)
+        times.append(least)
         x = row["x"]
         ref = act.solve(voltage=float(v))
         gaps.append(abs(row["top_apex_height"] / ref.normalized("top_apex_height") - 1.0))
