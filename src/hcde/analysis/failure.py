@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.analysis.bifurcation import sigma_of, voltage_family
 from hcde.analysis.equilibria import Load, design_total_volume, equilibria, stable_rest
 from hcde.errors import ConfigError, HCDEError
@@ -420,6 +421,17 @@ def may_fail(act, states, *, breakdown_field=None,
     zero or below) and the stability sum (a snap-through margin is failed where the sum
     is <= 0 or the state is unstable); a mode the extremes cannot decide (the locking of
     a law with a stretch limit, a breakdown field that is a function) marks every state.
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator that solved the states.
+    states : sequence of State
+        The states.
+    breakdown_field : float or callable or BreakdownField, optional
+        Breakdown field of the active membrane [V/m].
+    stretch_limit : float, optional
+        Largest allowed principal stretch [-], > 1.
 
     Returns
     -------
@@ -816,8 +828,7 @@ def failure_map(act, *, volumes=None, voltages=None, points: int = 50, breakdown
     """
     if start not in ("up", "down"):
         raise ConfigError(f"start must be 'up' or 'down', got {start!r}")
-    if not isinstance(points, int) or points < 2:
-        raise ConfigError(f"points must be an integer >= 2, got {points!r}")
+    points = limits.check("points", points)
     bf = BreakdownField.of(breakdown_field)
     xl = _check_stretch_limit(stretch_limit)
     if volumes is None:
