@@ -12,6 +12,8 @@ the command, its start-up (imports, rest state, the report of the last state's l
 left out; the table also gives T(N) / N. Times are wall clock and the child's CPU
 time (user + system), which a shared machine disturbs less.
 
+The command's ``main`` is also timed in this process (warm, no process start-up, whose
+variation on a shared machine can hide the states' cost at small N).
 ``voltage_path(Actuator(), points=N, to=3000.0)`` is timed the same way in this
 process (a new actuator each time; per state (T(N) - T(2)) / (N - 2)).
 
@@ -169,6 +171,29 @@ def time_api(points, repeat):
     return best
 
 
+def time_main(points, out, repeat):
+    """Least (wall, CPU) seconds of the command's ``main`` in this process (warm: no
+    start-up of a new process), for points and 2."""
+    import contextlib  # lazy: only this measurement needs it
+    import io  # lazy: as above
+
+    from hcde.cli import main as hcde_main  # lazy: imported where it is timed
+
+    def argv(n):
+        return ["sweep", "voltage", "--to", "3kV", "--points", str(n), "--out", str(out)]
+
+    best = {points: [math.inf, math.inf], 2: [math.inf, math.inf]}
+    with contextlib.redirect_stdout(io.StringIO()):
+        hcde_main(argv(points))
+        for _ in range(repeat):
+            for n in (2, points):
+                t, c = time.perf_counter(), time.process_time()
+                hcde_main(argv(n))
+                wall, cpu = time.perf_counter() - t, time.process_time() - c
+                best[n] = [min(best[n][0], wall), min(best[n][1], cpu)]
+    return best
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
@@ -194,6 +219,7 @@ def main() -> int:
             for k in (2, n):
                 wall, cpu = run_command(k, out, env)
                 best[k] = [min(best[k][0], wall), min(best[k][1], cpu)]
+        inside = time_main(n, out, args.repeat)
     api = time_api(n, args.repeat)
     plain_s, plain_gap = plain_sweep(n, args.plain_states)
     plain_ms = 1e3 * plain_s
@@ -204,12 +230,16 @@ def main() -> int:
         results[f"hcde sweep, warm, 2 states [s] {clock}"] = best[2][j]
         results[f"hcde sweep, per state [ms] {clock}"] = cli
         results[f"hcde sweep, T(N)/N [ms] {clock}"] = 1e3 * best[n][j] / n
+        inner = 1e3 * (inside[n][j] - inside[2][j]) / (n - 2)
+        results[f"hcde sweep's main() in this process, per state [ms] {clock}"] = inner
         results[f"voltage_path, per state [ms] {clock}"] = path
         results[f"voltage_path, T(N)/N [ms] {clock}"] = 1e3 * api[n][j] / n
         results[f"hcde sweep / voltage_path, per state {clock}"] = cli / path
+        results[f"hcde sweep's main() / voltage_path, per state {clock}"] = inner / path
         if clock == "CPU":
             results["plain scipy, one row [ms] CPU (median)"] = plain_ms
             results["plain scipy / hcde sweep, per state CPU"] = plain_ms / cli
+            results["plain scipy / hcde sweep's main(), per state CPU"] = plain_ms / inner
             results["plain scipy / voltage_path, per state CPU"] = plain_ms / path
     results["plain scipy vs hcde apex height, max relative difference"] = plain_gap
     if args.json:
