@@ -19,6 +19,7 @@ on the square of the voltage, so a bipolar drive is given as its magnitude).
 ========  ==================================================================
 waveform  V(t)
 ========  ==================================================================
+Step      ``to`` from t = 0+ (a jump from rest), held for ``duration``
 Ramp      start + rate t up to ``to`` at t = (to - start) / rate
 Sine      offset + amplitude sin(2 pi f t + phase), for ``cycles`` periods
 Table     piecewise linear through (t_k, V_k); equal times make a jump
@@ -48,6 +49,33 @@ def _finite(name, value):
     if not math.isfinite(v):
         raise ConfigError(f"{name} must be finite, got {value!r}")
     return v
+
+
+@dataclass(frozen=True)
+class Step:
+    """A step of the voltage from rest at t = 0, held.
+
+    to : float  the voltage from t = 0+ [V]
+    duration : float  how long it is held: the end of the drive [s], > 0
+    """
+
+    to: float
+    duration: float
+
+    name = "step"
+    breakpoints = ()
+    cycles = ()
+
+    def __post_init__(self):
+        object.__setattr__(self, "to", limits.check("voltage", self.to, "to"))
+        object.__setattr__(self, "duration", limits.check("duration", self.duration, "duration"))
+
+    def voltage(self, t, left: bool = False):
+        t = np.asarray(t, float)
+        return np.full(t.shape, self.to) if t.ndim else float(self.to)
+
+    def describe(self) -> dict:
+        return {"waveform": "step", "to": self.to, "duration": self.duration}
 
 
 @dataclass(frozen=True)
@@ -246,4 +274,4 @@ class Table:
                 "duration": self.duration, "repeat": self.repeat}
 
 
-WAVEFORMS = {"ramp": Ramp, "sine": Sine, "table": Table}
+WAVEFORMS = {"step": Step, "ramp": Ramp, "sine": Sine, "table": Table}
