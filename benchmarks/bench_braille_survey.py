@@ -10,8 +10,9 @@ metrics at the dot height (0.48 mm): the voltage that reaches it on the stable b
 the peak true field there and the holding force (the punch held there, voltage off). Its
 corners are infeasible: a bottom membrane too thin for its top holds no rest state (its
 pressure maximum lies below what the top needs), and between those and the dots that
-travel their height lies a band of dots that snap through before it. Each design is one point of ``run_survey`` in this process (no workers:
-the cost of the designs alone), its membrane caches cleared before each repeat, so that
+travel their height lies a band of dots that snap through before it. Each design is one
+point of ``run_survey`` in this process (no workers: the cost of the designs alone), its
+membrane caches cleared before each repeat, so that
 every repeat pays for the pressure maxima of its membranes as a new survey does.
 
 The reference is one state of the plain scipy way (``bench_plain_scipy.plain_state``:

@@ -35,7 +35,7 @@ def main() -> int:
     from hcde import Actuator, table1_design
     from hcde.analysis.bifurcation import bifurcation_diagram, pressure_maximum, symmetric_pitchfork
     from hcde.analysis.equilibria import Load, equilibria
-    from hcde.analysis.failure import failure_map
+    from hcde.analysis.failure_map import failure_map
     from hcde.analysis.families import verify_max_voltage
     from hcde.analysis.reports import solve_report
 

@@ -15,12 +15,12 @@ from hcde.analysis.failure import (
     BreakdownField,
     _profile_margins,
     _profiles_of,
-    failure_map,
     margins,
     path_failure,
     state_failure,
     voltage_onsets,
 )
+from hcde.analysis.failure_map import failure_map
 from hcde.analysis.families import max_voltage
 from hcde.analysis.paths import voltage_path
 from hcde.design import table1_design

@@ -40,20 +40,17 @@ end is reported as the failure if nothing failed before it.
 from __future__ import annotations
 
 import math
-import multiprocessing as mp
-import pickle
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from hcde import limits
 from hcde.analysis.bifurcation import sigma_of, voltage_family
-from hcde.analysis.equilibria import Load, design_total_volume, equilibria, stable_rest
+from hcde.analysis.equilibria import stable_rest
 from hcde.errors import ConfigError, HCDEError
 from hcde.membrane import kernel as K
-from hcde.results import CSV_FLOAT_FORMAT, LIMIT_PARAMETERS, Fold, Path, State
+from hcde.membrane.outputs import OUT
+from hcde.results import LIMIT_PARAMETERS, Fold, Path, State
 
 #: failure modes, in the order of the map's codes (0 is "none")
 KINDS = ("breakdown", "loss_of_tension", "rupture", "locking", "material_instability",
@@ -131,7 +128,7 @@ class BreakdownField:
         return cls(e0=float(value))
 
 
-def _check_stretch_limit(x):
+def check_stretch_limit(x):
     if x is None:
         return None
     if not (isinstance(x, (int, float)) and math.isfinite(x) and x > 1):
@@ -397,7 +394,7 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
     (0.179, 3047)
     """
     bf = BreakdownField.of(breakdown_field)
-    xl = _check_stretch_limit(stretch_limit)
+    xl = check_stretch_limit(stretch_limit)
     top, bottom = act.raw_profiles(state) if profiles is None else profiles
     raw = _profile_margins(act, top, bottom, breakdown=bf, stretch_limit=xl)
     d = act.design
@@ -430,6 +427,141 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
         breakdown = Margin("breakdown", b[0], mem, R, b[3], b[4], "V/m")
     return Margins(breakdown, tension, rupture, locking, instab, _snap_margin(act, state, fold),
                    _stability_margin(act, state))
+
+
+# --- margins from the kernel's extremes ---------------------------------------------------------
+
+#: a margin from the kernel's extremes at or below this sends its state to the profiles.
+#: The kernel's extremes are the fields at the nodes of the shot's grid, the profiles' the
+#: same nodes and the start before them: the apex (R = 0), added here from the apex
+#: stretch, or the contact disc inside a punch's rim, whose fields are the rim's. What
+#: is left is round-off (the same formulas, compiled and in numpy: ~1e-15)
+SCREEN_MARGIN = 1e-9
+
+
+def kernel_margins(act, states, *, breakdown_field=None,
+                   stretch_limit: float | None = None) -> dict[str, np.ndarray | None]:
+    """Each mode's margin at every state from the kernel's extremes (no profile).
+
+    The shots that solved a state track the least s1, s2 and ds1/dl1 and the largest
+    stretches and areal stretch along each membrane (:data:`hcde.membrane.outputs.OUT`);
+    with the apex's own fields (from its stretch) the margins of the modes that depend
+    only on them follow, normalised as :func:`margins` normalises them, and equal those
+    from the profiles to round-off (see :data:`SCREEN_MARGIN`).
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator that solved the states.
+    states : sequence of State
+        The states.
+    breakdown_field : float or callable or BreakdownField, optional
+        Breakdown field of the active membrane [V/m].
+    stretch_limit : float, optional
+        Largest allowed principal stretch [-], > 1.
+
+    Returns
+    -------
+    dict
+        kind -> numpy.ndarray of the margins (one per state) for "loss_of_tension",
+        "material_instability", "rupture" (None without a stretch limit) and
+        "breakdown" (None without a breakdown field, or one whose margin along the
+        membrane is not least where the areal stretch is largest: a function, or a
+        power above 1).
+    """
+    bf = BreakdownField.of(breakdown_field)
+    xl = check_stretch_limit(stretch_limit)
+    pair = act.pair
+    # the named outputs (a viscous shot appends its own after them)
+    top = np.array([s.top_out[:OUT.size] for s in states]).reshape(len(states), OUT.size)
+    bottom = np.array([s.bottom_out[:OUT.size] for s in states]).reshape(len(states), OUT.size)
+    out: dict[str, np.ndarray | None] = {}
+    e2 = np.array([s.e2 for s in states], float)
+    # the apex of a membrane that starts there (the top under a punch starts on its rim)
+    apexes = ((top, pair.top, np.array([s.top_stretch for s in states], float), 0.0,
+               np.array([s.reference_contact_radius_n == 0.0 for s in states], bool)),
+              (bottom, pair.bottom, np.array([s.bottom_stretch for s in states], float), e2,
+               np.ones(len(states), bool)))
+    tension, instability, stretch = [], [], []
+    for outs, mem, lam, e2_m, at_apex in apexes:
+        s_ref, k_ref = _flat_references(mem)
+        # the apex is equi-biaxial: l1 = l2 = lam, l1 l2^2 = lam^3
+        w1, w2, w11, _ = (np.asarray(w, float) for w in mem.material.derivatives(lam, lam))
+        s_apex = np.minimum(w1, w2) - e2_m * lam**3
+        least_s = np.minimum(outs[:, OUT.min_s1], outs[:, OUT.min_s2])
+        least_k = outs[:, OUT.min_ds1_dl1]
+        largest = np.maximum(outs[:, OUT.max_l1], outs[:, OUT.max_l2])
+        least_s = np.where(at_apex, np.minimum(least_s, s_apex), least_s)
+        least_k = np.where(at_apex, np.minimum(least_k, w11 - e2_m * lam * lam), least_k)
+        stretch.append(np.where(at_apex, np.maximum(largest, lam), largest))
+        tension.append(least_s / s_ref)
+        instability.append(least_k / k_ref)
+    out["loss_of_tension"] = np.minimum(*tension)
+    out["material_instability"] = np.minimum(*instability)
+    out["rupture"] = None
+    if xl is not None:
+        out["rupture"] = (xl - np.maximum(*stretch)) / (xl - 1.0)
+    out["breakdown"] = None
+    if bf is not None and bf.function is None and bf.exponent <= 1.0:
+        # 1 - e a sqrt(mu/eps) / (e0 a^k) falls as the areal stretch a rises (k <= 1)
+        lam = apexes[1][2]
+        areal = np.maximum(bottom[:, OUT.max_areal], lam * lam)
+        e = np.sqrt(np.maximum(e2, 0.0))
+        field_si = e * areal * act.design.bottom.field_unit
+        out["breakdown"] = 1.0 - field_si / bf(areal)
+    return out
+
+
+def may_fail(act, states, *, breakdown_field=None,
+             stretch_limit: float | None = None) -> dict[str, np.ndarray]:
+    """Per mode, the states whose margin may be failed (a superset of those failed).
+
+    From the kernel's extremes (:func:`kernel_margins`, within :data:`SCREEN_MARGIN` of
+    zero or below) and the stability sum (a snap-through margin is failed where the sum
+    is <= 0 or the state is unstable); a mode the extremes cannot decide (the locking of
+    a law with a stretch limit, a breakdown field that is a function) marks every state.
+
+    Parameters
+    ----------
+    act : hcde.Actuator
+        The actuator that solved the states.
+    states : sequence of State
+        The states.
+    breakdown_field : float or callable or BreakdownField, optional
+        Breakdown field of the active membrane [V/m].
+    stretch_limit : float, optional
+        Largest allowed principal stretch [-], > 1.
+
+    Returns
+    -------
+    dict
+        kind of :data:`KINDS` -> numpy.ndarray of bool, one per state.
+    """
+    n = len(states)
+    est = kernel_margins(act, states, breakdown_field=breakdown_field,
+                         stretch_limit=stretch_limit)
+    flags = {}
+    for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown"):
+        if est[kind] is not None:
+            flags[kind] = ~(est[kind] > SCREEN_MARGIN)  # NaN: to the profiles
+        elif kind == "rupture" and stretch_limit is None:
+            flags[kind] = np.zeros(n, bool)
+        elif kind == "breakdown" and breakdown_field is None:
+            flags[kind] = np.zeros(n, bool)
+        else:
+            flags[kind] = np.ones(n, bool)
+    limited = False
+    for mem in (act.pair.top, act.pair.bottom):
+        lam = mem.prestretch
+        probe = np.asarray(mem.material.stretch_margin(np.array([lam, 2.0 * lam]),
+                                                       np.array([lam, 1.0])), float)
+        limited = limited or bool(np.any(np.isfinite(probe)))
+    flags["locking"] = np.full(n, limited)
+    S = np.array([s.stability for s in states], float)
+    unstable = np.array([s.stable is False for s in states], bool)
+    with np.errstate(invalid="ignore"):
+        flags["snap_through"] = np.isfinite(S) & ((S <= 0.0) | unstable)
+    return flags
 
 
 # --- failures of states and paths ----------------------------------------------------------------
@@ -528,7 +660,9 @@ def state_failure(act, state: State, *, breakdown_field=None, stretch_limit=None
 def path_failure(act, path: Path, *, breakdown_field=None, stretch_limit=None) -> Failure | None:
     """The first failure along a sweep: its kind, where on the membrane and at what load.
 
-    Margins are evaluated at every state and the first zero crossing is
+    Margins are screened at every state from the kernel's extremes of the shots that
+    solved it (:func:`may_fail`); the states where a mode may have failed get their
+    margins from the profiles (:func:`margins`), and the first zero crossing is
     interpolated linearly between neighbouring states (``position`` is the
     fractional state index); a fold of the path (snap-through under the
     path's control) counts as a failure where it is passed; if nothing failed
@@ -537,18 +671,27 @@ def path_failure(act, path: Path, *, breakdown_field=None, stretch_limit=None) -
     states = list(path.states)
     if not states:
         return None
-    series = []
-    for s in states:
-        series.append(margins(act, s, breakdown_field=breakdown_field,
-                              stretch_limit=stretch_limit))
+    bf = BreakdownField.of(breakdown_field)
+    xl = check_stretch_limit(stretch_limit)
+    # the margins of a state from its profiles only where the kernel's extremes say that
+    # a mode may have failed there (and at the state before it, for the crossing)
+    suspects = may_fail(act, states, breakdown_field=bf, stretch_limit=xl)
+    series: dict[int, Margins] = {}
+
+    def at(i: int) -> Margins:
+        if i not in series:
+            series[i] = margins(act, states[i], breakdown_field=bf, stretch_limit=xl)
+        return series[i]
+
     best: tuple[float, str, Margin | None] | None = None
     for kind in KINDS:
-        vals = [getattr(m, kind) for m in series]
-        for i, m in enumerate(vals):
+        for i in np.flatnonzero(suspects[kind]):
+            i = int(i)
+            m = getattr(at(i), kind)
             if m is None or not m.failed:
                 continue
             pos = float(i)
-            prev = vals[i - 1] if i > 0 else None
+            prev = getattr(at(i - 1), kind) if i > 0 else None
             if kind == "snap_through":
                 pos = _fold_position(path, i)
             elif prev is not None and not prev.failed and prev.margin != m.margin:
@@ -607,7 +750,7 @@ def voltage_onsets(act, start: State, *, e2_stop: float | None = None, breakdown
     """
 
     bf = BreakdownField.of(breakdown_field)
-    xl = _check_stretch_limit(stretch_limit)
+    xl = check_stretch_limit(stretch_limit)
     fam = family if family is not None else voltage_family(act, start, until="fold",
                                                            e2_stop=e2_stop)
     names = fam.names
@@ -656,213 +799,19 @@ def voltage_onsets(act, start: State, *, e2_stop: float | None = None, breakdown
     return onset
 
 
-# --- the failure map -----------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class FailureMap:
-    """Which failure mode comes first, over the fluid volume and the voltage (normalised).
-
-    ``codes[i, j]`` is the :data:`CODES` value of the first mode failed at
-    volume ``volumes[i]`` [A^3] once the voltage has risen to ``voltages[j]``
-    [H sqrt(mu/eps)] along the branch from the stable rest state (0: none
-    yet; ``CODES["no_equilibrium"]`` for every voltage of a column that could not
-    be computed). ``onsets[i, k]`` is the voltage at which mode ``KINDS[k]`` first
-    fails (inf: never before the branch ends or the largest voltage; NaN in a
-    column that could not be computed).
-    """
-
-    design: object = field(repr=False)
-    volumes: np.ndarray
-    voltages: np.ndarray
-    codes: np.ndarray
-    onsets: np.ndarray
-    start_heights: np.ndarray  #: top apex height of the rest state of each column / A
-    settings: dict = field(default_factory=dict)
-
-    def mode(self, i: int, j: int) -> str:
-        return MODE_NAMES[int(self.codes[i, j])]
-
-    @property
-    def computed(self) -> np.ndarray:
-        """Per volume: False where the column could not be computed (no equilibrium)."""
-        return ~np.all(np.isnan(self.onsets), axis=1)
-
-    def first(self, i: int) -> tuple[str, float]:
-        """(mode, normalised voltage) of the first failure at volume index i: ("none", inf)
-        if nothing fails, ("no_equilibrium", nan) if the column could not be computed."""
-        row = self.onsets[i]
-        if np.all(np.isnan(row)):
-            return "no_equilibrium", math.nan
-        if not np.any(np.isfinite(row)):
-            return "none", math.inf
-        k = int(np.nanargmin(np.where(np.isfinite(row), row, np.inf)))
-        return KINDS[k], float(row[k])
-
-    def to_frame(self):
-        """Long table: one row per (volume, voltage) cell, SI with normalised twins."""
-        # lazy: pandas costs ~0.3 s at import, and only tables need it
-        import pandas as pd
-
-        d = self.design
-        names = MODE_NAMES
-        V, E = np.meshgrid(self.volumes, self.voltages, indexing="ij")
-        H = np.repeat(self.start_heights[:, None], self.voltages.size, axis=1)
-        return pd.DataFrame({
-            "total_volume [m^3]": V.ravel() * d.top.volume_unit,
-            "total_volume / A^3": V.ravel(),
-            "rest_apex_height [m]": H.ravel() * d.top.length_unit,
-            "rest_apex_height / A": H.ravel(),
-            "voltage [V]": E.ravel() * d.bottom.voltage_unit,
-            "voltage / (H sqrt(mu/eps))": E.ravel(),
-            "mode": [names[c] for c in self.codes.ravel()],
-            "code": self.codes.ravel(),
-        })
-
-    def onsets_frame(self):
-        """One row per volume: the onset voltage of every mode [V] and the first mode."""
-        # lazy: pandas costs ~0.3 s at import, and only tables need it
-        import pandas as pd
-
-        d = self.design
-        cols = {"total_volume [m^3]": self.volumes * d.top.volume_unit,
-                "total_volume / A^3": self.volumes,
-                "rest_apex_height [m]": self.start_heights * d.top.length_unit,
-                "rest_apex_height / A": self.start_heights}
-        for k, kind in enumerate(KINDS):
-            cols[f"{kind} [V]"] = self.onsets[:, k] * d.bottom.voltage_unit
-        firsts = [self.first(i) for i in range(self.volumes.size)]
-        cols["first_mode"] = [f[0] for f in firsts]
-        cols["first_voltage [V]"] = [f[1] * d.bottom.voltage_unit for f in firsts]
-        return pd.DataFrame(cols)
-
-    def to_csv(self, path) -> None:
-        self.to_frame().to_csv(path, index=False, float_format=CSV_FLOAT_FORMAT)
-
-
-_WORKER: dict = {}
-
-
-def failure_column(act, total, e2_stop, bf, xl, start):
-    """Onsets (len(KINDS)) and the start state's top apex height at one total volume."""
-
-    nan = np.full(len(KINDS), np.nan)
-    try:
-        stable = equilibria(act, Load(), total_volume=total).stable
-    except HCDEError:
-        return nan, math.nan
-    if not stable:
-        return nan, math.nan
-    st = stable[0] if start == "up" else stable[-1]
-    try:
-        on = voltage_onsets(act, st, e2_stop=e2_stop, breakdown_field=bf, stretch_limit=xl)
-    except HCDEError:
-        return nan, st.normalized("top_apex_height")
-    return np.array([on[k] for k in KINDS]), st.normalized("top_apex_height")
-
-
-def _worker_init(actuator_class, design, steps):
-    _WORKER["act"] = actuator_class(design, steps=steps)
-
-
-def _worker_column(args):
-    return failure_column(_WORKER["act"], *args)
-
-
-def failure_map(act, *, volumes=None, voltages=None, points: int = 50, breakdown_field=None,
-                stretch_limit: float | None = None, start: str = "up", workers: int = 1,
-                progress=None) -> FailureMap:
-    """The first failure mode over total fluid volume x voltage.
-
-    volumes : array  total fluid volumes [A^3, top units]; default ``points`` values
-        from 20 % to 200 % of the design's
-    voltages : array  normalised voltages; default ``points`` values from 0 to 1.25
-        times the largest maximum voltage of the columns
-    start : "up" or "down"  which stable rest state a bistable column starts from
-        (the higher or the lower top apex)
-    workers : int  processes (each column, one voltage path, is independent)
-    """
-    if start not in ("up", "down"):
-        raise ConfigError(f"start must be 'up' or 'down', got {start!r}")
-    points = limits.check("points", points)
-    bf = BreakdownField.of(breakdown_field)
-    xl = _check_stretch_limit(stretch_limit)
-    if volumes is None:
-
-        volumes = np.linspace(0.2, 2.0, points) * design_total_volume(act)
-    volumes = np.asarray(volumes, float)
-    if volumes.ndim != 1 or np.any(~np.isfinite(volumes)) or np.any(volumes <= 0):
-        raise ConfigError("volumes must be positive total volumes")
-    e2_stop = None if voltages is None else float(np.max(voltages)) ** 2 * (1 + 1e-9)
-    tasks = [(float(v), e2_stop, bf, xl, start) for v in volumes]
-    results = None
-    if workers > 1 and len(tasks) > 1 and _picklable(bf):
-        results = _parallel(act, tasks, workers, progress)
-    if results is None:
-        results = []
-        for n, t in enumerate(tasks):
-            results.append(failure_column(act, *t))
-            if progress is not None:
-                progress(n + 1, len(tasks))
-    onsets = np.array([r[0] for r in results])
-    heights = np.array([r[1] for r in results])
-    if voltages is None:
-        vm = onsets[:, KINDS.index("snap_through")]
-        finite = onsets[np.isfinite(onsets)]
-        top = np.max(vm[np.isfinite(vm)]) if np.any(np.isfinite(vm)) else (
-            np.max(finite) if finite.size else 1.0)
-        voltages = np.linspace(0.0, 1.25 * top, points)
-    voltages = np.asarray(voltages, float)
-    codes = np.zeros((volumes.size, voltages.size), dtype=int)
-    for i in range(volumes.size):
-        if np.all(np.isnan(onsets[i])):
-            codes[i, :] = CODES["no_equilibrium"]
-            continue
-        row = np.where(np.isfinite(onsets[i]), onsets[i], np.inf)
-        k = int(np.argmin(row))
-        if math.isfinite(row[k]):
-            codes[i, voltages >= row[k]] = k + 1
-    settings = {"breakdown_field": None if bf is None else (bf.e0, bf.exponent),
-                "stretch_limit": xl, "start": start}
-    return FailureMap(act.design, volumes, voltages, codes, onsets, heights, settings)
-
-
-def _picklable(obj) -> bool:
-    try:
-        pickle.dumps(obj)
-        return True
-    except Exception:  # noqa: BLE001 - any failure means: run serially
-        return False
-
-
-def _parallel(act, tasks, workers, progress):
-    methods = mp.get_all_start_methods()
-    ctx = mp.get_context("fork" if "fork" in methods else "spawn")
-    try:
-        with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                 initargs=(type(act), act.design, act.steps)) as ex:
-            out = []
-            chunk = max(1, len(tasks) // (4 * workers))
-            for n, r in enumerate(ex.map(_worker_column, tasks, chunksize=chunk)):
-                out.append(r)
-                if progress is not None:
-                    progress(n + 1, len(tasks))
-            return out
-    except (OSError, pickle.PicklingError):
-        return None
-
-
 __all__ = [
     "CODES",
     "KINDS",
     "MODE_NAMES",
     "BreakdownField",
     "Failure",
-    "FailureMap",
     "Margin",
     "Margins",
-    "failure_map",
+    "SCREEN_MARGIN",
+    "check_stretch_limit",
+    "kernel_margins",
     "margins",
+    "may_fail",
     "path_failure",
     "snap_limit",
     "state_failure",

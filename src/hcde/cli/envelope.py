@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 from hcde.analysis.equilibria import design_total_volume
-from hcde.analysis.failure import KINDS, BreakdownField, failure_column, failure_map
+from hcde.analysis.failure import KINDS, BreakdownField
+from hcde.analysis.failure_map import failure_column, failure_map
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory
