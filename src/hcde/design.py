@@ -165,6 +165,24 @@ class MembraneDesign:
         return replace(self, shear_modulus=field_unit**2 * self.permittivity)
 
 
+#: the default grid tolerance: the largest estimated discretisation error of a state
+#: (relative, see hcde.actuator.grid) returned without refining its grid
+DEFAULT_GRID_TOLERANCE = 1e-8
+#: the range a grid tolerance is checked against
+GRID_TOLERANCE_RANGE = (1e-13, 1e-2)
+
+
+def check_grid_tolerance(value, name: str = "grid_tolerance") -> float:
+    """``value`` as a grid tolerance, or a one-line :class:`~hcde.errors.ConfigError`."""
+    low, high = GRID_TOLERANCE_RANGE
+    bad = ConfigError(f"{name} must be a number in [{low:g}, {high:g}], got {value!r}")
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise bad
+    if not (math.isfinite(value) and low <= value <= high):
+        raise bad
+    return float(value)
+
+
 @dataclass(frozen=True)
 class ActuatorDesign:
     """Passive top membrane, active bottom membrane and the sealed fluid (SI).
@@ -202,6 +220,11 @@ class ActuatorDesign:
         (("braille", "standard"),) (:mod:`hcde.specs`; a design file's ``[spec]``
         table); they say what the design is for, not what it is, so they take no
         part in ``==``.
+    grid_tolerance : float or None, default None
+        The grid's error control (:mod:`hcde.actuator.grid`): the largest estimated
+        discretisation error of a returned state, in [1e-13, 1e-2]; None: the
+        default, 1e-8 (an :class:`~hcde.Actuator`'s own ``grid_tolerance`` overrides
+        it). A numerical setting, not the actuator's: no part in ``==``.
 
     Raises
     ------
@@ -227,8 +250,12 @@ class ActuatorDesign:
     #: the named specifications the design is held to: ((kind, name), ...), e.g.
     #: (("braille", "standard"),); no part in ==
     spec: tuple[tuple[str, str], ...] = field(default=(), compare=False, repr=False)
+    #: the grid tolerance of its actuators (None: DEFAULT_GRID_TOLERANCE); no part in ==
+    grid_tolerance: float | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
+        if self.grid_tolerance is not None:
+            check_grid_tolerance(self.grid_tolerance)
         _require("fluid_density", self.fluid_density, 0.0, low_open=False, unit="kg/m^3")
         for key in ("prestretched", "filled"):
             value = getattr(self, key)

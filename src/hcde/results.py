@@ -9,12 +9,14 @@ found along it; it writes CSV with labelled columns.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from hcde.design import ActuatorDesign
+from hcde.membrane.gridcheck import design_grid, largest, pair_errors
 from hcde.membrane.model import design_membranes, state_profiles
 from hcde.membrane.outputs import OUT
 
@@ -72,6 +74,8 @@ VERDICTS = {
     "fold": (3, "the limit point of a branch itself: marginally stable"),
     "end": (3, "the end of a branch (see its message)"),
     "loss_of_tension": (3, "a membrane has s1 or s2 <= 0: it wrinkles, membrane theory fails"),
+    "inaccurate": (3, "an equilibrium whose discretisation error estimate stays above the grid "
+                      "tolerance on the finest grid tried (see its message and grid_error)"),
 }
 
 
@@ -153,6 +157,13 @@ class State:
     status: str = "ok"
     message: str = ""
     steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
+    #: (top, bottom) steps of the grid the state was solved on: the actuator's, or finer
+    #: where its error control refined a membrane's grid; () for the actuator's own
+    grid_steps: tuple = ()
+    #: the estimate of :attr:`grid_error` made when the state was built; None where the
+    #: builder took it from a near state's (made when :attr:`grid_error` is first read)
+    grid_estimate: float | None = math.nan
+    grid_tolerance: float = 1e-8  #: the tolerance the grid was refined to
 
     # --- unit factors ----------------------------------------------------------------
     @property
@@ -267,6 +278,31 @@ class State:
         return {True: "ok", False: "unstable"}.get(self.stable, "undetermined")
 
     @property
+    def membrane_steps(self) -> tuple[int, int]:
+        """(top, bottom) steps of the grid this state was solved on."""
+        return tuple(self.grid_steps) if self.grid_steps else (self.steps, self.steps)
+
+    @functools.cached_property
+    def grid_error(self) -> float:
+        """The Richardson estimate of this state's discretisation error (relative: the
+        clamps and apex heights over the ring radius, the fluid volume over its own;
+        :mod:`hcde.membrane.gridcheck`); NaN where none can be made (membranes that carry
+        a viscous history)."""
+        if self.grid_estimate is not None:
+            return float(self.grid_estimate)
+        d = self.design
+        top, bottom = design_grid(d, *self.membrane_steps)
+        return largest(pair_errors(top, bottom, d.top.pressure_unit / d.bottom.pressure_unit,
+                               d.bottom.volume_unit / d.top.volume_unit, self.top_stretch,
+                               self.pressure_n, self.reference_contact_radius_n,
+                               self.bottom_stretch, self.e2, self.top_out, self.bottom_out))
+
+    @property
+    def grid_flagged(self) -> bool:
+        """The state's discretisation error estimate is above its grid tolerance."""
+        return bool(self.grid_error > self.grid_tolerance)
+
+    @property
     def overhang(self) -> bool:
         """Whether a membrane's profile reaches outside its ring (r > ring radius
         somewhere): the bulge is wider than its base (:func:`overhanging`)."""
@@ -313,6 +349,10 @@ class State:
             message=self.message,
             control=self.control,
             overhang=self.overhang,
+            grid_error=self.grid_error,
+            grid_tolerance=self.grid_tolerance,
+            grid_flagged=self.grid_flagged,
+            grid_steps=list(self.membrane_steps),
             top_stretch=self.top_stretch,
             bottom_stretch=self.bottom_stretch,
             **self.margins,
@@ -333,7 +373,7 @@ class State:
             The fields along the reference radius of each membrane.
         """
         d = self.design
-        top, bottom = state_profiles(*design_membranes(d, self.steps),
+        top, bottom = state_profiles(*design_membranes(d, *self.membrane_steps),
                                      d.top.pressure_unit / d.bottom.pressure_unit,
                                      self.top_stretch, self.pressure_n,
                                      self.reference_contact_radius_n, self.bottom_stretch, self.e2)

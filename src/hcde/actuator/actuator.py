@@ -19,13 +19,14 @@ from hcde.actuator.branches import (
     trace_punch_branch,
     trace_voltage_branch,
 )
+from hcde.actuator.grid import state_pair
 from hcde.actuator.loads import check_prestretch, finite, solve_load
 from hcde.actuator.pair import Pair, PairProblem, SolvedPoint, build_pair, pair_profiles
 from hcde.actuator.problems import free_problem, height_problem, punch_problem
 from hcde.actuator.rest import rest_at_volume, rest_state
 from hcde.actuator.states import build_state, solve_point
 from hcde.actuator.verdict import STATE_PARAMETERS, central_slopes, count_verdict
-from hcde.design import ActuatorDesign, table1_design
+from hcde.design import DEFAULT_GRID_TOLERANCE, ActuatorDesign, check_grid_tolerance, table1_design
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.results import MembraneProfile, State
 
@@ -43,6 +44,10 @@ class Actuator:
         The actuator; the paper's Table 1 (:func:`~hcde.table1_design`) by default.
     steps : int, default 120
         RK4 steps per membrane shot (accuracy against speed).
+    grid_tolerance : float, optional
+        The largest estimated discretisation error of a returned state (relative,
+        :mod:`hcde.actuator.grid`): a membrane's grid is refined above it, and a state
+        that stays above it is flagged "inaccurate"; the design's, else 1e-8.
     pair : hcde.actuator.pair.Pair, optional
         The normalised pair to solve instead of the design's own (membranes that carry a
         frozen viscous history, :class:`hcde.time.creep.FrozenActuator`).
@@ -81,8 +86,11 @@ class Actuator:
 
     def __init__(self, design: ActuatorDesign | None = None, *, steps: int = DEFAULT_STEPS,
                  pair: Pair | None = None, total_volume: float | None = None,
-                 rest_guess: State | None = None, rest: State | None = None):
+                 rest_guess: State | None = None, rest: State | None = None,
+                 grid_tolerance: float | None = None):
         self.design = design if design is not None else table1_design()
+        tol = self.design.grid_tolerance if grid_tolerance is None else grid_tolerance
+        self.grid_tolerance = DEFAULT_GRID_TOLERANCE if tol is None else check_grid_tolerance(tol)
         check_prestretch(self.design)
         self.pair = build_pair(self.design, steps) if pair is None else pair
         self.steps = steps
@@ -207,7 +215,7 @@ class Actuator:
             rest_height = (self._rest.normalized("top_apex_height") if self._rest is not None
                            else 0.0)
         return build_state(self.pair, self.design, self.steps, problem, pt, control,
-                           rest_height=rest_height, **options)
+                           rest_height=rest_height, grid_tolerance=self.grid_tolerance, **options)
 
     def stability_sum(self, st, p, B, sb, e2, *, control="voltage") -> float:
         return self.stability(st, p, B, sb, e2, control=control)[0]
@@ -274,10 +282,11 @@ class Actuator:
                 r = self._rest_guess
                 self._rest = rest_at_volume(self.design, self.pair, self.steps, self._total,
                                             [r.top_stretch, r.pressure_n, r.bottom_stretch],
-                                            "rest state with the frozen history")
+                                            "rest state with the frozen history",
+                                            self.grid_tolerance)
             else:
-                self._rest, self._rest_problem, self._total = rest_state(self.design, self.pair,
-                                                                         self.steps)
+                self._rest, self._rest_problem, self._total = rest_state(
+                    self.design, self.pair, self.steps, self.grid_tolerance)
         return self._rest
 
     @property
@@ -599,5 +608,5 @@ class Actuator:
         top, bottom : hcde.membrane.model.Profile
             The kernel's profiles of each membrane (normalised).
         """
-        return pair_profiles(self.pair, state.top_stretch, state.pressure_n,
+        return pair_profiles(state_pair(self.pair, state), state.top_stretch, state.pressure_n,
                              state.reference_contact_radius_n, state.bottom_stretch, state.e2)

@@ -197,6 +197,11 @@ class PairProblem:
             return float(x[i])
         return float(self.fixed.get(name, 0.0))
 
+    def state_values(self, x: np.ndarray) -> tuple[float, float, float, float, float]:
+        """(st, p, B, sb, e2) at ``x``: the unknowns' values and the fixed ones'."""
+        xl = x.tolist()
+        return tuple(xl[i] if i >= 0 else f for i, f in self._positions)
+
     def evaluate(self, x: np.ndarray, *, jacobian: bool = True) -> Evaluation:
         """Residuals at x, with the Jacobian unless ``jacobian`` is False (J is then zero)."""
         pair = self.pair

@@ -17,6 +17,7 @@ import numpy as np
 from hcde.actuator.pair import PairProblem
 from hcde.actuator.problems import bottom_at_pressure, family_function, free_problem
 from hcde.actuator.states import build_state, solve_point
+from hcde.design import DEFAULT_GRID_TOLERANCE
 from hcde.errors import HCDEError, Infeasible, NoEquilibrium
 from hcde.membrane import kernel as K
 from hcde.membrane.characteristics import (
@@ -125,7 +126,8 @@ def bottom_at_rest(design, pair, top) -> float:
             f"volume instead ({exc})") from None
 
 
-def rest_state(design, pair, steps: int) -> tuple[State, PairProblem, float]:
+def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TOLERANCE
+               ) -> tuple[State, PairProblem, float]:
     """The rest state of a design: (state, its problem with its Jacobian, total volume).
 
     The total volume 2 V0 is in the top membrane's units (/ A^3).
@@ -161,15 +163,18 @@ def rest_state(design, pair, steps: int) -> tuple[State, PairProblem, float]:
                     "maximum first)")
     prob = free_problem(pair, total)
     pt = solve_point(prob, x0, "rest state")
-    return build_state(pair, design, steps, prob, pt, "rest", rest_height=None), prob, total
+    return build_state(pair, design, steps, prob, pt, "rest", rest_height=None,
+                       grid_tolerance=grid_tolerance), prob, total
 
 
-def rest_at_volume(design, pair, steps: int, total: float, guess, what: str) -> State:
+def rest_at_volume(design, pair, steps: int, total: float, guess, what: str,
+                   grid_tolerance: float = DEFAULT_GRID_TOLERANCE) -> State:
     """The rest state of ``pair`` holding the total volume ``total`` [top A^3], from
     ``guess`` (st, p, sb): the rest of a pair whose membranes carry a frozen history."""
     prob = free_problem(pair, total)
     pt = solve_point(prob, guess, what)
-    return build_state(pair, design, steps, prob, pt, "rest", rest_height=None)
+    return build_state(pair, design, steps, prob, pt, "rest", rest_height=None,
+                       grid_tolerance=grid_tolerance)
 
 
 __all__ = ["bottom_at_rest", "filled_to_volume", "largest_pressure", "rest_at_volume", "rest_state"]

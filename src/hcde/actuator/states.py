@@ -11,9 +11,11 @@ once: one state has one verdict whichever command reports it.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
+from hcde.actuator.grid import DEFAULT_GRID_TOLERANCE, estimate, refine
 from hcde.actuator.pair import PairProblem, SolvedPoint
 from hcde.actuator.verdict import stability_of
 from hcde.errors import NotConverged, SolverError
@@ -80,7 +82,8 @@ def solve_point(problem: PairProblem, x0, what: str, **options) -> SolvedPoint:
 
 def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint, control: str, *,
                 rest_height: float | None, stability: bool = True, status: str = "ok",
-                message: str = "", before_first_fold: bool = False) -> State:
+                message: str = "", before_first_fold: bool = False,
+                grid_tolerance: float = DEFAULT_GRID_TOLERANCE) -> State:
     """The :class:`State` of a solved point, with its stability verdict and failure flags.
 
     Parameters
@@ -107,14 +110,25 @@ def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint,
     before_first_fold : bool, default False
         The state lies on the branch from rest before its first fold: no mode can have
         crossed zero, so a degenerate count near the material's instability stays stable.
+    grid_tolerance : float, default 1e-8
+        The largest discretisation error estimate of a state returned as it is
+        (:mod:`hcde.actuator.grid`): above it the grid is refined per membrane and the
+        point solved again, and a state that stays above it is flagged ("inaccurate"); a
+        fold or end of a branch (``status`` other than "ok") is flagged without refining.
 
     Returns
     -------
     State
     """
-    v = problem.value
-    st, p, B = v(pt.x, "st"), v(pt.x, "p"), v(pt.x, "B")
-    sb, e2 = v(pt.x, "sb"), v(pt.x, "e2")
+    grid = estimate(pair, problem, pt, grid_tolerance)
+    if grid.flagged and status == "ok":
+        # a branch's fold or end is located where its condition holds on this grid: solved
+        # again on a finer one it would leave that condition, so it is flagged instead
+        pair, problem, pt, grid = refine(pair, problem, pt, grid, solve_point,
+                                         f"{control} state")
+    elif grid.flagged:
+        grid = replace(grid, note=f"the {status} of a branch, located on this grid")
+    st, p, B, sb, e2 = problem.state_values(pt.x)
     rest_h = -float(pt.top_out[OUT.z_end]) if rest_height is None else rest_height
     if stability:
         try:
@@ -154,12 +168,18 @@ def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint,
                         for name, out in (("top", pt.top_out), ("bottom", pt.bottom_out))
                         if name in wide)
         message = f"{message}; {why}" if message else why
+    if grid.flagged:
+        why = grid.message()
+        message = f"{message}; {why}" if message else why
+        if status == "ok":
+            status = "inaccurate"
     return State(
         design=design, control=control, top_stretch=st, pressure_n=p,
         reference_contact_radius_n=B, bottom_stretch=sb, e2=e2, top_out=pt.top_out,
         bottom_out=pt.bottom_out, rest_top_height_n=rest_h, residual=pt.residual,
         converged=True, stability=stab, stable=stable, status=status, message=message,
-        steps=steps,
+        steps=steps, grid_steps=(grid.top_steps, grid.bottom_steps),
+        grid_estimate=None if grid.covered else grid.error, grid_tolerance=grid_tolerance,
     )
 
 

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from hcde.actuator import Actuator
+from hcde.design import check_grid_tolerance
 from hcde.errors import ConfigError
 from hcde.io import output
 from hcde.io.config import load_design
@@ -43,6 +44,10 @@ def add_common_options(parser, *, json_flag: bool = True, normalized: bool = Tru
                             help="take and give the paper's normalised values instead of SI")
     parser.add_argument("--steps", type=int, default=None,
                         help="RK4 steps per membrane (default 120; error ~ steps^-4)")
+    parser.add_argument("--grid-tolerance", type=float, default=None, metavar="TOL",
+                        help="largest estimated discretisation error of a state: a membrane's "
+                             "grid is refined above it, and a state that stays above it is "
+                             "flagged 'inaccurate' (default: the design file's, else 1e-8)")
 
 
 def load_design_arg(args):
@@ -83,7 +88,14 @@ def flush_notes(*, show: bool) -> None:
 def make_actuator(args):
     steps = getattr(args, "steps", None)
     steps = DEFAULT_STEPS if steps is None else steps
-    return Actuator(load_design_arg(args), steps=steps)
+    return Actuator(load_design_arg(args), steps=steps, grid_tolerance=grid_tolerance(args))
+
+
+def grid_tolerance(args) -> float | None:
+    """The ``--grid-tolerance`` of a command (None: the design's, else the default),
+    checked: one line for a value out of range."""
+    value = getattr(args, "grid_tolerance", None)
+    return None if value is None else check_grid_tolerance(value, "--grid-tolerance")
 
 
 def quantity(text, kind: str, name: str, *, normalized: bool = False) -> float:

@@ -99,7 +99,8 @@ def _force_actuator(args):
         return None
 
     design = common.load_design_file(args.force_design, "--force-design: design file")
-    return Actuator(design, steps=DEFAULT_STEPS if args.steps is None else args.steps)
+    return Actuator(design, steps=DEFAULT_STEPS if args.steps is None else args.steps,
+                    grid_tolerance=common.grid_tolerance(args))
 
 
 def _cell(value) -> str:

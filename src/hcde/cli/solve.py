@@ -91,6 +91,9 @@ def run(args) -> int:
               f"({report['max_voltage_kind']}: {report['max_voltage_reason']})")
     print(f"  {'overhang':22s} {report['overhang']}")
     print(f"  {'residual':22s} {report['residual']:.2e}")
+    steps = "/".join(map(str, report["grid_steps"]))
+    print(f"  {'grid error':22s} {report['grid_error']:.2g}  (estimate, {steps} steps, "
+          f"tolerance {report['grid_tolerance']:g})")
     verdict = state.verdict
     print(f"  {'status':22s} {verdict}" + (f": {report['message']}" if report["message"] else ""))
     failure = report.get("first_failure")

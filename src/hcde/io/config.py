@@ -53,7 +53,14 @@ from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 
-from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design, table1_design
+from hcde.design import (
+    EPSILON_0,
+    ActuatorDesign,
+    MembraneDesign,
+    check_grid_tolerance,
+    named_design,
+    table1_design,
+)
 from hcde.errors import ConfigError
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
@@ -128,8 +135,8 @@ FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
 FLUID_EXTRA_KEYS: tuple[str, ...] = ("density",)
 HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
-TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
-                                   "history", "spec")
+TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "grid_tolerance", "membrane", "top",
+                                   "bottom", "fluid", "history", "spec")
 
 #: what every membrane needs (any one key of a group), then the fluid's need
 REQUIRED_MEMBRANE_KEYS: tuple[tuple[str, ...], ...] = (
@@ -280,8 +287,8 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     for key in data:
         if key not in TOP_LEVEL_KEYS:
             raise ConfigError(
-                f"{key}: unknown top-level key or table; allowed: name, based_on, [membrane], "
-                "[top], [bottom], [fluid], [history], [spec]"
+                f"{key}: unknown top-level key or table; allowed: name, based_on, "
+                "grid_tolerance, [membrane], [top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
     for table in ("membrane", "top", "bottom", "fluid", "history"):
@@ -327,7 +334,9 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
         unnamed_table1 = replace(design, name=_table1().name) == _table1()
         design = replace(design, name=_table1().name if unnamed_table1 else default_name)
     spec = specs_from_table(data["spec"]) if "spec" in data else ()
-    return replace(design, inherited=tuple(inherited.items()), spec=spec)
+    tol = data.get("grid_tolerance")
+    tol = None if tol is None else check_grid_tolerance(tol)
+    return replace(design, inherited=tuple(inherited.items()), spec=spec, grid_tolerance=tol)
 
 
 def _side_keys(tables: dict, side: str) -> set:
@@ -755,6 +764,8 @@ def design_to_dict(design: ActuatorDesign) -> dict:
         For a material law that a design file cannot name (a custom law).
     """
     out: dict[str, object] = {"name": design.name}
+    if design.grid_tolerance is not None:
+        out["grid_tolerance"] = float(design.grid_tolerance)
     if design.identical:
         out["membrane"] = _membrane_dict(design.top, "[membrane]")
     else:
@@ -814,6 +825,8 @@ def dump_design(design: ActuatorDesign) -> str:
         "# hcde actuator design (read with hcde.io.load_design)",
         f"name = {_toml_value(tables.pop('name'))}",
     ]
+    if "grid_tolerance" in tables:
+        lines.append(f"grid_tolerance = {_toml_value(tables.pop('grid_tolerance'))}")
     for table, entries in tables.items():
         lines += ["", f"[{table}]"]
         arrays = {k: v for k, v in entries.items() if isinstance(v, list) and v

@@ -859,6 +859,10 @@ def clone_kernels(*, four, three=None, scheme="rk4", tangent=False, history=Fals
     def compiled(name, role=None):
         py = _PY[name]
         fn = types.FunctionType(py.__code__, namespace, name, py.__defaults__, py.__closure__)
+        if suffix is not None:
+            # every variant's helpers under their own names too: a cached entry point links
+            # its helpers by name, and two laws' "_rhs" would resolve to the first compiled
+            fn.__qualname__ = f"{name}__{suffix}__{_stamp()}"
         if role is None or suffix is None:
             return njit(fn, error_model="numpy")
         fn.__qualname__ = f"{role}__{suffix}__{_stamp()}"  # its own cache file

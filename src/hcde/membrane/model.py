@@ -609,12 +609,15 @@ class Membrane:
         return r_s / (v_p * r_s - v_s * r_p)
 
 
-def design_membranes(design, steps: int = DEFAULT_STEPS) -> tuple[Membrane, Membrane]:
+def design_membranes(design, steps: int = DEFAULT_STEPS,
+                     bottom_steps: int | None = None) -> tuple[Membrane, Membrane]:
     """The top and bottom :class:`Membrane` of an actuator design (one object for both
-    when the design's membranes are identical), each in its own normalised units."""
+    when the design's membranes are identical and on one grid), each in its own
+    normalised units; the bottom on ``bottom_steps`` (``steps`` by default)."""
+    bottom_steps = steps if bottom_steps is None else bottom_steps
     top = Membrane(design.top.material, design.top.prestretch, steps)
-    bottom = top if design.identical else Membrane(design.bottom.material,
-                                                   design.bottom.prestretch, steps)
+    bottom = top if design.identical and bottom_steps == steps else Membrane(
+        design.bottom.material, design.bottom.prestretch, bottom_steps)
     return top, bottom
 
 
