@@ -120,7 +120,9 @@ def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint,
     -------
     State
     """
-    grid = estimate(pair, problem, pt, grid_tolerance)
+    # the limit of a branch lies where the equations turn singular and the estimate changes
+    # fast: it is estimated for itself, never by a near state's
+    grid = estimate(pair, problem, pt, grid_tolerance, cover=status == "ok")
     if grid.flagged and status == "ok":
         # a branch's fold or end is located where its condition holds on this grid: solved
         # again on a finer one it would leave that condition, so it is flagged instead
