@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from hcde import limits
 from hcde.errors import ConfigError
 from hcde.surveys.metrics import OBJECTIVES, MetricSpec
 from hcde.units import as_si
@@ -21,8 +22,6 @@ OPTIMIZE_KEYS = ("objective", "voltage", "stroke", "max_voltage", "breakdown_fie
 METHODS = ("nelder-mead", "differential-evolution", "slsqp", "trust-constr")
 #: the objectives taken at the target stroke (the punch held there, voltage off)
 STROKE_OBJECTIVES = ("holding_force", "blocking_force")
-#: the largest number of supply levels of a refined Pareto front
-MAX_PARETO = 50
 METRIC_NAME = "objective"
 
 
@@ -51,13 +50,6 @@ class Problem:
         voltage (or the voltage that reaches the stroke) [-].
     stable : bool, default True
         The free state (and, for force and work, the blocked state) must be stable.
-    stroke : float, optional
-        The free stroke the design must reach [m] (with "holding_force").
-    overhang : bool, default False
-        Allow a membrane to reach outside its ring (at rest or in the operating state).
-    pareto : int, default 0
-        Supply levels at which the front of holding force against the voltage needed
-        is refined by the constrained optimiser (0: the front of the designs met).
     parameters : tuple of str, default ()
         Survey parameters varied by the optimiser (empty: all continuous ones).
     starts : int, default 3
@@ -65,9 +57,17 @@ class Problem:
     maxiter : int, default 200
         Evaluations per start at most.
     method : str, default "nelder-mead"
-        "nelder-mead" or "differential-evolution".
+        "nelder-mead" or "differential-evolution"; at a stroke also "slsqp" (the default
+        there) or "trust-constr", which follow the constraint values.
     xatol : float, default 1e-3
         Tolerance of Nelder-Mead in the unit box [-].
+    stroke : float, optional
+        The free stroke the design must reach [m] (with "holding_force").
+    overhang : bool, default False
+        Allow a membrane to reach outside its ring (at rest or in the operating state).
+    pareto : int, default 0
+        Supply levels at which the front of holding force against the voltage needed
+        is refined by the constrained optimiser (0: the front of the designs met).
     """
 
     objective: str = "free_stroke"
@@ -201,14 +201,11 @@ def problem_from_survey(survey, **overrides) -> Problem:
     if not names:
         raise ConfigError("[optimize] parameters: the survey has no continuous parameter to vary")
     ints = {}
-    for key, default, low, high in (("starts", 3, 1, None), ("maxiter", 200, 1, None),
-                                    ("pareto", 0, 0, MAX_PARETO)):
+    for key, default in (("starts", 3), ("maxiter", 200), ("pareto", 0)):
         v = table.get(key, default)
-        if (isinstance(v, bool) or not isinstance(v, int) or v < low
-                or (high is not None and v > high)):
-            allowed = f"in [{low}, {high}]" if high is not None else f">= {low}"
-            raise ConfigError(f"[optimize] {key}: must be an integer {allowed}, got {v!r}")
-        ints[key] = v
+        if isinstance(v, bool) or not isinstance(v, int):  # a count: 3.0 in TOML is a mistake
+            raise ConfigError(f"[optimize] {key}: must be {limits.RANGES[key].text()}, got {v!r}")
+        ints[key] = limits.check(key, v, f"[optimize] {key}")
     if ints["pareto"] and stroke is None:
         raise ConfigError("[optimize] pareto: the front of holding force against voltage needs "
                           "a stroke")
