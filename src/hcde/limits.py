@@ -145,6 +145,8 @@ RANGES: dict[str, Range] = {
                      what="a voltage: a load, a waveform's value, a bias (no sign: the "
                           "ideal dielectric depends on its square)"),
     "port": Range(0, 65_535, integer=True, what="a TCP port on 127.0.0.1 (0: a free one)"),
+    "grid_tolerance": Range(1e-13, 1e-2, what="largest estimated discretisation error of a "
+                                              "state (hcde.actuator.grid)"),
 }
 
 

@@ -130,6 +130,14 @@ class State:
         Why the state is flagged or its stability undetermined ("" when nothing to say).
     steps : int, default 120
         RK4 steps per membrane of the actuator that solved this state.
+    grid_steps : tuple of int, default ()
+        (top, bottom) steps of the grid the state was solved on, where the grid's error
+        control refined one (:attr:`membrane_steps`); () for the actuator's own.
+    grid_estimate : float or None, default NaN
+        The estimate of :attr:`grid_error` made when the state was built; None where it
+        was taken from a near state's (then made when :attr:`grid_error` is read).
+    grid_tolerance : float, default 1e-8
+        The grid tolerance the state was refined to (:mod:`hcde.actuator.grid`).
 
     See Also
     --------
@@ -349,7 +357,7 @@ class State:
             message=self.message,
             control=self.control,
             overhang=self.overhang,
-            grid_error=self.grid_error,
+            grid_error=None if math.isnan(self.grid_error) else self.grid_error,
             grid_tolerance=self.grid_tolerance,
             grid_flagged=self.grid_flagged,
             grid_steps=list(self.membrane_steps),

@@ -46,7 +46,8 @@ def add_common_options(parser, *, json_flag: bool = True, normalized: bool = Tru
                             help="take and give the paper's normalised values instead of SI")
     parser.add_argument("--steps", type=limited("steps"), default=None,
                         help="RK4 steps per membrane (default 120; error ~ steps^-4)")
-    parser.add_argument("--grid-tolerance", type=float, default=None, metavar="TOL",
+    parser.add_argument("--grid-tolerance", type=limited("grid_tolerance"), default=None,
+                        metavar="TOL",
                         help="largest estimated discretisation error of a state: a membrane's "
                              "grid is refined above it, and a state that stays above it is "
                              "flagged 'inaccurate' (default: the design file's, else 1e-8)")
