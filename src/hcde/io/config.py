@@ -18,7 +18,10 @@ The format (key names are a contract shared with the CLI, fitting and surveys)::
     relaxation_time = "0.82 s"
     [fluid]
     apex_height = "1.78 mm"       # rest apex height h0; or volume = "563.53 mm^3", not both
+    fluid = "silicone-grease"     # optional: a named fluid (hcde.materials.fluids.FLUIDS)
+                                  # gives density and viscosity; keys given beside it win
     density = "1000 kg/m^3"       # optional (default 1000 kg/m^3; 0: no fluid inertia)
+    viscosity = "100 Pa s"        # optional (default 1 mPa s; 0: no viscous damping)
     [history]                     # optional: before t = 0 of the time-dependent commands
     prestretched = "3 days"       # the flat prestretch held this long, then
     filled = "1 h"                # the fill held this long (default: relaxed at rest)
@@ -62,6 +65,7 @@ from hcde.design import (
     table1_design,
 )
 from hcde.errors import ConfigError
+from hcde.io.timekeys import HISTORY_KEYS, time_fields
 from hcde.materials import MATERIALS, Gent, MooneyRivlin, make_material
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
@@ -132,8 +136,7 @@ MEMBRANE_KEYS: tuple[str, ...] = (
 )
 FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
 #: keys of [fluid] beyond the fluid's amount, and of [history]
-FLUID_EXTRA_KEYS: tuple[str, ...] = ("density",)
-HISTORY_KEYS: tuple[str, ...] = ("prestretched", "filled")
+FLUID_EXTRA_KEYS: tuple[str, ...] = ("density", "viscosity", "fluid")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
 TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "grid_tolerance", "membrane", "top",
                                    "bottom", "fluid", "history", "spec")
@@ -157,6 +160,7 @@ _EXAMPLE_UNITS = {"thickness": "um"}
 # densities not written by dump_design when they are the defaults (a design without them)
 _DEFAULT_MEMBRANE_DENSITY = MembraneDesign.__dataclass_fields__["density"].default
 _DEFAULT_FLUID_DENSITY = ActuatorDesign.__dataclass_fields__["fluid_density"].default
+_DEFAULT_FLUID_VISCOSITY = ActuatorDesign.__dataclass_fields__["fluid_viscosity"].default
 # units written by dump_design (format_quantity's display units otherwise)
 _DUMP_UNITS = {"thickness": "um"}
 
@@ -291,6 +295,10 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
                 "grid_tolerance, [membrane], [top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
+    if isinstance(data.get("fluid"), str):
+        # fluid = "silicone-grease" at the top level (no [fluid] table: based_on gives the
+        # fluid's amount) names the fluid, as [fluid] fluid = "..." does
+        data = {**data, "fluid": {"fluid": data["fluid"]}}
     for table in ("membrane", "top", "bottom", "fluid", "history"):
         if table in data:
             if not isinstance(data[table], Mapping):
@@ -318,7 +326,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     bottom = _membrane("[bottom]", base, tables.get("bottom"))
     fluid_table = tables.get("fluid", {})
     apex_height, volume = _fluid({k: v for k, v in fluid_table.items() if k in FLUID_KEYS})
-    time_fields = _time_fields(fluid_table, data.get("history", {}))
+    time_keys = time_fields(fluid_table, data.get("history", {}))
 
     name = data.get("name")
     if name is not None and not isinstance(name, str):
@@ -326,7 +334,7 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     try:
         design = ActuatorDesign(
             top=top, bottom=bottom, apex_height=apex_height, volume=volume, name=name or "design",
-            **time_fields,
+            **time_keys,
         )
     except ConfigError as exc:
         raise _wrap(exc, FLUID_KEYS, lambda key: "[fluid]", tables.get("fluid", {})) from exc
@@ -393,25 +401,6 @@ def _branches(value, origin: str) -> tuple:
         except ConfigError as exc:
             raise ConfigError(f"{where}[{i}]: {exc}") from exc
     return tuple(out)
-
-
-def _time_fields(fluid: dict, history) -> dict:
-    """ActuatorDesign keywords of [fluid] density and of the [history] table."""
-    out = {}
-    if "density" in fluid:
-        out["fluid_density"] = parse_quantity(fluid["density"], "density", "[fluid] density")
-        if not out["fluid_density"] >= 0:
-            raise ConfigError(f"[fluid] density: must be >= 0, got {fluid['density']!r}")
-    if not isinstance(history, Mapping):
-        raise ConfigError(f"[history]: must be a table, got {history!r}")
-    for key in HISTORY_KEYS:
-        if key in history:
-            value = parse_quantity(history[key], "time", f"[history] {key}")
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"[history] {key}: must be a finite time >= 0, got "
-                                  f"{history[key]!r}")
-            out[key] = value
-    return out
 
 
 def _group_text(group: tuple[str, ...]) -> str:
@@ -775,8 +764,12 @@ def design_to_dict(design: ActuatorDesign) -> dict:
         out["fluid"] = {"volume": _exact_text(design.volume, "volume")}
     else:
         out["fluid"] = {"apex_height": _exact_text(design.apex_height, "length")}
-    if design.fluid_density != _DEFAULT_FLUID_DENSITY:
+    if design.fluid is not None:
+        out["fluid"]["fluid"] = design.fluid
+    if design.fluid_density != _DEFAULT_FLUID_DENSITY or design.fluid is not None:
         out["fluid"]["density"] = _exact_text(design.fluid_density, "density")
+    if design.fluid_viscosity != _DEFAULT_FLUID_VISCOSITY or design.fluid is not None:
+        out["fluid"]["viscosity"] = _exact_text(design.fluid_viscosity, "viscosity")
     history = {k: _exact_text(getattr(design, k), "time") for k in HISTORY_KEYS
                if getattr(design, k) is not None}
     if history:

@@ -37,6 +37,7 @@ import numpy as np
 
 from hcde import limits
 from hcde.actuator.actuator import Actuator
+from hcde.actuator.ends import VOLTAGE_ENDS, crossed_branch_end
 from hcde.actuator.pair import Pair
 from hcde.actuator.states import solve_point
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
@@ -65,12 +66,21 @@ class FrozenActuator(Actuator):
 
     def step_state(self, e2: float, guess, *, stability: bool = True) -> State:
         """The free state at e2 from ``guess`` (st, p, sb); NoEquilibrium when Newton finds
-        none or only an unstable one (past the fold of the step problem)."""
+        none or only an unstable one (past the fold of the step problem), or when the
+        state lies beyond a named end of the voltage branch (the same ends that bound the
+        glassy and relaxed branches, :func:`hcde.actuator.ends.crossed_branch_end`; the
+        exception's ``end`` names it)."""
         prob = self.voltage_problem(e2)
         try:
             pt = solve_point(prob, guess, f"time step (e2 = {e2:.6g})", maxiter=25)
         except HCDEError as exc:
             raise NoEquilibrium(f"no equilibrium of the time step: {exc}") from exc
+        end = crossed_branch_end(self, [*pt.x, e2], pt.top_out, pt.bottom_out)
+        if end is not None:
+            exc = NoEquilibrium(f"the time step's equilibrium lies beyond the branch's end: "
+                                f"{VOLTAGE_ENDS[end]}")
+            exc.end = end
+            raise exc
         state = self.build_state(prob, pt, "voltage", stability=stability)
         if state.stable is False:
             raise NoEquilibrium("the time step's equilibrium is unstable: past the fold")
@@ -305,13 +315,19 @@ class ViscoelasticActuator:
                                     state.e2, 0.0)
         return np.concatenate([top, bot], axis=1)
 
-    def _elastic_rest_history(self) -> np.ndarray:
-        rest = self.elastic.rest()
+    def relaxed_history(self, state: State | None = None) -> np.ndarray:
+        """The internal variables of every branch relaxed at a free ``state`` of the
+        equilibrium branch (default its rest), shape (n_branches, 3, 2 m): the branches then
+        carry no stress there (the bias of a small signal)."""
+        state = self.elastic.rest() if state is None else state
         zero = np.zeros((self.n_branches, 3, 2 * self.m))
         pair = self.frozen_pair(zero)
-        lq = self.stretches(pair, rest)
+        lq = self.stretches(pair, state)
         u = relaxed_target(lq[0], lq[1])
         return np.repeat(u[None], self.n_branches, axis=0)
+
+    def _elastic_rest_history(self) -> np.ndarray:
+        return self.relaxed_history()
 
     def initial_history(self) -> np.ndarray:
         """a(0-), shape (n_branches, 3, 2 m): relaxed at rest, or the design's history.
@@ -433,7 +449,8 @@ class ViscoelasticActuator:
         stepper's local tolerance on the internal variables (global error about
         rtol^(2/3) with BDF2: the default 1e-5 holds the time course to ~2e-4,
         benchmarks/bench_creep.py). ``method`` "bdf2" (second order) or "be" (backward
-        Euler: first order, a monotone creep stays monotone). With ``limits`` the
+        Euler: first order, a monotone creep stays monotone to the equilibrium solves'
+        tolerance, ~1e-9 of its span). With ``limits`` the
         relaxed state is computed directly (the glassy one always is: it
         starts the time course). With ``checks`` the failure margins are checked at every
         accepted step (``breakdown_field`` [V/m], ``stretch_limit``): ``status`` per output
