@@ -25,8 +25,8 @@ import hcde
 PACKAGE = Path(hcde.__file__).parent
 
 #: the floors, from the ground up; a module imports from its own floor and those below
-LAYERS = ("errors", "lazy", "jit", "units", "limits", "specs", "solvers", "materials", "design",
-          "membrane", "results", "actuator", "analysis", "time", "io", "protocols", "fitting",
+LAYERS = ("errors", "lazy", "jit", "units", "limits", "specs", "display", "solvers", "materials",
+          "design", "membrane", "results", "actuator", "analysis", "time", "io", "protocols", "fitting",
           "surveys", "plotting", "explore", "cli")
 #: above every floor: the facade and the table of old names
 TOP = ("__init__", "__main__", "deprecated")

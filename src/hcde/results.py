@@ -16,16 +16,23 @@ the first ``.plot()`` imports it (:data:`PLOTTING_MODULE`) if nothing has yet.
 from __future__ import annotations
 
 import functools
-import html
-import importlib
 import math
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
 
 from hcde.design import ActuatorDesign
+from hcde.display import (  # noqa: F401 (shown here as well: the results' own API)
+    PLOTTERS,
+    PLOTTING_MODULE,
+    Displayed,
+    html_table,
+    number_text,
+    plot_result,
+    register_plotter,
+)
+from hcde.membrane.gridcheck import design_grid, largest, pair_errors
 from hcde.membrane.model import design_membranes, state_profiles
 from hcde.membrane.outputs import OUT
 
@@ -116,137 +123,9 @@ VERDICTS = {
     "fold": (3, "the limit point of a branch itself: marginally stable"),
     "end": (3, "the end of a branch (see its message)"),
     "loss_of_tension": (3, "a membrane has s1 or s2 <= 0: it wrinkles, membrane theory fails"),
+    "inaccurate": (3, "an equilibrium whose discretisation error estimate stays above the grid "
+                      "tolerance on the finest grid tried (see its message and grid_error)"),
 }
-
-
-# --- how results show themselves -----------------------------------------------------------
-
-#: kind of result ("state", "path", "creep", ...) -> function ``(result, ax=None) -> Axes``,
-#: filled by the plotting layer (:mod:`hcde.plotting.results`) when it is imported
-PLOTTERS: dict[str, Callable] = {}
-
-#: the module that fills :data:`PLOTTERS`; the first ``.plot()`` imports it when nothing has
-#: (by name, as :mod:`hcde.lazy` imports the facade's names: results know no plotting code,
-#: and importing them costs no matplotlib)
-PLOTTING_MODULE = "hcde.plotting.results"
-
-
-def register_plotter(kind: str, function: Callable) -> None:
-    """Make ``function(result, ax=None) -> Axes`` draw the results of ``kind``.
-
-    Parameters
-    ----------
-    kind : str
-        The :attr:`Displayed.plot_kind` of a result type ("state", "path", ...).
-    function : callable
-        Draws the result on ``ax`` (a new figure when None) and returns the Axes.
-    """
-    PLOTTERS[kind] = function
-
-
-def plot_result(kind: str, result, ax=None):
-    """Draw ``result`` with the plotter registered for ``kind`` and return the Axes.
-
-    Raises
-    ------
-    KeyError
-        If no plotter is registered for ``kind``, even after the plotting layer's import.
-    """
-    if kind not in PLOTTERS:
-        importlib.import_module(PLOTTING_MODULE)  # registers the plotting layer's functions
-    try:
-        function = PLOTTERS[kind]
-    except KeyError:
-        raise KeyError(f"no plotter for results of kind {kind!r}") from None
-    return function(result, ax=ax)
-
-
-def html_table(rows, *, caption: str = "", header=("", "value", "unit")) -> str:
-    """A small HTML table: one row per ``(name, value, unit, ...)`` of texts.
-
-    Parameters
-    ----------
-    rows : iterable of tuple
-        The cells of each row, as texts (or numbers, shown with ``str``); escaped.
-    caption : str, optional
-        A caption above the table.
-    header : tuple of str, default ("", "value", "unit")
-        The column headings (as many as the cells of a row).
-
-    Returns
-    -------
-    str
-        ``<table>...</table>``, for a notebook's ``_repr_html_``.
-    """
-    def cells(tag, values):
-        return "".join(f"<{tag} style=\"text-align:{'left' if i == 0 else 'right'}\">"
-                       f"{html.escape(str(v))}</{tag}>" for i, v in enumerate(values))
-
-    body = "".join(f"<tr>{cells('td', row)}</tr>" for row in rows)
-    head = f"<tr>{cells('th', header)}</tr>"
-    cap = f"<caption>{html.escape(caption)}</caption>" if caption else ""
-    return f"<table>{cap}<thead>{head}</thead><tbody>{body}</tbody></table>"
-
-
-def number_text(value, digits: int = 5) -> str:
-    """``value`` with ``digits`` significant digits ("-" for None or NaN)."""
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "-"
-    return f"{value:.{digits}g}"
-
-
-class Displayed:
-    """What every result type of hcde shows in a notebook.
-
-    A subclass gives :attr:`plot_kind`, :meth:`summary_rows` (and a caption,
-    :meth:`summary_title`); it then has ``_repr_html_`` (a table with units) and
-    ``plot(ax=None)`` (drawn by the plotting layer, see :data:`PLOTTERS`).
-    """
-
-    #: the key of this type's plotter in :data:`PLOTTERS` ("" for a type that is not drawn)
-    plot_kind: ClassVar[str] = ""
-
-    def summary_rows(self) -> list[tuple]:
-        """The rows of the table that ``_repr_html_`` shows.
-
-        Returns
-        -------
-        list of tuple
-            (quantity, value, unit[, normalised]) texts, one tuple per row.
-        """
-        raise NotImplementedError
-
-    def summary_title(self) -> str:
-        """The caption of the table that ``_repr_html_`` shows.
-
-        Returns
-        -------
-        str
-            The caption (by default the type's name).
-        """
-        return type(self).__name__
-
-    def _repr_html_(self) -> str:
-        rows = self.summary_rows()
-        header = ("", "value", "unit", "normalised") if rows and len(rows[0]) == 4 else \
-            ("", "value", "unit")
-        return html_table(rows, caption=self.summary_title(), header=header)
-
-    def plot(self, ax=None):
-        """Draw this result (see the type's plotter in :mod:`hcde.plotting.results`).
-
-        Parameters
-        ----------
-        ax : matplotlib.axes.Axes, optional
-            Where to draw; a new figure when None.
-
-        Returns
-        -------
-        matplotlib.axes.Axes
-        """
-        if not self.plot_kind:
-            raise TypeError(f"a {type(self).__name__} is not drawn")
-        return plot_result(self.plot_kind, self, ax)
 
 
 #: the quantities of a state's table: (key, label, SI unit shown, factor from SI)
@@ -313,6 +192,14 @@ class State(Displayed):
         Why the state is flagged or its stability undetermined ("" when nothing to say).
     steps : int, default 120
         RK4 steps per membrane of the actuator that solved this state.
+    grid_steps : tuple of int, default ()
+        (top, bottom) steps of the grid the state was solved on, where the grid's error
+        control refined one (:attr:`membrane_steps`); () for the actuator's own.
+    grid_estimate : float or None, default NaN
+        The estimate of :attr:`grid_error` made when the state was built; None where it
+        was taken from a near state's (then made when :attr:`grid_error` is read).
+    grid_tolerance : float, default 1e-8
+        The grid tolerance the state was refined to (:mod:`hcde.actuator.grid`).
 
     See Also
     --------
@@ -340,6 +227,13 @@ class State(Displayed):
     status: str = "ok"
     message: str = ""
     steps: int = 120  #: RK4 steps per membrane of the actuator that solved this state
+    #: (top, bottom) steps of the grid the state was solved on: the actuator's, or finer
+    #: where its error control refined a membrane's grid; () for the actuator's own
+    grid_steps: tuple = ()
+    #: the estimate of :attr:`grid_error` made when the state was built; None where the
+    #: builder took it from a near state's (made when :attr:`grid_error` is first read)
+    grid_estimate: float | None = math.nan
+    grid_tolerance: float = 1e-8  #: the tolerance the grid was refined to
 
     plot_kind: ClassVar[str] = "state"
 
@@ -463,6 +357,31 @@ class State(Displayed):
         return {True: "ok", False: "unstable"}.get(self.stable, "undetermined")
 
     @property
+    def membrane_steps(self) -> tuple[int, int]:
+        """(top, bottom) steps of the grid this state was solved on."""
+        return tuple(self.grid_steps) if self.grid_steps else (self.steps, self.steps)
+
+    @functools.cached_property
+    def grid_error(self) -> float:
+        """The Richardson estimate of this state's discretisation error (relative: the
+        clamps and apex heights over the ring radius, the fluid volume over its own;
+        :mod:`hcde.membrane.gridcheck`); NaN where none can be made (membranes that carry
+        a viscous history)."""
+        if self.grid_estimate is not None:
+            return float(self.grid_estimate)
+        d = self.design
+        top, bottom = design_grid(d, *self.membrane_steps)
+        return largest(pair_errors(top, bottom, d.top.pressure_unit / d.bottom.pressure_unit,
+                               d.bottom.volume_unit / d.top.volume_unit, self.top_stretch,
+                               self.pressure_n, self.reference_contact_radius_n,
+                               self.bottom_stretch, self.e2, self.top_out, self.bottom_out))
+
+    @property
+    def grid_flagged(self) -> bool:
+        """The state's discretisation error estimate is above its grid tolerance."""
+        return bool(self.grid_error > self.grid_tolerance)
+
+    @property
     def overhang(self) -> bool:
         """Whether a membrane's profile reaches outside its ring (r > ring radius
         somewhere): the bulge is wider than its base (:func:`overhanging`)."""
@@ -511,6 +430,10 @@ class State(Displayed):
             message=self.message,
             control=self.control,
             overhang=self.overhang,
+            grid_error=None if math.isnan(self.grid_error) else self.grid_error,
+            grid_tolerance=self.grid_tolerance,
+            grid_flagged=self.grid_flagged,
+            grid_steps=list(self.membrane_steps),
             top_stretch=self.top_stretch,
             bottom_stretch=self.bottom_stretch,
             **self.margins,
@@ -531,7 +454,7 @@ class State(Displayed):
             The fields along the reference radius of each membrane.
         """
         d = self.design
-        top, bottom = state_profiles(*design_membranes(d, self.steps),
+        top, bottom = state_profiles(*design_membranes(d, *self.membrane_steps),
                                      d.top.pressure_unit / d.bottom.pressure_unit,
                                      self.top_stretch, self.pressure_n,
                                      self.reference_contact_radius_n, self.bottom_stretch, self.e2)

@@ -49,7 +49,6 @@ found without a traceback.
 from __future__ import annotations
 
 import functools
-import json
 import math
 import numbers
 import os
@@ -58,15 +57,23 @@ from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 
-from hcde.design import EPSILON_0, ActuatorDesign, MembraneDesign, named_design, table1_design
+from hcde.design import (
+    EPSILON_0,
+    ActuatorDesign,
+    MembraneDesign,
+    check_grid_tolerance,
+    named_design,
+    table1_design,
+)
 from hcde.errors import ConfigError
 from hcde.io.timekeys import HISTORY_KEYS, time_fields
-from hcde.materials import MATERIALS, Gent, MooneyRivlin, Yeoh, make_material
+from hcde.io.writing import design_to_dict, dump_design  # noqa: F401 (this module's API too)
+from hcde.materials import Gent, MooneyRivlin, Yeoh, make_material
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
 from hcde.materials.viscous_sets import PARAMETER_SETS, parameter_set
 from hcde.specs import specs_from_table
-from hcde.units import SI_UNITS, format_quantity, parse_quantity
+from hcde.units import parse_quantity
 
 try:  # Python >= 3.11
     import tomllib
@@ -138,8 +145,8 @@ FLUID_KEYS: tuple[str, ...] = ("apex_height", "volume")
 #: keys of [fluid] beyond the fluid's amount, and of [history]
 FLUID_EXTRA_KEYS: tuple[str, ...] = ("density", "viscosity", "fluid")
 BRANCH_KEYS: tuple[str, ...] = ("shear_modulus", "relaxation_time")
-TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "membrane", "top", "bottom", "fluid",
-                                   "history", "spec")
+TOP_LEVEL_KEYS: tuple[str, ...] = ("name", "based_on", "grid_tolerance", "membrane", "top",
+                                   "bottom", "fluid", "history", "spec")
 
 #: what every membrane needs (any one key of a group), then the fluid's need
 REQUIRED_MEMBRANE_KEYS: tuple[tuple[str, ...], ...] = (
@@ -157,12 +164,6 @@ _ALL_CONSTANTS = frozenset(k for keys in MATERIAL_CONSTANTS.values() for k in ke
 _MODULUS_KEYS = frozenset({"shear_modulus", "field_unit", "c1", "c2"})
 # units suggested when a unit is missing, where the kind's display unit would be odd
 _EXAMPLE_UNITS = {"thickness": "µm"}
-# densities not written by dump_design when they are the defaults (a design without them)
-_DEFAULT_MEMBRANE_DENSITY = MembraneDesign.__dataclass_fields__["density"].default
-_DEFAULT_FLUID_DENSITY = ActuatorDesign.__dataclass_fields__["fluid_density"].default
-_DEFAULT_FLUID_VISCOSITY = ActuatorDesign.__dataclass_fields__["fluid_viscosity"].default
-# units written by dump_design (format_quantity's display units otherwise)
-_DUMP_UNITS = {"thickness": "µm"}
 
 
 @functools.lru_cache(maxsize=1)
@@ -291,8 +292,8 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
     for key in data:
         if key not in TOP_LEVEL_KEYS:
             raise ConfigError(
-                f"{key}: unknown top-level key or table; allowed: name, based_on, [membrane], "
-                "[top], [bottom], [fluid], [history], [spec]"
+                f"{key}: unknown top-level key or table; allowed: name, based_on, "
+                "grid_tolerance, [membrane], [top], [bottom], [fluid], [history], [spec]"
             )
     tables = {}
     if isinstance(data.get("fluid"), str):
@@ -342,7 +343,9 @@ def design_from_dict(data: Mapping, *, default_name: str = "design") -> Actuator
         unnamed_table1 = replace(design, name=_table1().name) == _table1()
         design = replace(design, name=_table1().name if unnamed_table1 else default_name)
     spec = specs_from_table(data["spec"]) if "spec" in data else ()
-    return replace(design, inherited=tuple(inherited.items()), spec=spec)
+    tol = data.get("grid_tolerance")
+    tol = None if tol is None else check_grid_tolerance(tol)
+    return replace(design, inherited=tuple(inherited.items()), spec=spec, grid_tolerance=tol)
 
 
 def _side_keys(tables: dict, side: str) -> set:
@@ -689,145 +692,6 @@ def _wrap(exc: ConfigError, keys, where, entries, *, default_key: str | None = N
     if isinstance(raw, str):
         text += f" (given as {raw!r})"
     return type(exc)(f"{where(key)} {key}: {text}")
-
-
-# --- writing -----------------------------------------------------------------------------
-
-
-def _exact_text(value: float, kind: str, unit: str | None = None) -> str:
-    """Text with a unit that parses back to exactly ``value`` (SI units if needed)."""
-    text = format_quantity(value, kind, unit)
-    if parse_quantity(text, kind, "value") != value:
-        text = format_quantity(value, kind, SI_UNITS[kind])
-    return text
-
-
-def _membrane_dict(membrane: MembraneDesign, table: str) -> dict:
-    material = membrane.material
-    if type(material) not in MATERIALS.values():
-        raise ConfigError(
-            f"{table} material: a {type(material).__name__} cannot be written to a design file "
-            "(only the built-in laws: " + ", ".join(MATERIALS) + ")"
-        )
-    out: dict[str, object] = {
-        "ring_radius": _exact_text(membrane.ring_radius, "length"),
-        "prestretch": float(membrane.prestretch),
-        "thickness": _exact_text(membrane.thickness, "length", _DUMP_UNITS["thickness"]),
-        "material": material.name,
-    }
-    for key, value in material.describe().items():
-        if key != "material":
-            out[key] = [float(v) for v in value] if isinstance(value, list) else float(value)
-    out["shear_modulus"] = _exact_text(membrane.shear_modulus, "pressure")
-    out["relative_permittivity"] = float(membrane.relative_permittivity)
-    if membrane.density != _DEFAULT_MEMBRANE_DENSITY:
-        out["density"] = _exact_text(membrane.density, "density")
-    if membrane.branches:
-        out["branches"] = [{"shear_modulus": _exact_text(b.shear_modulus, "pressure"),
-                            "relaxation_time": _exact_text(b.relaxation_time, "time")}
-                           for b in membrane.branches]
-    return out
-
-
-def design_to_dict(design: ActuatorDesign) -> dict:
-    """The design as design-file tables: strings with units, pure numbers as floats.
-
-    A membrane's viscous branches are a list of tables under ``"branches"``;
-    densities other than the defaults are written. Every value reads back to
-    exactly the same float.
-
-    Parameters
-    ----------
-    design : ActuatorDesign
-        The design; only the built-in material laws can be written.
-
-    Returns
-    -------
-    dict
-        ``{"name", "membrane"}`` when both membranes are equal, else ``{"name",
-        "top", "bottom"}``, then ``"fluid"`` and, if set, ``"history"``.
-
-    Raises
-    ------
-    hcde.errors.ConfigError
-        For a material law that a design file cannot name (a custom law).
-    """
-    out: dict[str, object] = {"name": design.name}
-    if design.identical:
-        out["membrane"] = _membrane_dict(design.top, "[membrane]")
-    else:
-        out["top"] = _membrane_dict(design.top, "[top]")
-        out["bottom"] = _membrane_dict(design.bottom, "[bottom]")
-    if design.volume is not None:
-        out["fluid"] = {"volume": _exact_text(design.volume, "volume")}
-    else:
-        out["fluid"] = {"apex_height": _exact_text(design.apex_height, "length")}
-    if design.fluid is not None:
-        out["fluid"]["fluid"] = design.fluid
-    if design.fluid_density != _DEFAULT_FLUID_DENSITY or design.fluid is not None:
-        out["fluid"]["density"] = _exact_text(design.fluid_density, "density")
-    if design.fluid_viscosity != _DEFAULT_FLUID_VISCOSITY or design.fluid is not None:
-        out["fluid"]["viscosity"] = _exact_text(design.fluid_viscosity, "viscosity")
-    history = {k: _exact_text(getattr(design, k), "time") for k in HISTORY_KEYS
-               if getattr(design, k) is not None}
-    if history:
-        out["history"] = history
-    if design.spec:
-        out["spec"] = dict(design.spec)
-    return out
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, str):
-        # a JSON string is a TOML basic string, except that TOML also wants DEL escaped
-        return json.dumps(value, ensure_ascii=False).replace("\x7f", "\\u007f")
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, numbers.Real):
-        number = float(value)
-        if not math.isfinite(number):
-            raise ConfigError(f"cannot write the non-finite number {value!r} to a design file")
-        return repr(number)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    raise ConfigError(f"cannot write {type(value).__name__} {value!r} to a design file")
-
-
-def dump_design(design: ActuatorDesign) -> str:
-    """TOML text of a design, with units, that :func:`loads_design` reads back to an equal one.
-
-    Parameters
-    ----------
-    design : ActuatorDesign
-        The design; only the built-in material laws can be written.
-
-    Returns
-    -------
-    str
-        The text of a design file.
-
-    Raises
-    ------
-    hcde.errors.ConfigError
-        For a material law that a design file cannot name (a custom law).
-    """
-    tables = design_to_dict(design)
-    lines = [
-        "# hcde actuator design (read with hcde.io.load_design)",
-        f"name = {_toml_value(tables.pop('name'))}",
-    ]
-    for table, entries in tables.items():
-        lines += ["", f"[{table}]"]
-        arrays = {k: v for k, v in entries.items() if isinstance(v, list) and v
-                  and all(isinstance(e, dict) for e in v)}
-        lines += [f"{key} = {_toml_value(value)}" for key, value in entries.items()
-                  if key not in arrays]
-        # arrays of tables ([[membrane.branches]]) after the table's own keys
-        for key, items in arrays.items():
-            for item in items:
-                lines += ["", f"[[{table}.{key}]]"]
-                lines += [f"{k} = {_toml_value(v)}" for k, v in item.items()]
-    return "\n".join(lines) + "\n"
 
 
 # --- overriding one key ------------------------------------------------------------------
