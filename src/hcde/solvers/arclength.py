@@ -40,6 +40,9 @@ from hcde.solvers.newton import solve_small
 
 #: node count that only a runaway trace reaches; reaching it is reported, never an end
 RESOURCE_LIMIT = 100_000
+#: residual (in tolerances) that the corrector accepts once Newton has had three iterations:
+#: the round-off floor of a stiff membrane's equations (near a stretch limit, ds1/dl1 ~ 1e3 mu)
+ROUND_OFF_FLOOR = 10.0
 
 
 @dataclass(frozen=True)
@@ -197,7 +200,11 @@ class Continuation:
                 self.last_status = ev.status
                 return None
             g = t @ ((y - ref.x) / self.D) - h
-            if np.max(np.abs(ev.F)) < self.tol and abs(g) < 1e-9 * max(1.0, abs(h)):
+            res = np.max(np.abs(ev.F))
+            # a stiff membrane (near a stretch limit) has a round-off floor of a few times the
+            # tolerance: past the third iteration, within ROUND_OFF_FLOOR tolerances is converged
+            tol = self.tol if it < 3 else ROUND_OFF_FLOOR * self.tol
+            if res < tol and abs(g) < 1e-9 * max(1.0, abs(h)):
                 return self.node(y, ev, ref.t, ref.sigma + h, it)
             M = np.vstack([ev.J * self.D, t])
             try:
