@@ -25,10 +25,17 @@ from hcde.solvers.arclength import Monitor
 MATERIAL_MARGIN = 1e-2
 
 
+#: s1 [mu] at which the branch ends at the loss of tension: closer to it the membrane
+#: equations are singular (the theta' line divides by s1; at the apex its curvature
+#: l0^2 p / (2 s1) grows without bound), and no grid resolves the apex as s1 -> 0 there.
+#: The hoop stress s2 divides nothing: its end is s2 = 0 itself.
+TENSION_MARGIN = 1e-2
+
+
 #: names of the ends of a voltage branch and what each means (one table)
 VOLTAGE_ENDS = {
-    "loss_of_tension": ("a membrane loses tension (s1 or s2 reaches 0): it wrinkles, and "
-                        "membrane theory no longer holds beyond"),
+    "loss_of_tension": (f"a membrane loses tension (s1 falls to {TENSION_MARGIN:g} mu, or s2 "
+                        "to 0): it wrinkles, and membrane theory no longer holds beyond"),
     "material_instability": (f"ds1/dl1 falls to {MATERIAL_MARGIN:g} mu: the active membrane "
                              "reaches its electromechanical instability"),
     "stretch_limit": "a membrane reaches the stretch limit of its material",
@@ -65,7 +72,7 @@ _SCALAR_LAWS: dict = {}
 
 
 def _start_values(points):
-    """(least s1 or s2, least ds1/dl1) at the membranes' start points (apex, contact disc),
+    """(least s1 = s2, least ds1/dl1) at the membranes' start points (apex, contact disc),
     given as (material, stretch, e2) each.
 
     The kernel's extremes are taken at its grid nodes, the first of which lies a
@@ -121,8 +128,10 @@ def end_monitors(act, where, starts=None) -> list[Monitor]:
 # the values of the named ends (> 0 inside the branch), shared by the monitors of a trace
 # and the quick ramps' check of each state
 def _tension_end(t, b, start_s) -> float:
-    """Least principal stress of either membrane [mu]: < 0 past the loss of tension."""
-    return float(min(t[OUT.min_s1], t[OUT.min_s2], b[OUT.min_s1], b[OUT.min_s2], start_s))
+    """Least of s1 - :data:`TENSION_MARGIN` and s2 over either membrane and its start
+    point (where s1 = s2) [mu]: < 0 past the loss of tension."""
+    s2 = min(t[OUT.min_s2], b[OUT.min_s2], start_s)
+    return float(min(min(t[OUT.min_s1], b[OUT.min_s1], start_s) - TENSION_MARGIN, s2))
 
 
 def _material_end(t, b, start_k) -> float:
@@ -199,6 +208,7 @@ def voltage_monitors(act, h0: float) -> list[Monitor]:
 
 __all__ = [
     "MATERIAL_MARGIN",
+    "TENSION_MARGIN",
     "VOLTAGE_ENDS",
     "end_monitors",
     "inside_branch_ends",

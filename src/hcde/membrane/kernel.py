@@ -74,6 +74,7 @@ from numba import njit
 from hcde.materials import kernels as MK
 from hcde.materials.kernels import builtin_derivs as material_derivs
 from hcde.materials.kernels import builtin_derivs3 as material_derivs3
+from hcde.membrane import extremes as X
 from hcde.membrane import shotgrid
 from hcde.membrane.shotgrid import (
     APEX,
@@ -428,48 +429,18 @@ def _apex_series(mp, R, l0, p, e2, y, D, hist):
     return OK
 
 
-@njit(error_model="numpy", inline="always")
-def _node_field_tangent(fields, l1, e2, R, Y, dR, de2, e_s1, e_s2, e_s11, e_areal, e_l1, e_l2,
-                        dext):
-    """Derivatives of the node's fields (s1, s2, s11, l1 l2, l1, l2) for the extremes.
-
-    The flags say which extreme was set at this node; its row of ``dext`` receives
-    the derivative (an extreme over nodes is differentiable where the extreme node
-    does not change, which is where Newton needs it).
-    """
-    s11 = fields[2]
-    l2 = fields[3]
-    s12 = fields[4]
-    s22 = fields[5]
-    s111 = fields[6]
-    s112 = fields[7]
-    for c in range(Y.shape[1]):
-        dl1 = Y[3, c]
-        dl2 = (Y[0, c] - l2 * dR[c]) / R
-        if e_s1:
-            dext[0, c] = s11 * dl1 + s12 * dl2 - l1 * l2 * l2 * de2[c]
-        if e_s2:
-            dext[1, c] = s12 * dl1 + s22 * dl2 - l1 * l1 * l2 * de2[c]
-        if e_s11:
-            dext[2, c] = s111 * dl1 + s112 * dl2 - l2 * l2 * de2[c]
-        if e_areal:
-            dext[3, c] = l2 * dl1 + l1 * dl2
-        if e_l1:
-            dext[4, c] = dl1
-        if e_l2:
-            dext[5, c] = dl2
-
-
 @njit(error_model="numpy")
 def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=None):
     """Integrate from the start to R = 1; fill ``out``; return a status.
 
     ``out`` receives the state at R = 1 and the extremes (N_OUT values; a history
     shot's ``out`` of N_OUT + 1 also the deformed contact radius b = r(B)), NaN on
-    failure; ``prof`` is empty or of shape (node_count, 6) and receives (R, r, z,
+    failure; an extreme inside the grid is the vertex of the parabola through its node and
+    the two beside it (continuous in the grid: :mod:`hcde.membrane.extremes`), at an end of
+    the grid that node's value; ``prof`` is empty or of shape (node_count, 6) and receives (R, r, z,
     theta, l1, V) at every node. With TANGENT, column c of ``jac`` receives
     d out / d (s, p, e2, B)[want[c]]: rows 0..4 for the state at R = 1, rows 5.. (if
-    ``jac`` has N_OUT rows) for the extremes, taken at the node where each lies; the
+    ``jac`` has N_OUT rows) for the extremes (the vertices' derivatives); the
     grid topology ``ngeo`` is frozen. With HISTORY, ``hist`` = (Rh, G, dG, lq): the
     history grid, the modulus-weighted frozen field and its R-derivative there ((3, m),
     or (3, 0): no branches), and lq (empty, or (2, m)) that receives the stretches
@@ -507,7 +478,11 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         Am = np.empty((5, 6))
         D = np.empty((5, 3))
         want_ext = jac.shape[0] >= N_OUT
-        dext = np.zeros((6, m))
+        if want_ext:
+            df = np.zeros((2, X.N_EXTREMES, m))  # this node's values' derivatives, the last's
+            dR_prev = np.zeros(m)
+            got_c = np.zeros(X.N_EXTREMES, np.bool_)
+            dxs = np.zeros((X.N_EXTREMES, 6, m))
     else:
         Am = _NO_JAC
         D = _NO_JAC
@@ -547,12 +522,12 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         iq = 0
         mq = Rh.size
         Rp = R
-    min_s1 = np.inf
-    min_s2 = np.inf
-    min_s11 = np.inf
-    max_areal = 0.0
-    max_l1 = 0.0
-    max_l2 = 0.0
+    # the extremes along the grid, continuous in it (hcde.membrane.extremes)
+    xs = np.empty((X.N_EXTREMES, 8))
+    fl = np.empty((X.N_EXTREMES, 2), np.bool_)
+    fv = np.empty(X.N_EXTREMES)
+    X.start(xs, fl)
+    R_prev = R
     store = prof.shape[0] > 0
     last = _node_count(kind, n, ngeo) - 1
     for i in range(last + 1):
@@ -564,28 +539,20 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
                 b_edge = y[0]
         st, lo = _rhs(mp, R, y[0], y[2], y[3], pn, e2, k, first_stage, fields, Am, hist, lo)
         # fields at the node, for the extremes (the last node is evaluated too)
-        e_s1 = fields[0] < min_s1
-        e_s2 = fields[1] < min_s2
-        e_s11 = fields[2] < min_s11
-        e_areal = y[3] * fields[3] > max_areal
-        e_l1 = y[3] > max_l1
-        e_l2 = fields[3] > max_l2
-        if e_s1:
-            min_s1 = fields[0]
-        if e_s2:
-            min_s2 = fields[1]
-        if e_s11:
-            min_s11 = fields[2]
-        if e_areal:
-            max_areal = y[3] * fields[3]
-        if e_l1:
-            max_l1 = y[3]
-        if e_l2:
-            max_l2 = fields[3]
+        X.node_values(fields, y[3], fv)
         if TANGENT:
             if want_ext:
-                _node_field_tangent(fields, y[3], e2, R, Y, dR, de2, e_s1, e_s2, e_s11, e_areal,
-                                    e_l1, e_l2, dext)
+                for e in range(X.N_EXTREMES):
+                    got_c[e] = fl[e, 0]
+        X.track(xs, fl, fv, R, R_prev, i == 0)
+        if TANGENT:
+            if want_ext:
+                now = df[i % 2]
+                X.node_derivatives(fields, y[3], e2, R, Y, dR, de2, now)
+                X.track_derivatives(fl, now, df[(i + 1) % 2], dR, dR_prev, got_c, dxs)
+                for c in range(m):
+                    dR_prev[c] = dR[c]
+        R_prev = R
         if store:
             prof[i, 0] = R
             for j in range(5):
@@ -713,20 +680,15 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
             return NOT_FINITE
     for j in range(5):
         out[j] = y[j]
-    out[MIN_S1] = min_s1
-    out[MIN_S2] = min_s2
-    out[MIN_S11] = min_s11
-    out[MAX_AREAL] = max_areal
-    out[MAX_L1] = max_l1
-    out[MAX_L2] = max_l2
+    for e in range(X.N_EXTREMES):
+        out[MIN_S1 + e] = X.value(xs, fl, e)
     if TANGENT:
         for j in range(5):
             for c in range(m):
                 jac[j, c] = Y[j, c]
         if want_ext:
-            for j in range(6):
-                for c in range(m):
-                    jac[5 + j, c] = dext[j, c]
+            for e in range(X.N_EXTREMES):
+                X.derivative(xs, fl, dxs, e, jac, MIN_S1 + e)
     if HISTORY:
         if out.size > N_OUT:
             out[N_OUT] = b_edge if kind != APEX else 0.0
@@ -822,7 +784,7 @@ def source_stamp(*files: str) -> str:
     """A digest of the kernels' source and of ``files``, for the cached clones' names:
     numba checks only a cached function's own file, and a clone embeds the laws."""
     digest = hashlib.sha1(Path(__file__).read_bytes() + Path(MK.__file__).read_bytes()
-                          + Path(shotgrid.__file__).read_bytes())
+                          + Path(shotgrid.__file__).read_bytes() + Path(X.__file__).read_bytes())
     for name in files:
         digest.update(Path(name).read_bytes())
     return digest.hexdigest()[:12]
