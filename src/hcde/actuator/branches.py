@@ -73,6 +73,8 @@ class VoltageBranch:
     arc: object = field(default=None, repr=False)
     fold_sigma: float = math.inf  #: arclength of the maximum voltage (inf without one)
     fold_node: Node = field(default=None, repr=False)  #: the engine's node at that maximum
+    #: the other named ends met at the end (two conditions that meet within the tolerance)
+    end_also: tuple = ()
     _arrays: tuple = field(default=None, repr=False)
     _stable: tuple = field(default=None, repr=False)
     _sigmas: np.ndarray = field(default=None, repr=False)
@@ -436,7 +438,7 @@ def trace_voltage_branch(act, *, max_step: float = 0.2, min_step: float = 1e-9,
         fold = Fold("branch_end", es, "voltage", math.sqrt(max(end.node.x[3], 0.0)),
                     reason=end_status, stability=es.stability)
     return VoltageBranch(pts, fold, end_status, end_message, arc.h0, arc.scales,
-                         nodes=tr.nodes, arc=arc,
+                         nodes=tr.nodes, arc=arc, end_also=end.also,
                          fold_sigma=math.inf if fold_event is None else fold_event.node.sigma,
                          fold_node=None if fold_event is None else fold_event.node)
 

@@ -105,6 +105,13 @@ class Event:
     node: Node
     message: str
     terminal: bool = True
+    #: the other terminal monitors that cross at the same end (within ``meet_tol``)
+    also: tuple[str, ...] = ()
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every end met here: the first in the monitors' order, then the others."""
+        return (self.name, *self.also)
 
 
 @dataclass
@@ -280,13 +287,34 @@ def _boundary(cont: Continuation, prev: Node, h_fail: float) -> Node:
     return best
 
 
+def _met_end(finish, monitors, values, hits, first: Monitor, node: Node,
+             meet_tol: float) -> Trace:
+    """The end at the first terminal crossing ``node``, named by every terminal monitor
+    that meets it there (see ``meet_tol`` in :func:`trace`)."""
+    met = {first.name}
+    for sigma, m, _ in hits:
+        if m.terminal and sigma <= node.sigma + meet_tol:
+            met.add(m.name)
+    for m, v0 in zip(monitors, values):
+        if m.terminal and m.name not in met and v0 > 0.0 >= float(m.value(node)):
+            met.add(m.name)
+    ordered = [m for m in monitors if m.name in met]
+    lead = ordered[0]
+    message = "; ".join(m.describe(node) for m in ordered)
+    trace_ = finish(lead.name, node, message)
+    end = Event(lead.name, node, message, also=tuple(m.name for m in ordered[1:]))
+    trace_.events[-1] = end
+    trace_.end = end
+    return trace_
+
+
 def trace(fun: Callable, x0, direction, *, scales, monitors: Sequence[Monitor] = (),
           stop: Callable[[Node, list], bool | str] | None = None, lower=None, tol: float = 1e-11,
           max_step: float = 0.05, first_step: float | None = None, min_step: float = 1e-9,
           max_turn: float = 0.3, step_cap: Callable[[Node], float] | None = None,
           max_nodes: int = RESOURCE_LIMIT, maxiter: int = 8,
           boundary_names: dict[int, str] | None = None,
-          status_message: Callable[[int], str] = str) -> Trace:
+          status_message: Callable[[int], str] = str, meet_tol: float = 1e-6) -> Trace:
     """Follow the curve F(x) = 0 from the solution x0 (see the module docstring).
 
     Parameters
@@ -318,6 +346,11 @@ def trace(fun: Callable, x0, direction, *, scales, monitors: Sequence[Monitor] =
         boundary, located by bisection); other failed statuses are recovered from.
     status_message : callable
         Says what an evaluation status means, for the messages.
+    meet_tol : float
+        Terminal monitors that cross within this arclength of the first (or have crossed at
+        its node) meet there: the end is named by the first of them in the order of
+        ``monitors`` (a name that does not depend on which the grid puts first), and lists
+        the others (``Event.also``).
 
     Returns
     -------
@@ -422,8 +455,7 @@ def trace(fun: Callable, x0, direction, *, scales, monitors: Sequence[Monitor] =
             if not m.terminal:
                 events.append(Event(m.name, nd, m.describe(nd), terminal=False))
         if terminal is not None:
-            m, nd = terminal
-            return finish(m.name, nd, m.describe(nd))
+            return _met_end(finish, monitors, values, hits, *terminal, meet_tol)
         nodes.append(new)
         values = new_values
         if stop is not None:
