@@ -25,7 +25,7 @@ import hcde
 PACKAGE = Path(hcde.__file__).parent
 
 #: the floors, from the ground up; a module imports from its own floor and those below
-LAYERS = ("errors", "lazy", "jit", "units", "specs", "solvers", "materials", "design",
+LAYERS = ("errors", "lazy", "jit", "units", "limits", "specs", "solvers", "materials", "design",
           "membrane", "results", "actuator", "analysis", "time", "io", "protocols", "fitting",
           "surveys", "plotting", "explore", "cli")
 #: above every floor: the facade and the table of old names
