@@ -59,8 +59,8 @@ class Range:
         str
             E.g. ``an integer in [1, 10000]``, ``a time in [1e-09 s, 1e+09 s]``.
         """
-        noun = {"": "a number", "s": "a time", "V": "a voltage", "Hz": "a frequency"}.get(
-            self.unit, "a value")
+        noun = {"": "a number", "s": "a time", "V": "a voltage", "Hz": "a frequency",
+                "V/m": "a field"}.get(self.unit, "a value")
         if self.integer:
             noun = "an integer"
         u = f" {self.unit}" if self.unit else ""
@@ -143,6 +143,11 @@ RANGES: dict[str, Range] = {
     "voltage": Range(0, math.inf, unit="V",
                      what="a voltage: a load, a waveform's value, a bias (no sign: the "
                           "ideal dielectric depends on its square)"),
+    "breakdown_field": Range(0, math.inf, unit="V/m", low_open=True,
+                             what="a breakdown field, the limit of the peak true field"),
+    "fold_margin": Range(0, math.inf,
+                         what="an optimisation's margin of the maximum voltage: it must be at "
+                              "least (1 + margin) x the operating one"),
     "port": Range(0, 65_535, integer=True, what="a TCP port on 127.0.0.1 (0: a free one)"),
 }
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+from hcde import limits
 from hcde.errors import ConfigError, HCDEError, StrokeNotReached
 from hcde.results import overhanging
 
@@ -229,6 +230,8 @@ def cell_report(act, spec, *, breakdown_field: float | None = None,
         twins. ``meets`` is True only when the cell fits, every dot travels its height
         with a stable state, and holds the least force.
     """
+    if breakdown_field is not None:  # a limit of the field: > 0 (0 would divide the routes)
+        breakdown_field = limits.check("breakdown_field", breakdown_field, "breakdown_field")
     design = act.design
     top, bottom = design.top, design.bottom
     if actuator_of is None:

@@ -129,6 +129,10 @@ def quantity(text, kind: str, name: str, *, normalized: bool = False) -> float:
     if kind == "voltage" and not v >= 0:  # no sign: the dielectric depends on V^2 (hcde.limits)
         raise ConfigError(f"{name}: must be {limits.RANGES['voltage'].text()}, got {text!r} "
                           "(the dielectric depends on the square of the voltage)")
+    if kind == "field" and not limits.RANGES["breakdown_field"].contains(v):
+        # a field given on the command line is a breakdown field: a limit, > 0
+        raise ConfigError(f"{name}: must be {limits.RANGES['breakdown_field'].text()}, "
+                          f"got {text!r}")
     return v
 
 

@@ -66,6 +66,8 @@ def state_report(act, state, args) -> dict:
 
 def run(args) -> int:
     loads = loads_from_args(args)
+    if args.breakdown_field is not None:  # refused before any solving
+        common.quantity(args.breakdown_field, "field", "--breakdown-field")
     if not loads:
         raise ConfigError("solve: give --voltage and/or one punch load (--punch-displacement, "
                           "--force, --contact-radius, --reference-contact-radius), or --stroke")
