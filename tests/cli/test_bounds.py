@@ -139,7 +139,7 @@ def test_every_count_and_tolerance_option_is_checked_against_the_table():
     """No option of any command parses a bare int or float: each count, duration and
     tolerance takes its range from hcde.limits (the few plain numbers that bound no work
     are named here)."""
-    not_work = {"--phase", "--stretch-limit", "--breakdown-exponent", "--fold-margin",
+    not_work = {"--phase", "--stretch-limit", "--breakdown-exponent",
                 "--mesh"}  # --mesh: two counts of two ranges, checked by the command
     parser = build_parser()
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))

@@ -23,6 +23,28 @@ LOAD_KINDS = {"voltage": "voltage", "contact_radius": "length",
               "reference_contact_radius": "length", "punch_displacement": "length",
               "force": "force", "stroke": "length"}
 
+#: the largest stroke asked for, in top ring radii: an apical displacement beyond a few
+#: ring radii is refused at once, before the voltage branch is traced toward it
+STROKE_RING_RADII = 3.0
+
+
+def stroke_limit(design) -> float:
+    """The largest stroke [m] :meth:`hcde.Actuator.solve` traces toward:
+    :data:`STROKE_RING_RADII` top ring radii (no branch of a thin membrane goes further).
+
+    Parameters
+    ----------
+    design : ActuatorDesign
+        The design, whose top ring radius sets the limit.
+
+    Returns
+    -------
+    float
+        The limit [m].
+    """
+    return STROKE_RING_RADII * design.top.ring_radius
+
+
 def finite(name: str, value, *, low: float | None = None, low_open: bool = False) -> float:
     """``value`` as a finite float, >= ``low`` (> with ``low_open``), or a ConfigError."""
     try:
@@ -118,11 +140,18 @@ def _stroke_load(act, stroke, *, voltage, normalized: bool, others) -> State:
                           "or stroke")
     v = finite("stroke", stroke if normalized else as_si(stroke, "length", "stroke"))
     vn = v if normalized else v / act.design.top.length_unit
+    unit = "A" if normalized else "m"
     if not vn > 0.0:
-        unit = "A" if normalized else "m"
         raise ConfigError(f"stroke must be > 0 {unit} (the apical displacement of the free "
                           f"actuator, downward), got {stroke!r}")
+    top = act.design.top
+    high = stroke_limit(act.design)
+    if vn > high / top.length_unit:
+        shown = high / top.length_unit if normalized else high
+        raise ConfigError(f"stroke: must be a length in (0, {shown:.4g}] {unit} "
+                          f"({STROKE_RING_RADII:g} top ring radii), got {stroke!r}")
     return stroke_state(act, vn)
 
 
-__all__ = ["LOAD_KINDS", "check_prestretch", "finite", "solve_load"]
+__all__ = ["LOAD_KINDS", "STROKE_RING_RADII", "check_prestretch", "finite", "solve_load",
+           "stroke_limit"]

@@ -39,6 +39,7 @@ from pathlib import Path
 from hcde.cli import COMMANDS, common
 from hcde.cli.common import print_json
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
+from hcde.errors import ConfigError
 from hcde.plotting.surveys import plot_pareto
 from hcde.surveys.metrics import OBJECTIVES
 from hcde.surveys.optimize import optimize, problem_from_survey
@@ -65,7 +66,8 @@ def register(subparsers) -> None:
                         help='voltage limit of the supply, e.g. "4 kV"')
     parser.add_argument("--breakdown-field", default=None, metavar="E",
                         help='breakdown field, e.g. "3e8 V/m"')
-    parser.add_argument("--fold-margin", type=float, default=None, metavar="X",
+    parser.add_argument("--fold-margin", type=common.limited("fold_margin"), default=None,
+                        metavar="X",
                         help="required margin of the snap-through voltage (default 0.05)")
     parser.add_argument("--allow-unstable", action="store_true",
                         help="do not require stable states")
@@ -84,13 +86,34 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+#: the options given as quantities: option -> its kind
+_QUANTITIES = {"stroke": "length", "voltage": "voltage", "max_voltage": "voltage",
+               "breakdown_field": "field"}
+
+
+def quantities_of(args) -> dict:
+    """The options with units as SI floats (None where not given), each refused naming
+    its option (``--max-voltage: ...``) rather than the file's ``[optimize]`` key."""
+    out = {}
+    for key, kind in _QUANTITIES.items():
+        text = getattr(args, key)
+        name = "--" + key.replace("_", "-")
+        value = None if text is None else common.quantity(text, kind, name)
+        if value is not None and not value > 0:
+            raise ConfigError(f"{name}: must be > 0, got {text!r}")
+        out[key] = value
+    return out
+
+
 def run(args) -> int:
+    given = quantities_of(args)  # before the survey file is read or any work
     survey = load_survey_arg(args)
     problem = problem_from_survey(
-        survey, objective=args.objective, voltage=args.voltage, max_voltage=args.max_voltage,
-        breakdown_field=args.breakdown_field, fold_margin=args.fold_margin,
+        survey, objective=args.objective, voltage=given["voltage"],
+        max_voltage=given["max_voltage"], breakdown_field=given["breakdown_field"],
+        fold_margin=args.fold_margin,
         stable=False if args.allow_unstable else None, parameters=args.parameters,
-        starts=args.starts, maxiter=args.maxiter, method=args.method, stroke=args.stroke,
+        starts=args.starts, maxiter=args.maxiter, method=args.method, stroke=given["stroke"],
         overhang=True if args.allow_overhang else None, pareto=args.pareto,
     )
     kwargs = engine_kwargs(args)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from hcde.actuator.loads import LOAD_KINDS
+from hcde.actuator.loads import LOAD_KINDS, STROKE_RING_RADII, stroke_limit
 from hcde.analysis import reports
 from hcde.cli import COMMANDS, common
 from hcde.errors import ConfigError
+from hcde.units import format_quantity
 
 #: the punch loads, their kinds (:data:`hcde.actuator.loads.LOAD_KINDS`) and their help
 _PUNCH = tuple((key, LOAD_KINDS[key], text) for key, text in (
@@ -37,8 +38,24 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
+#: the unit of each kind in the messages (SI), and the word for a value of it
+_WORDS = {"length": ("a length", "m"), "force": ("a force", "N")}
+
+
+def _signed(value: float, text: str, kind: str, name: str, *, normalized: bool,
+            above: bool = False) -> float:
+    """``value`` if it is >= 0 (> 0 with ``above``), else the option's one-line error,
+    naming the option and its range and quoting the value as given (with its unit)."""
+    if value > 0 or (value == 0 and not above):
+        return value
+    word, unit = _WORDS[kind]
+    unit = "(normalised)" if normalized else unit
+    raise ConfigError(f"{name}: must be {word} {'>' if above else '>='} 0 {unit}, got {text!r}")
+
+
 def loads_from_args(args) -> dict:
-    """Keyword arguments of :meth:`Actuator.solve` from the parsed options."""
+    """Keyword arguments of :meth:`Actuator.solve` from the parsed options (a punch load
+    >= 0 and a stroke > 0, each refused naming its option)."""
     n = args.normalized
     loads = {}
     if args.voltage is not None:
@@ -46,13 +63,28 @@ def loads_from_args(args) -> dict:
     for key, kind, _ in _PUNCH:
         text = getattr(args, key)
         if text is not None:
-            loads[key] = common.quantity(text, kind, "--" + key.replace("_", "-"), normalized=n)
+            name = "--" + key.replace("_", "-")
+            loads[key] = _signed(common.quantity(text, kind, name, normalized=n), text, kind,
+                                 name, normalized=n)
     if getattr(args, "stroke", None) is not None:
         if args.voltage is not None:
             raise ConfigError("--stroke: the voltage is what a stroke solves for; give either "
                               "--voltage or --stroke")
-        loads["stroke"] = common.quantity(args.stroke, "length", "--stroke", normalized=n)
+        loads["stroke"] = _signed(common.quantity(args.stroke, "length", "--stroke", normalized=n),
+                                  args.stroke, "length", "--stroke", normalized=n, above=True)
     return loads
+
+
+def check_stroke(design, stroke: float, text: str, *, normalized: bool) -> None:
+    """Refuse a stroke beyond :func:`hcde.actuator.loads.stroke_limit` of the design at
+    once, naming --stroke (before the voltage branch is traced toward it)."""
+    high = stroke_limit(design)
+    unit_length = design.top.length_unit
+    if stroke * (unit_length if normalized else 1.0) > high:
+        shown = f"{high / unit_length:.4g} (normalised)" if normalized else \
+            format_quantity(float(f"{high:.4g}"), "length")
+        raise ConfigError(f"--stroke: must be a length in (0, {shown}] ({STROKE_RING_RADII:g} "
+                          f"top ring radii), got {text!r}")
 
 
 def state_report(act, state, args) -> dict:
@@ -72,6 +104,8 @@ def run(args) -> int:
         raise ConfigError("solve: give --voltage and/or one punch load (--punch-displacement, "
                           "--force, --contact-radius, --reference-contact-radius), or --stroke")
     act = common.make_actuator(args)
+    if "stroke" in loads:
+        check_stroke(act.design, loads["stroke"], args.stroke, normalized=args.normalized)
     state = act.solve(normalized=args.normalized, **loads)
     reports.check_states([state], "solve")
     report = state_report(act, state, args)
