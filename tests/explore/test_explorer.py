@@ -474,8 +474,9 @@ def test_dissimilar_membranes_keep_the_bottom_as_designed(tmp_path):
     assert info["membranes"]["top"]["ring_radius"] == pytest.approx(0.72e-3)
     assert info["membranes"]["bottom"]["ring_radius"] == pytest.approx(1.6e-3)
     assert info["membranes"]["bottom"]["thickness"] == pytest.approx(70e-6)
-    # the rest apex height's range follows the top ring
-    assert info["ranges"]["apex_height"] == [pytest.approx(0.05 * 0.72e-3), pytest.approx(0.6 * 0.72e-3)]
+    # the rest apex height's range follows the top ring, widened to hold the design's 0.8 mm
+    # (above 0.6 ring radii: the page shows the file's value, not the range's end)
+    assert info["ranges"]["apex_height"] == [pytest.approx(0.05 * 0.72e-3), pytest.approx(0.8e-3)]
     changed = explorer.design_for({"top.thickness": "25 um", "voltage": "1 kV"})
     assert changed.top.thickness == pytest.approx(25e-6) and changed.bottom.thickness == 70e-6
     text, status = explorer.solve_json({"top.thickness": "25 um", "voltage": "1 kV"})

@@ -37,7 +37,8 @@ are those of a design file, ``prestretch`` for both membranes or ``top.thickness
 
 Errors are JSON ``{"error": message}``: status 400 for a bad input (the one-line message
 of the command line), 422 when the model finds no equilibrium, 404 for an unknown path,
-503 when every connection slot is taken. Each connection has its own thread
+405 (with ``Allow: GET, HEAD``) for any method but GET and HEAD, 503 when every
+connection slot is taken. Each connection has its own thread
 (:class:`ExplorerServer`, a :class:`~http.server.ThreadingHTTPServer`), so that a slow
 or idle client holds one slot and never the others; the work of one request is bounded
 by :data:`REQUEST_LIMITS` and :mod:`hcde.limits`, and the caches by their sizes.
@@ -247,7 +248,7 @@ class Explorer:
         loads = Explorer.loads_of(query)
         if not loads:
             raise ConfigError("solve: give voltage and/or one punch load (punch_displacement, "
-                              "force, contact_radius, reference_contact_radius)")
+                              "force, contact_radius, reference_contact_radius), or stroke")
         return loads
 
     # --- the answers -------------------------------------------------------------------
@@ -417,9 +418,13 @@ class Explorer:
                 "branches": len(m.branches),
             }
             ranges[side] = {
-                "ring_radius": [0.25 * m0.ring_radius, 4.0 * m0.ring_radius],
-                "thickness": [max(1e-6, 0.2 * m0.thickness), 3.0 * m0.thickness],
-                "prestretch": [1.5, min(6.0, max_prestretch(m.material))],
+                "ring_radius": holding([0.25 * m0.ring_radius, 4.0 * m0.ring_radius],
+                                       m0.ring_radius, m.ring_radius),
+                "thickness": holding([max(1e-6, 0.2 * m0.thickness), 3.0 * m0.thickness],
+                                     m0.thickness, m.thickness),
+                "prestretch": holding([1.5, min(6.0, max_prestretch(m.material))],
+                                      m0.prestretch if m0.material == m.material else None,
+                                      m.prestretch),
             }
         top_ring = design.top.ring_radius
         top_limit = vmax if glassy is None else max(vmax or 0.0, glassy)
@@ -436,13 +441,37 @@ class Explorer:
             "creep": dict(CREEP_DEFAULTS),
             "ranges": {
                 **ranges,
-                "apex_height": [0.05 * top_ring, 0.6 * top_ring],
+                # the design's own apex height within, however high its file puts it
+                "apex_height": holding([0.05 * top_ring, 0.6 * top_ring], h0),
                 # a hair below the maximum: the slider's end stays a state, not the fold
                 "voltage": [0.0, (top_limit or 0.0) * (1 - 1e-4)],
                 "punch_displacement": [0.0, 0.9 * h0],
             },
             "materials": material_sets(),
         }
+
+
+def holding(span: list[float], *values) -> list[float]:
+    """The slider range ``span`` [low, high], widened to hold each of ``values`` (None:
+    none), so that a design's own values are never moved onto the range's end.
+
+    Parameters
+    ----------
+    span : list of float
+        The range the slider offers by default.
+    *values : float or None
+        The values it must hold (the design's own).
+
+    Returns
+    -------
+    list of float
+        [low, high] with every value within.
+    """
+    low, high = span
+    for v in values:
+        if v is not None and math.isfinite(v):
+            low, high = min(low, v), max(high, v)
+    return [low, high]
 
 
 def has_branches(design) -> bool:
@@ -560,7 +589,8 @@ def make_handler(explorer: Explorer, *, quiet: bool = True,
             for key, value in headers:
                 self.send_header(key, value)
             self.end_headers()
-            self.wfile.write(body)
+            if self.command != "HEAD":
+                self.wfile.write(body)
 
         def _json(self, status: int, obj, headers=()):
             self._send(status, json_text(obj).encode(), "application/json", headers)
@@ -606,7 +636,33 @@ def make_handler(explorer: Explorer, *, quiet: bool = True,
                 return self._json(500, {"error": f"internal error: {type(exc).__name__}: "
                                                  f"{_error_text(exc)}"})
 
+        def _not_allowed(self):
+            # every method but GET and HEAD: the JSON error of every other answer, 405
+            self._deadline.cancel()
+            self.close_connection = True  # a body the request may carry is not read
+            self._json(405, {"error": f"{self.command}: method not allowed; the explorer "
+                                      f"answers {ALLOWED_METHODS}"},
+                       [("Allow", ALLOWED_METHODS), ("Connection", "close")])
+
+        def send_error(self, code, message=None, explain=None):
+            # the standard library's own errors (a method it has no do_ for, a malformed
+            # request line) in the explorer's JSON, not its HTML page
+            if code == 501:  # "Unsupported method": one the explorer does not answer
+                return self._not_allowed()
+            self._deadline.cancel()
+            self.close_connection = True
+            text = message or self.responses.get(code, ("error",))[0]
+            return self._json(code, {"error": text}, [("Connection", "close")])
+
+        do_POST = do_PUT = do_DELETE = do_PATCH = do_OPTIONS = do_TRACE = do_CONNECT = \
+            _not_allowed
+
+    Handler.do_HEAD = Handler.do_GET  # GET's status and headers; _send drops the body
     return Handler
+
+
+#: the methods the explorer answers (the ``Allow`` header of a 405)
+ALLOWED_METHODS = "GET, HEAD"
 
 
 class ExplorerServer(ThreadingHTTPServer):
