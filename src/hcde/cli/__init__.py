@@ -17,7 +17,7 @@ import os
 import sys
 
 from hcde import __version__
-from hcde.cli.common import allow_quick_exit, flush_notes, quick_exit_allowed
+from hcde.cli.common import allow_quick_exit, flush_notes, plain_text, quick_exit_allowed
 from hcde.errors import HCDEError
 from hcde.jit import announce_compiling
 
@@ -47,6 +47,9 @@ COMMANDS = {
 
 
 class _Parser(argparse.ArgumentParser):
+    def format_help(self):  # the commands' docstrings as plain text: no reST markup
+        return plain_text(super().format_help())
+
     def error(self, message):  # argparse's own usage errors: one line, exit 2
         # "argument --points: must be ..." reads as the API's "points: must be ..."
         self.exit(2, f"hcde: error: {message.removeprefix('argument ')}\n")

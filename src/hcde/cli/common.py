@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -27,6 +28,14 @@ def allow_quick_exit(allowed: bool = True) -> None:
 
 def quick_exit_allowed() -> bool:
     return _QUICK_EXIT[0]
+
+
+def plain_text(text: str) -> str:
+    """``text`` without the reST markup of a docstring, for ``--help``: a role
+    (``:mod:`hcde.x```, ``:func:`~hcde.x.f```) becomes its target's name, a literal
+    (````--spec````) its text."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text)
+    return re.sub(r"``([^`]+)``", r"\1", text)
 
 
 def add_design_argument(parser, *, required: bool = False) -> None:
