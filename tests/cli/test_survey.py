@@ -48,8 +48,9 @@ def test_cli_optimize_the_example(tmp_path, capsys):
     assert data["best"]["feasible"]
     assert data["best"]["objective"] >= data["survey_best"]["objective"]
     assert data["problem"]["max_voltage"] == 3000.0
-    assert load_design(out / "optimum.toml").apex_height == data["best"]["parameters"][
-        "apex_height"]
+    # optimum.toml rounds to 12 significant digits: the same design within 1e-10
+    assert load_design(out / "optimum.toml").apex_height == pytest.approx(
+        data["best"]["parameters"]["apex_height"], rel=1e-10)
 
 
 @pytest.mark.parametrize(("content", "words"), [

@@ -1,9 +1,10 @@
 """``hcde optimize SURVEY.toml --out DIR``: the best design under constraints.
 
 Runs (or resumes) the survey of SURVEY.toml with an extra ``objective``
-metric into DIR, then improves its best feasible points with scipy.optimize
-(bounded Nelder-Mead, or differential evolution) over the survey's continuous
-parameters, inside the survey's ranges. The problem comes from the
+metric into DIR, then improves its best feasible points with scipy.optimize over the
+survey's continuous parameters, inside the survey's ranges (--method: bounded
+Nelder-Mead on a penalty, differential evolution, or, at a stroke, SLSQP, the default
+there, or trust-constr on the constraints themselves). The problem comes from the
 ``[optimize]`` table of the survey file; the options below override it:
 
   --objective free_stroke|blocking_force|work   at the operating voltage (work = stroke x
@@ -139,16 +140,40 @@ def run(args) -> int:
                f"survey best {show(sb.objective)}, {100 * optimum.improvement:+.1f} %")
     print(f"optimum of {problem.objective} {where}: {show(optimum.best.objective)} "
           f"({against}), {optimum.evaluations} evaluations")
+    kinds = {p.name: p.kind for p in survey.parameters}
     for name, value in optimum.best.values.items():
-        print(f"  {name} = {value!r}")
+        print(f"  {name} = {shown_value(value, kinds.get(name, 'text'))}")
     if problem.at_stroke:
         best = data["best"]
-        print(f"  voltage at the stroke {best['voltage_at_stroke']:.6g} V, peak true field "
-              f"{best['peak_true_field']:.4g} V/m; active constraints: "
+        print(f"  voltage at the stroke {best['voltage_at_stroke'] / 1e3:.4g} kV, peak true "
+              f"field {best['peak_true_field'] / 1e6:.4g} MV/m; active constraints: "
               f"{', '.join(best['active_constraints']) or 'none'}")
     for key, path in data["files"].items():
         print(f"  {key}: {path}")
     return 0
+
+
+#: the units a parameter's value is printed in: kind -> (the least value of each unit, unit,
+#: its size in SI), the first that fits
+_PRINTED = {"length": ((1e-4, "mm", 1e-3), (0.0, "um", 1e-6)),
+            "area": ((0.0, "mm^2", 1e-6),), "volume": ((0.0, "mm^3", 1e-9),),
+            "pressure": ((1e3, "kPa", 1e3), (0.0, "Pa", 1.0)),
+            "voltage": ((0.0, "kV", 1e3),), "force": ((0.0, "mN", 1e-3),),
+            "field": ((0.0, "MV/m", 1e6),), "density": ((0.0, "kg/m^3", 1.0),),
+            "time": ((0.0, "s", 1.0),)}
+
+
+def shown_value(value, kind: str) -> str:
+    """A parameter's value for the text result: 4 significant digits in a unit of its
+    size (``11.44 um``, ``0.7 mm``, ``25.3 kPa``); a pure number plain, a name as is."""
+    if isinstance(value, str) or kind not in _PRINTED and kind != "dimensionless":
+        return str(value)
+    if kind == "dimensionless":
+        return f"{value:.4g}"
+    for least, unit, size in _PRINTED[kind]:
+        if abs(value) >= least:
+            return f"{value / size:.4g} {unit}"
+    return f"{value:.4g}"  # pragma: no cover - every table ends at 0
 
 
 def save_pareto_figure(optimum, out) -> Path:

@@ -170,6 +170,8 @@ class Scorer:
         self.cache: dict = {}
         self.candidates: list[Candidate] = []
         self.budget = budget
+        #: called after each new evaluation (a progress bar's update), or None
+        self.on_evaluation = None
 
     def values_at(self, u) -> dict:
         """The parameter values at a point of the unit box.
@@ -236,6 +238,8 @@ class Scorer:
                 cand = Candidate.from_outputs(values, out, status)
             self.cache[key] = cand
             self.candidates.append(cand)
+            if self.on_evaluation is not None:
+                self.on_evaluation()
         return self.cache[key]
 
     def score(self, cand: Candidate) -> float:

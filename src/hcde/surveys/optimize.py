@@ -50,6 +50,7 @@ import inspect
 import json
 import math
 import os
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -58,6 +59,7 @@ import numpy as np
 
 from hcde.errors import ConfigError, DataError, NoEquilibrium
 from hcde.io.config import dump_design
+from hcde.io.output import progress_bar
 from hcde.surveys.constrained import (
     BudgetSpent,
     Candidate,
@@ -210,7 +212,8 @@ def optimize(survey, problem: Problem | None = None, out: str | os.PathLike | No
     local_cluster : int, optional
         Number of workers of a Dask cluster started on loopback.
     progress : bool, optional
-        Show a progress bar of the survey.
+        Show progress bars of the survey and of the optimisation's evaluations (on
+        stderr; None: when stderr is a terminal).
 
     Returns
     -------
@@ -244,7 +247,14 @@ def optimize(survey, problem: Problem | None = None, out: str | os.PathLike | No
             "the ranges, lower the voltage or relax fold_margin / breakdown_field"
         )
     params = [p for p in survey.parameters if p.name in problem.parameters]
-    optimum = _search(survey, problem, params, feasible, survey_candidates)
+    # at most maxiter evaluations per start and per level of the Pareto front
+    total = problem.maxiter * (len(_starting_points(feasible, params, problem.starts))
+                               if feasible else problem.starts) \
+        + (problem.maxiter * problem.pareto if problem.at_stroke else 0)
+    with progress_bar(total, "optimize", disable=None if progress is None else not progress) \
+            as bar:
+        optimum = _search(survey, problem, params, feasible, survey_candidates,
+                          on_evaluation=bar.update)
     optimum.files.update(result.files)
     if out is not None:
         try:
@@ -277,7 +287,14 @@ def _step(p, survey) -> float:
     return min(0.5, n ** (-1.0 / max(1, len(survey.parameters))))
 
 
-def _search(survey, problem, params, feasible, survey_candidates) -> Optimum:
+def _search(survey, problem, params, feasible, survey_candidates, *,
+            on_evaluation=None) -> Optimum:
+
+    def scorer_of(fixed):
+        scorer = Scorer(survey, problem, params, fixed, budget=problem.maxiter)
+        scorer.on_evaluation = on_evaluation
+        return scorer
+
     best_survey = feasible[0] if feasible else None
     if feasible:
         starts = _starting_points(feasible, params, problem.starts)
@@ -293,7 +310,7 @@ def _search(survey, problem, params, feasible, survey_candidates) -> Optimum:
     runs, met = [], []
     for start in starts:
         fixed = {k: v for k, v in start.values.items() if k not in problem.parameters}
-        scorer = Scorer(survey, problem, params, fixed, budget=problem.maxiter)
+        scorer = scorer_of(fixed)
         scorer.scale = scale or 1.0
         message = _run(scorer, scorer.unit(start.values), problem, survey, feasible)
         found = [c for c in scorer.candidates if c.feasible]
@@ -318,9 +335,7 @@ def _search(survey, problem, params, feasible, survey_candidates) -> Optimum:
         if problem.pareto:
             top_v = problem.max_voltage or (front[-1].voltage if front else math.nan)
             fixed = {k: v for k, v in best.values.items() if k not in problem.parameters}
-            extra = refine_front(lambda: Scorer(survey, problem, params, fixed,
-                                                budget=problem.maxiter),
-                                 front, problem.pareto, top_v)
+            extra = refine_front(lambda: scorer_of(fixed), front, problem.pareto, top_v)
             evaluations += len(extra)
             front = pareto_front((*survey_candidates, *met, *extra), keys, keep=best)
     design = survey.design_at(best.values)
@@ -442,12 +457,44 @@ def save_optimum(optimum: Optimum, out) -> dict:
     data["files"].update({k: str(v) for k, v in paths.items()})
     paths["optimum_json"].write_text(json.dumps(_clean(data), indent=2) + "\n", encoding="utf-8")
     try:
-        text = dump_design(replace(optimum.design, name=f"{optimum.design.name}-optimum"))
+        text = round_numbers(dump_design(replace(optimum.design,
+                                                 name=f"{optimum.design.name}-optimum")))
     except ConfigError:
         text = "# this design cannot be written as a design file:\n# " + \
             design_identity(optimum.design)
     paths["optimum_toml"].write_text(text, encoding="utf-8")
     return paths
+
+
+#: a value of a design file's line: ``key = 1.5`` or ``key = "0.6999999999999938 mm"``
+_VALUE = re.compile(r'^(\s*[A-Za-z_][\w.]*\s*=\s*"?)([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)',
+                    re.MULTILINE)
+
+
+def round_numbers(text: str, digits: int = 12) -> str:
+    """A design file's text with each value rounded to ``digits`` significant digits, so
+    that an optimum reads ``apex_height = "0.7 mm"``, not ``"0.6999999999999938 mm"``
+    (the optimiser's last digits are noise; 12 digits read back within 1e-11 relative).
+
+    Parameters
+    ----------
+    text : str
+        The text of a design file (:func:`hcde.io.config.dump_design`).
+    digits : int, default 12
+        Significant digits kept.
+
+    Returns
+    -------
+    str
+        The text, each number at the start of a value rounded (names and comments kept).
+    """
+    def rounded(match):
+        number = match.group(2)
+        if re.fullmatch(r"[-+]?\d+", number):  # an integer (a count): as written
+            return match.group(0)
+        return match.group(1) + f"{float(number):.{digits}g}"
+
+    return _VALUE.sub(rounded, text)
 
 
 def _clean(value):
