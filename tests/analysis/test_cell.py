@@ -11,7 +11,7 @@ from dataclasses import replace
 import pytest
 
 from hcde import Actuator
-from hcde.analysis.cell import cell_report
+from hcde.analysis.cell import cell_lines, cell_report
 from hcde.io.config import loads_design
 from hcde.specs import BrailleSpec, named_spec
 
@@ -46,6 +46,8 @@ def test_the_dot_travels_its_height_at_the_voltage_of_its_stroke_state(report):
     assert dot["voltage"] == pytest.approx(state.voltage, rel=1e-9)
     assert dot["peak_true_field"] == pytest.approx(state.max_true_field, rel=1e-9)
     assert dot["fold_margin"] == pytest.approx(act.max_voltage().state.voltage / state.voltage - 1)
+    assert dot["snap_through_margin"] == pytest.approx(
+        1 - state.voltage / act.max_voltage().state.voltage)
     assert dot["field_ok"] is (state.max_true_field <= 1e8)
     assert len(rep["dots"]) == 6 and {(d["row"], d["column"]) for d in rep["dots"]} == {
         (r, c) for r in range(3) for c in range(2)}
@@ -117,3 +119,14 @@ def test_a_dot_that_overhangs_and_one_that_meets_a_small_spec():
     assert rep["to_close_the_gap"] == {"factor": pytest.approx(1e-5 / rep["holding"]["force"]),
                                        "needed": False}
     assert rep["meets"] is True
+
+
+def test_the_words_give_the_snap_through_margin_1_minus_v_over_vmax(report):
+    # "3.005 kV ... 5.0 % below the maximum voltage 3.156 kV" printed Vmax / V - 1 (5.0 %)
+    # where the voltage is 1 - 3.005 / 3.156 = 4.8 % below it
+    _, rep = report
+    dot = rep["per_dot"]
+    line = next(x for x in cell_lines(rep) if "below the maximum voltage" in x)
+    below = 100 * (1 - dot["voltage"] / dot["max_voltage"])
+    assert f"{below:.1f} % below the maximum voltage {dot['max_voltage'] / 1e3:.4g} kV" in line
+    assert below < 100 * dot["fold_margin"]

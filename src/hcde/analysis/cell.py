@@ -225,7 +225,9 @@ def cell_report(act, spec, *, breakdown_field: float | None = None,
     -------
     dict
         ``design``, ``spec`` (with its sources), ``dots`` (each dot's row, column and
-        centre), ``footprint``, ``per_dot`` (the state at full travel), ``holding`` (the
+        centre), ``footprint``, ``per_dot`` (the state at full travel; with the maximum
+        voltage its ``snap_through_margin`` 1 - V / V_max and ``fold_margin``
+        V_max / V - 1), ``holding`` (the
         force against the requirement) and ``to_close_the_gap``; SI with ``_normalized``
         twins. ``meets`` is True only when the cell fits, every dot travels its height
         with a stable state, and holds the least force.
@@ -260,6 +262,11 @@ def cell_report(act, spec, *, breakdown_field: float | None = None,
     fold = act.max_voltage()
     if fold is not None:
         _twin(per_dot, "max_voltage", fold.state.voltage, bottom.voltage_unit)
+        # the snap-through margin, 1 - V / V_max (the explorer's and hcde's one
+        # definition: how far the voltage is below the maximum), and the optimiser's
+        # fold margin, V_max / V - 1 (how far the maximum is above the voltage)
+        per_dot["snap_through_margin"] = (1.0 - per_dot["voltage"] / fold.state.voltage
+                                          if per_dot["reaches"] else math.nan)
         per_dot["fold_margin"] = (fold.state.voltage / per_dot["voltage"] - 1.0
                                   if per_dot["reaches"] else math.nan)
     if breakdown_field is not None:
@@ -329,7 +336,8 @@ def cell_lines(report: dict) -> list[str]:
         lines.append(f"  per dot at full travel ({dot['stroke'] * mm:g} mm): "
                      f"{dot['voltage'] / 1e3:.4g} kV, peak true field "
                      f"{dot['peak_true_field'] / 1e6:.4g} MV/m, verdict {dot['verdict']}"
-                     + (f", {100 * dot['fold_margin']:.1f} % below the maximum voltage "
+                     + (f", {100 * dot['snap_through_margin']:.1f} % below the maximum "
+                        "voltage "
                         f"{dot['max_voltage'] / 1e3:.4g} kV" if "max_voltage" in dot else ""))
     else:
         lines.append(f"  per dot: does not travel {dot['stroke'] * mm:g} mm: {dot['why']}")
