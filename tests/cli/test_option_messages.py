@@ -3,12 +3,16 @@ value as given (with its unit), exit 2, refused before any work."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from hcde.analysis.cell import cell_report
 from hcde.cli import main
 from hcde.errors import ConfigError
 from hcde.specs import named_spec
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 
 def one_line_error(capsys) -> str:
@@ -21,7 +25,7 @@ def one_line_error(capsys) -> str:
 
 @pytest.mark.parametrize("field", ["0 V/m", "-1e8 V/m"])
 @pytest.mark.parametrize("command", [
-    ["cell", "examples/braille-dot.toml"],
+    ["cell", str(EXAMPLES / "braille-dot.toml")],
     ["solve", "--voltage", "1 kV"],
 ])
 def test_a_breakdown_field_not_above_zero_is_refused_naming_the_option(command, field, capsys):
@@ -71,7 +75,7 @@ def test_the_api_refuses_a_stroke_beyond_a_few_ring_radii(act):
 ])
 def test_optimize_names_its_option_not_the_file_key(option, text, expected, tmp_path, capsys):
     out = tmp_path / "o3"
-    assert main(["optimize", "examples/braille.toml", "--out", str(out),
+    assert main(["optimize", str(EXAMPLES / "braille.toml"), "--out", str(out),
                  f"{option}={text}"]) == 2
     err = one_line_error(capsys)
     assert err == f"hcde: error: {expected}"

@@ -6,16 +6,19 @@ from __future__ import annotations
 import http.client
 import json
 import threading
+from pathlib import Path
 
 import pytest
 
 from hcde.explore import Explorer, ExplorerServer
 from hcde.io.config import load_design
 
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
 
 @pytest.fixture(scope="module")
 def dot():
-    return Explorer(load_design("examples/braille-dot.toml"))
+    return Explorer(load_design(str(EXAMPLES / "braille-dot.toml")))
 
 
 @pytest.fixture(scope="module")
