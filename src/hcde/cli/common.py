@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -28,6 +29,14 @@ def allow_quick_exit(allowed: bool = True) -> None:
 
 def quick_exit_allowed() -> bool:
     return _QUICK_EXIT[0]
+
+
+def plain_text(text: str) -> str:
+    """``text`` without the reST markup of a docstring, for ``--help``: a role
+    (``:mod:`hcde.x```, ``:func:`~hcde.x.f```) becomes its target's name, a literal
+    (````--spec````) its text."""
+    text = re.sub(r":[a-z]+:`~?([^`]+)`", r"\1", text)
+    return re.sub(r"``([^`]+)``", r"\1", text)
 
 
 def add_design_argument(parser, *, required: bool = False) -> None:
@@ -142,6 +151,10 @@ def quantity(text, kind: str, name: str, *, normalized: bool = False) -> float:
     if kind == "voltage" and not v >= 0:  # no sign: the dielectric depends on V^2 (hcde.limits)
         raise ConfigError(f"{name}: must be {limits.RANGES['voltage'].text()}, got {text!r} "
                           "(the dielectric depends on the square of the voltage)")
+    if kind == "field" and not limits.RANGES["breakdown_field"].contains(v):
+        # a field given on the command line is a breakdown field: a limit, > 0
+        raise ConfigError(f"{name}: must be {limits.RANGES['breakdown_field'].text()}, "
+                          f"got {text!r}")
     return v
 
 

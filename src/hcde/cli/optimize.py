@@ -1,9 +1,10 @@
 """``hcde optimize SURVEY.toml --out DIR``: the best design under constraints.
 
 Runs (or resumes) the survey of SURVEY.toml with an extra ``objective``
-metric into DIR, then improves its best feasible points with scipy.optimize
-(bounded Nelder-Mead, or differential evolution) over the survey's continuous
-parameters, inside the survey's ranges. The problem comes from the
+metric into DIR, then improves its best feasible points with scipy.optimize over the
+survey's continuous parameters, inside the survey's ranges (--method: bounded
+Nelder-Mead on a penalty, differential evolution, or, at a stroke, SLSQP, the default
+there, or trust-constr on the constraints themselves). The problem comes from the
 ``[optimize]`` table of the survey file; the options below override it:
 
   --objective free_stroke|blocking_force|work   at the operating voltage (work = stroke x
@@ -39,6 +40,7 @@ from pathlib import Path
 from hcde.cli import COMMANDS, common
 from hcde.cli.common import TEXT_UNITS, print_json, shown
 from hcde.cli.survey import add_engine_options, engine_kwargs, load_survey_arg
+from hcde.errors import ConfigError
 from hcde.io.config import KEY_KINDS
 from hcde.plotting.surveys import plot_pareto
 from hcde.surveys.metrics import OBJECTIVES
@@ -66,7 +68,8 @@ def register(subparsers) -> None:
                         help='voltage limit of the supply, e.g. "4 kV"')
     parser.add_argument("--breakdown-field", default=None, metavar="E",
                         help='breakdown field, e.g. "3e8 V/m"')
-    parser.add_argument("--fold-margin", type=float, default=None, metavar="X",
+    parser.add_argument("--fold-margin", type=common.limited("fold_margin"), default=None,
+                        metavar="X",
                         help="required margin of the snap-through voltage (default 0.05)")
     parser.add_argument("--allow-unstable", action="store_true",
                         help="do not require stable states")
@@ -85,13 +88,34 @@ def register(subparsers) -> None:
     parser.set_defaults(func=run)
 
 
+#: the options given as quantities: option -> its kind
+_QUANTITIES = {"stroke": "length", "voltage": "voltage", "max_voltage": "voltage",
+               "breakdown_field": "field"}
+
+
+def quantities_of(args) -> dict:
+    """The options with units as SI floats (None where not given), each refused naming
+    its option (``--max-voltage: ...``) rather than the file's ``[optimize]`` key."""
+    out = {}
+    for key, kind in _QUANTITIES.items():
+        text = getattr(args, key)
+        name = "--" + key.replace("_", "-")
+        value = None if text is None else common.quantity(text, kind, name)
+        if value is not None and not value > 0:
+            raise ConfigError(f"{name}: must be > 0, got {text!r}")
+        out[key] = value
+    return out
+
+
 def run(args) -> int:
+    given = quantities_of(args)  # before the survey file is read or any work
     survey = load_survey_arg(args)
     problem = problem_from_survey(
-        survey, objective=args.objective, voltage=args.voltage, max_voltage=args.max_voltage,
-        breakdown_field=args.breakdown_field, fold_margin=args.fold_margin,
+        survey, objective=args.objective, voltage=given["voltage"],
+        max_voltage=given["max_voltage"], breakdown_field=given["breakdown_field"],
+        fold_margin=args.fold_margin,
         stable=False if args.allow_unstable else None, parameters=args.parameters,
-        starts=args.starts, maxiter=args.maxiter, method=args.method, stroke=args.stroke,
+        starts=args.starts, maxiter=args.maxiter, method=args.method, stroke=given["stroke"],
         overhang=True if args.allow_overhang else None, pareto=args.pareto,
     )
     kwargs = engine_kwargs(args)
@@ -129,6 +153,29 @@ def run(args) -> int:
     for key, path in data["files"].items():
         print(f"  {key}: {path}")
     return 0
+
+
+#: the units a parameter's value is printed in: kind -> (the least value of each unit, unit,
+#: its size in SI), the first that fits
+_PRINTED = {"length": ((1e-4, "mm", 1e-3), (0.0, "um", 1e-6)),
+            "area": ((0.0, "mm^2", 1e-6),), "volume": ((0.0, "mm^3", 1e-9),),
+            "pressure": ((1e3, "kPa", 1e3), (0.0, "Pa", 1.0)),
+            "voltage": ((0.0, "kV", 1e3),), "force": ((0.0, "mN", 1e-3),),
+            "field": ((0.0, "MV/m", 1e6),), "density": ((0.0, "kg/m^3", 1.0),),
+            "time": ((0.0, "s", 1.0),)}
+
+
+def shown_value(value, kind: str) -> str:
+    """A parameter's value for the text result: 4 significant digits in a unit of its
+    size (``11.44 um``, ``0.7 mm``, ``25.3 kPa``); a pure number plain, a name as is."""
+    if isinstance(value, str) or kind not in _PRINTED and kind != "dimensionless":
+        return str(value)
+    if kind == "dimensionless":
+        return f"{value:.4g}"
+    for least, unit, size in _PRINTED[kind]:
+        if abs(value) >= least:
+            return f"{value / size:.4g} {unit}"
+    return f"{value:.4g}"  # pragma: no cover - every table ends at 0
 
 
 def save_pareto_figure(optimum, out) -> Path:
