@@ -45,10 +45,6 @@ class Actuator:
         The actuator; the paper's Table 1 (:func:`~hcde.table1_design`) by default.
     steps : int, default 120
         RK4 steps per membrane shot (accuracy against speed).
-    grid_tolerance : float, optional
-        The largest estimated discretisation error of a returned state (relative,
-        :mod:`hcde.actuator.grid`): a membrane's grid is refined above it, and a state
-        that stays above it is flagged "inaccurate"; the design's, else 1e-8.
     pair : hcde.actuator.pair.Pair, optional
         The normalised pair to solve instead of the design's own (membranes that carry a
         frozen viscous history, :class:`hcde.time.creep.FrozenActuator`).
@@ -59,6 +55,10 @@ class Actuator:
         The start of that rest state (another actuator's rest).
     rest : State, optional
         The rest state, already solved on this pair.
+    grid_tolerance : float, optional
+        The largest estimated discretisation error of a returned state (relative,
+        :mod:`hcde.actuator.grid`): a membrane's grid is refined above it, and a state
+        that stays above it is flagged "inaccurate"; the design's, else 1e-8.
 
     Attributes
     ----------

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from hcde.errors import ConfigError
 
-#: the example files and what each holds
+#: The example files and what each holds.
 EXAMPLE_FILES = {
     "synthetic_voltage_stroke.csv": "free stroke against voltage (Table 1, sqrt(mu/eps) = "
                                     "1.73e7 V/m; noise 5 um)",
