@@ -77,9 +77,11 @@ def test_optimize_shows_progress_while_it_optimises(tmp_path, monkeypatch, capsy
 
     monkeypatch.setattr(opt, "progress_bar", spy)
     assert main(["optimize", str(ROOT / "examples" / "survey.toml"), "--out",
-                 str(tmp_path / "o"), "--workers", "1", "--starts", "1", "--maxiter", "25"]) == 0
+                 str(tmp_path / "o"), "--workers", "1", "--starts", "1", "--maxiter", "25",
+                 "--progress"]) == 0
     (total, desc, disable, bar), = bars
-    assert desc == "optimize" and total == 25 and disable is None  # None: on a terminal only
+    # shown as --progress asks, whether or not this run's stderr is a terminal
+    assert desc == "optimize" and total == 25 and disable is False
     assert 0 < bar.n <= total
     out = capsys.readouterr().out
     assert "e-0" not in out.split("evaluations", 1)[1].split("checkpoint")[0]

@@ -52,8 +52,10 @@ def test_optimum_beats_the_survey_and_satisfies_its_constraints(tmp_path):
     assert opt.best.objective > 1.01 * survey_best  # the search did improve on the grid
     # the constraints, checked on a fresh actuator with the core's own calls
     design = load_design(tmp_path / "optimum.toml")
-    for key, value in opt.best.values.items():
-        assert getattr(design.top, key, None) == value or getattr(design, key, None) == value
+    for key, value in opt.best.values.items():  # optimum.toml rounds to 12 digits
+        read = getattr(design.top, key, None)
+        read = getattr(design, key) if read is None else read
+        assert read == pytest.approx(value, rel=1e-10), key
     assert 3.5 <= design.top.prestretch <= 4.5 and 1.2e-3 <= design.apex_height <= 2.0e-3
     act = Actuator(design)
     free = act.solve(voltage=2500.0)
