@@ -33,13 +33,13 @@ from __future__ import annotations
 
 import argparse
 import collections
-import json
 import math
 import statistics
 import sys
 import time
 
 import bench_plain_scipy as plain
+from report import print_results  # benchmarks/report.py, beside this script
 
 DESIGN = """
 [design]
@@ -162,12 +162,7 @@ def main() -> int:
         for kind, ms in sorted(by_kind.items()):
             results[f"{box}: per design, {kind} [ms]"] = ms
         results[f"{box}: ratio plain state / design"] = plain_ms / per
-    if args.json:
-        print(json.dumps(results, indent=2))
-    else:
-        width = max(map(len, results))
-        for key, value in results.items():
-            print(f"{key:<{width}}  {value:10.4g}")
+    print_results(results, args.json)
     return 0
 
 

@@ -14,12 +14,13 @@ compiled (or loaded from numba's cache) before any timing starts.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+
+from report import print_results  # benchmarks/report.py, beside this script
 
 
 def _median_ms(fn, repeat):
@@ -74,12 +75,7 @@ def main() -> int:
                            check=True, capture_output=True)
             results["hcde reproduce, new process [s]"] = time.perf_counter() - t
 
-    if args.json:
-        print(json.dumps(results, indent=2))
-    else:
-        width = max(map(len, results))
-        for key, value in results.items():
-            print(f"{key:<{width}}  {value:10.4g}")
+    print_results(results, args.json)
     return 0
 
 

@@ -20,10 +20,11 @@ the same machine, run alternately.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import sys
 import time
+
+from report import print_results  # benchmarks/report.py, beside this script
 
 from hcde import Actuator, table1_design
 from hcde.analysis.paths import punch_path, voltage_path
@@ -83,12 +84,7 @@ def main() -> int:
         global CLOCK
         CLOCK = time.perf_counter
     results = figures(args.repeat)
-    if args.json:
-        print(json.dumps(results, indent=2))
-    else:
-        width = max(map(len, results))
-        for key, value in results.items():
-            print(f"{key:<{width}}  {value:10.4g}")
+    print_results(results, args.json)
     return 0
 
 

@@ -30,7 +30,6 @@ objects of a full solve.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import statistics
 import sys
@@ -38,6 +37,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
+from report import print_results  # benchmarks/report.py, beside this script
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
@@ -246,12 +246,7 @@ def main() -> int:
             results[f"lean Newton on the shots, {name}: shots {k} per state"] = v / args.points
         results[f"lean Newton on the shots, {name}: top stretch vs hcde default, relative"] = abs(
             xs[-1][0] / ref.solve(voltage=v_to).top_stretch - 1)
-    if args.json:
-        print(json.dumps(results, indent=2))
-    else:
-        width = max(map(len, results))
-        for key, value in results.items():
-            print(f"{key:<{width}}  {value:10.4g}")
+    print_results(results, args.json)
     return 0
 
 

@@ -33,7 +33,6 @@ No test asserts a wall time; this script prints the figures.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import resource
@@ -45,6 +44,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from report import print_results  # benchmarks/report.py, beside this script
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
@@ -242,12 +242,7 @@ def main() -> int:
             results["plain scipy / hcde sweep's main(), per state CPU"] = plain_ms / inner
             results["plain scipy / voltage_path, per state CPU"] = plain_ms / path
     results["plain scipy vs hcde apex height, max relative difference"] = plain_gap
-    if args.json:
-        print(json.dumps(results, indent=2))
-    else:
-        width = max(map(len, results))
-        for key, value in results.items():
-            print(f"{key:<{width}}  {value:10.4g}")
+    print_results(results, args.json)
     return 0
 
 
