@@ -9,7 +9,7 @@ import numpy as np
 
 from hcde import limits
 from hcde.cli import COMMANDS, common, progress
-from hcde.cli.frequency_response import fluid_options, si_value
+from hcde.cli.frequency_response import add_inertia_options, fluid_options, si_value
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.io.waveform import read_waveform
@@ -90,15 +90,7 @@ def register(sub) -> None:
                         "rate")
     g.add_argument("--source-resistance", default="0 ohm",
                    help="the voltage source's series resistance (e.g. '1 MOhm'; default 0)")
-    g.add_argument("--membrane-density", default=None,
-                   help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
-    g.add_argument("--fluid", default=None, metavar="NAME",
-                   help="a named fluid for the density and viscosity (silicone-grease, water, "
-                        "...; hcde materials lists them)")
-    g.add_argument("--fluid-density", default=None,
-                   help="fluid's density (kg/m^3 if no unit; default: the design's)")
-    g.add_argument("--fluid-viscosity", default=None,
-                   help="fluid's viscosity (Pa s if no unit; default: the design's)")
+    add_inertia_options(g)
     common.add_common_options(p, normalized=False)
     common.add_progress_option(p)
     p.set_defaults(func=run)

@@ -40,16 +40,7 @@ def register(sub) -> None:
     p.add_argument("--to", dest="f_to", default=None, help="highest frequency of a log grid")
     p.add_argument("--points", type=common.limited("frequencies"), default=200,
                    help="points of the log grid (default 200)")
-    p.add_argument("--membrane-density", default=None,
-                   help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
-    p.add_argument("--fluid", default=None, metavar="NAME",
-                   help="a named fluid for the density and viscosity (silicone-grease, water, "
-                        "silicone-oil-100cst, ...; hcde materials lists them)")
-    p.add_argument("--fluid-density", default=None,
-                   help="fluid's density (kg/m^3 if no unit; default: the design's, else 1000)")
-    p.add_argument("--fluid-viscosity", default=None,
-                   help="fluid's viscosity (Pa s if no unit, e.g. '100 Pa s'; default: the "
-                        "design's, else 1e-3)")
+    add_inertia_options(p)
     p.add_argument("--viscoelastic", default=None, metavar="SET",
                    help="the viscous branches of a published set (e.g. hossain2012) on both "
                         "membranes in place of the design's own (the output says what it "
@@ -64,6 +55,22 @@ def register(sub) -> None:
     p.add_argument("--steps", type=common.limited("steps"), default=None,
                    help="RK4 steps per membrane (default 120; error ~ steps^-4)")
     p.set_defaults(func=run)
+
+
+def add_inertia_options(p) -> None:
+    """The options of the membranes' and the fluid's inertia and the fluid's viscosity, read
+    by :func:`fluid_options` and ``--membrane-density``'s :func:`si_value` (also ``drive
+    --dynamic``'s)."""
+    p.add_argument("--membrane-density", default=None,
+                   help="membranes' density (kg/m^3 if no unit; default: the design's, else 960)")
+    p.add_argument("--fluid", default=None, metavar="NAME",
+                   help="a named fluid for the density and viscosity (silicone-grease, water, "
+                        "silicone-oil-100cst, ...; hcde materials lists them)")
+    p.add_argument("--fluid-density", default=None,
+                   help="fluid's density (kg/m^3 if no unit; default: the design's, else 1000)")
+    p.add_argument("--fluid-viscosity", default=None,
+                   help="fluid's viscosity (Pa s if no unit, e.g. '100 Pa s'; default: the "
+                        "design's, else 1e-3)")
 
 
 def si_value(text, unit: str, name: str) -> float | None:
