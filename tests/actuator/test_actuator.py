@@ -349,10 +349,10 @@ def test_the_end_of_a_branch_is_converged_in_the_step_count():
     limits = [Actuator(d, steps=n).max_voltage() for n in (120, 240)]
     assert all(f.kind == "branch_end" and f.reason == "loss_of_tension" for f in limits)
     v120, v240 = (f.state.voltage for f in limits)
-    # the least s2 lies inside the bottom membrane (R ~ 0.812): the end is where the vertex
-    # of its parabola reaches 0, a quadratic's O(h^3) off the field's least value at 120
-    # steps (1.6e-6 in the voltage; at the node R = 0.81 that every grid shares it was 1e-7)
-    assert v120 == pytest.approx(v240, rel=3e-6)
+    # the least s2 lies inside the bottom membrane (R ~ 0.812): the end is where the least
+    # value of the piecewise cubic through the nodes reaches 0, O(h^4) off the field's (the
+    # two grids differ by 1.5e-7 in the voltage; a parabola's vertex, O(h^3), by 1.6e-6)
+    assert v120 == pytest.approx(v240, rel=3e-7)
     assert abs(limits[0].state.margins["min_s2"]) < 1e-8
 
 

@@ -152,6 +152,19 @@ def test_random_designs_end_located_and_converged(seed):
                                  "membranes_touch", "zero_voltage")
 
 
+#: Gent pairs whose end is where the least s2, inside the bottom membrane, reaches 0: the
+#: parabola through three nodes put it 2e-5 to 3e-5 off between 120 and 960 steps (133)
+INSIDE_SEEDS = (45, 109, 133)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", INSIDE_SEEDS)
+def test_ends_where_the_least_hoop_stress_lies_inside_converge(seed):
+    coarse, fine = assert_converged(random_design(seed))
+    assert coarse.end_status == "loss_of_tension"
+    assert coarse.fold.value == pytest.approx(fine.fold.value, rel=1e-6)  # the max voltage
+
+
 def test_two_ends_that_meet_are_both_named():
     """The engine names every terminal monitor that crosses with the first, in the monitors'
     order (so that the name does not depend on which the grid puts first)."""

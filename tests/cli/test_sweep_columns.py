@@ -89,15 +89,16 @@ def test_the_kernels_margins_are_the_profiles_and_every_failed_state_is_screened
     for i, state in enumerate(path.states):
         full = failure.margins(gent, state, **settings)
         for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown"):
-            # the kernel's extreme inside the grid is the vertex of the parabola through its
-            # node and the two beside it (continuous in the grid, issue 19.1): never above
-            # the profile's least node value, below it by the grid's local curvature only
-            # (up to ~1e-4 of the margin's scale where a branch ends near the apex and the
-            # nodes straddle the extreme). So the screen is conservative: it sends a state to
-            # the profiles no later than they would flag it
+            # the kernel's extreme inside the grid is the least value of the piecewise cubic
+            # through the nodes (continuous in the grid, issue 19.1): never above the
+            # profile's least node value, below it by what the nodes miss of the field's
+            # least value, O(h^2), whatever the interpolant (5.8e-5 of the margin's scale at
+            # the branch's end, where the nodes straddle the least s2 at R ~ 0.29; the kernel
+            # is there within 3e-6 of the field's, the nodes 3e-4 above). So the screen is
+            # conservative: it sends a state to the profiles no later than they would flag it
             with_profiles = getattr(full, kind).margin
             assert est[kind][i] <= with_profiles + 1e-12, kind
-            assert est[kind][i] == pytest.approx(with_profiles, rel=1e-6, abs=2e-4), kind
+            assert est[kind][i] == pytest.approx(with_profiles, rel=1e-6, abs=1e-4), kind
         for m in full.failed:
             assert flags[m.kind][i], (i, m.kind)
 

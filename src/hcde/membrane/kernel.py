@@ -435,12 +435,12 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
 
     ``out`` receives the state at R = 1 and the extremes (N_OUT values; a history
     shot's ``out`` of N_OUT + 1 also the deformed contact radius b = r(B)), NaN on
-    failure; an extreme inside the grid is the vertex of the parabola through its node and
-    the two beside it (continuous in the grid: :mod:`hcde.membrane.extremes`), at an end of
+    failure; an extreme inside the grid is the least value of the piecewise cubic through
+    the nodes (continuous in the grid: :mod:`hcde.membrane.extremes`), at an end of
     the grid that node's value; ``prof`` is empty or of shape (node_count, 6) and receives (R, r, z,
     theta, l1, V) at every node. With TANGENT, column c of ``jac`` receives
     d out / d (s, p, e2, B)[want[c]]: rows 0..4 for the state at R = 1, rows 5.. (if
-    ``jac`` has N_OUT rows) for the extremes (the vertices' derivatives); the
+    ``jac`` has N_OUT rows) for the extremes (their exact derivatives); the
     grid topology ``ngeo`` is frozen. With HISTORY, ``hist`` = (Rh, G, dG, lq): the
     history grid, the modulus-weighted frozen field and its R-derivative there ((3, m),
     or (3, 0): no branches), and lq (empty, or (2, m)) that receives the stretches
@@ -482,7 +482,7 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
             df = np.zeros((2, X.N_EXTREMES, m))  # this node's values' derivatives, the last's
             dR_prev = np.zeros(m)
             got_c = np.zeros(X.N_EXTREMES, np.bool_)
-            dxs = np.zeros((X.N_EXTREMES, 6, m))
+            dxs = np.zeros((X.N_EXTREMES, X.N_DTRACK, m))
     else:
         Am = _NO_JAC
         D = _NO_JAC
@@ -523,8 +523,8 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         mq = Rh.size
         Rp = R
     # the extremes along the grid, continuous in it (hcde.membrane.extremes)
-    xs = np.empty((X.N_EXTREMES, 8))
-    fl = np.empty((X.N_EXTREMES, 2), np.bool_)
+    xs = np.empty((X.N_EXTREMES, X.N_TRACK))
+    fl = np.empty((X.N_EXTREMES, X.N_FLAGS), np.bool_)
     fv = np.empty(X.N_EXTREMES)
     X.start(xs, fl)
     R_prev = R
