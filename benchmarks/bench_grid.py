@@ -8,7 +8,8 @@ each membrane at half the steps) and is refined only where that estimate exceeds
 grid tolerance; on Table 1 nothing is refined, so the figures below measure the
 estimate's own cost. Each figure is the least of ``--repeat`` medians (the least
 disturbed run), in CPU time of the process; compare the figures of two checkouts on
-the same machine, run alternately.
+the same machine, run alternately, or with ``--no-check`` (the same checkout with every
+state's estimate replaced by one that costs nothing: the check's own cost).
 
 * a voltage state, median [ms]
 * a punch state by displacement, median [ms]
@@ -27,6 +28,7 @@ import time
 from report import print_results  # benchmarks/report.py, beside this script
 
 from hcde import Actuator, table1_design
+from hcde.actuator import grid, states
 from hcde.analysis.paths import punch_path, voltage_path
 
 #: the process's CPU time, not the wall clock: on a shared machine the wall clock counts
@@ -74,12 +76,26 @@ def figures(repeat: int) -> dict[str, float]:
     return best
 
 
+def without_check() -> None:
+    """Every state's estimate made free (an unflagged check without shots): the figures of
+    the same code without the grid's error control."""
+    def free(pair, problem, pt, tolerance, *, cover=True):
+        return grid.GridCheck(pair.top.steps, pair.bottom.steps, float("nan"), float("nan"),
+                              tolerance)
+
+    states.estimate = free
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--wall", action="store_true", help="time by the wall clock")
+    parser.add_argument("--no-check", action="store_true",
+                        help="without the grid's error control (its estimate made free)")
     args = parser.parse_args()
+    if args.no_check:
+        without_check()
     if args.wall:
         global CLOCK
         CLOCK = time.perf_counter

@@ -178,3 +178,35 @@ def test_two_ends_that_meet_are_both_named():
                max_step=0.3)
     assert tr.end.names == ("b", "a")
     assert tr.end.node.x[0] == pytest.approx(1.0, abs=1e-8)
+
+
+def test_steps_that_shrink_in_the_equations_noise_end_at_their_precision():
+    """A line whose equation carries round-off of 1e-9 (its low bits) past x0 = 1: Newton
+    stalls there above the corrector's tolerance and the steps shrink without end. That is
+    the limit of the equations' precision, not a singular point; before it, the same
+    equation without noise is traced as it is."""
+    def noise(x):
+        bits = np.asarray(x, float).view(np.int64)
+        return 1e-9 * float(np.sum((bits & 0xFF) / 255.0 - 0.5)) if x[0] > 1.0 else 0.0
+
+    def fun(x, central=False):
+        return Evaluation(0, np.array([x[1] - 2.0 * x[0] + noise(x)]), np.array([[-2.0, 1.0]]),
+                          np.zeros(0), np.zeros((0, 2)))
+
+    tr = trace(fun, np.zeros(2), np.array([1.0, 2.0]), scales=np.ones(2), max_step=0.3)
+    assert tr.end.name == "precision_limit"
+    assert "round-off" in tr.end.message
+    assert 1.0 < tr.end.node.x[0] < 1.5
+    assert all(abs(n.x[1] - 2.0 * n.x[0]) < 1e-10 for n in tr.nodes if n.x[0] <= 1.0)
+
+
+def test_a_balloon_that_runs_away_ends_at_the_precision_of_its_equations():
+    """random_design(38) (Mooney-Rivlin): past its maximum voltage the bottom membrane blows
+    up to an apex stretch of ~100 at a nearly fixed voltage, where its stresses are small
+    differences of far larger terms (the law's and the field's, both growing as l1 l2^2)
+    and the equations' round-off is above the corrector's tolerance. The branch ended at a
+    "singular point" before."""
+    branch = trace_voltage_branch(Actuator(random_design(38)))
+    assert branch.end_status == "precision_limit"
+    assert "round-off" in branch.end_message
+    assert branch.nodes[-1].x[2] > 50.0  # the bottom's apex stretch

@@ -47,6 +47,8 @@ VOLTAGE_ENDS = {
     "bad_start": "the start values leave their range",
     "no_equilibrium": "no equilibrium continues the branch",
     "singular_point": "the branch closes in on a singular point of the equations",
+    "precision_limit": ("the equations cannot be solved to the tolerance: their round-off "
+                        "has outgrown it (a membrane blown to stretches of ~100)"),
 }
 
 

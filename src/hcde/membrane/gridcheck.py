@@ -20,6 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from hcde import limits
 from hcde.membrane import kernel as K
 from hcde.membrane.model import Membrane, design_membranes
 from hcde.membrane.outputs import OUT
@@ -33,7 +34,14 @@ MIN_STEPS = 16
 @functools.lru_cache(maxsize=256)
 def with_steps(membrane: Membrane, steps: int) -> Membrane:
     """``membrane`` on a grid of ``steps`` (kept: a sweep asks for the same ones again)."""
-    return replace(membrane, steps=steps)
+    if type(membrane) is not Membrane or not limits.RANGES["steps"].contains(steps):
+        return replace(membrane, steps=steps)
+    # a copy with its grid changed: the rest of a validated membrane holds, and a new
+    # design's first estimate would spend a fifth of its cost validating it again
+    twin = object.__new__(Membrane)
+    twin.__dict__.update(membrane.__dict__)
+    object.__setattr__(twin, "steps", int(steps))
+    return twin
 
 
 @functools.lru_cache(maxsize=64)
@@ -57,11 +65,22 @@ def membrane_error(membrane, kind: int, s: float, p: float, e2: float, B: float,
     :func:`plain`), inf where the half grid's shot fails."""
     if not plain(membrane):
         return math.nan
-    n = membrane.steps
-    sh = with_steps(membrane, n // 2).shot(kind, s, p, e2, B)
-    if sh.status != K.OK:
+    return _error(membrane, _half_shot(membrane, kind, s, p, e2, B), out, volume_share,
+                  volume_ref)
+
+
+def _half_shot(membrane, kind, s, p, e2, B):
+    """The outputs of ``membrane``'s shot at half its steps (None where it fails)."""
+    sh = with_steps(membrane, membrane.steps // 2).shot(kind, s, p, e2, B)
+    return sh.out if sh.status == K.OK else None
+
+
+def _error(membrane, half, out, volume_share, volume_ref) -> float:
+    """:func:`membrane_error` from the half grid's outputs ``half``."""
+    if half is None:
         return math.inf
-    c, o = sh.out, out
+    n = membrane.steps
+    c, o = half, out
     lam = membrane.prestretch
     err = max(abs(c[OUT.r_end] - o[OUT.r_end]) / lam, abs(c[OUT.z_end] - o[OUT.z_end]) / lam,
               volume_share * abs(c[OUT.volume] - o[OUT.volume]) / volume_ref)
@@ -74,9 +93,15 @@ def pair_errors(top, bottom, kp: float, kv: float, st: float, p: float, B: float
     reference radius B (free when 0), the bottom free at the squared field e2; ``kp`` and
     ``kv`` turn the pressure and the volume between the membranes' units."""
     ref = max(abs(float(top_out[OUT.volume])) + kv * abs(float(bottom_out[OUT.volume])), 1e-12)
-    e_t = membrane_error(top, K.PUNCH if B > 0 else K.APEX, st, p, 0.0, B, top_out, 1.0, ref)
-    e_b = membrane_error(bottom, K.APEX, sb, kp * p, e2, 0.0, bottom_out, kv, ref)
-    return e_t, e_b
+    if not (plain(top) and bottom is top and B == 0.0 and sb == st and kp == 1.0
+            and e2 == 0.0):
+        e_t = membrane_error(top, K.PUNCH if B > 0 else K.APEX, st, p, 0.0, B, top_out, 1.0, ref)
+        e_b = membrane_error(bottom, K.APEX, sb, kp * p, e2, 0.0, bottom_out, kv, ref)
+        return e_t, e_b
+    # one membrane for both at the same start (a symmetric pair at rest): the same half
+    # grid's shot, made once
+    half = _half_shot(top, K.APEX, st, p, 0.0, 0.0)
+    return (_error(top, half, top_out, 1.0, ref), _error(bottom, half, bottom_out, kv, ref))
 
 
 def largest(errors) -> float:

@@ -19,7 +19,10 @@ caller's physics says the branch ends:
 
 Before it gives up at a point where Newton fails without a kernel status,
 the engine recovers: shorter steps, a tangent from central differences, a
-secant predictor from the last two nodes. A resource limit on the number of
+secant predictor from the last two nodes. Where the steps still shrink without
+end, the branch ends at a singular point of the equations, or at the limit of
+their precision where their round-off has outgrown the tolerance
+(``precision_limit``). A resource limit on the number of
 nodes exists only to bound a runaway; reaching it is reported as
 ``status="resource_limit"`` and is never an end of the branch.
 
@@ -43,6 +46,10 @@ RESOURCE_LIMIT = 100_000
 #: residual (in tolerances) that the corrector accepts once Newton has had three iterations:
 #: the round-off floor of a stiff membrane's equations (near a stretch limit, ds1/dl1 ~ 1e3 mu)
 ROUND_OFF_FLOOR = 10.0
+#: a trace whose steps shrink without end at a node where the equations' round-off is above
+#: this share of ROUND_OFF_FLOOR tolerances ends at the limit of their precision, not at a
+#: singular point
+PRECISION_SHARE = 0.5
 
 
 @dataclass(frozen=True)
@@ -226,6 +233,25 @@ class Continuation:
         return None
 
 
+def _round_off(cont: Continuation, node: Node, samples: int = 8) -> float:
+    """The round-off of the equations at a node: the largest departure of F from its
+    linearisation over moves of a few ulps of the unknowns (smooth equations depart by
+    O(ulp^2), far below; a sum of terms much larger than F departs by their round-off)."""
+    x = node.x
+    ev = cont.evaluate(x)
+    if ev.status != 0 or ev.F is None or ev.J is None:
+        return math.inf
+    rng = np.random.default_rng(0)  # the same moves on every run
+    worst = 0.0
+    for _ in range(samples):
+        dx = x * (np.finfo(float).eps * rng.integers(-8, 9, size=x.size))
+        other = cont.evaluate(x + dx)
+        if other.status != 0:
+            return math.inf
+        worst = max(worst, float(np.max(np.abs(other.F - ev.F - ev.J @ dx))))
+    return worst
+
+
 def _sharpened(cont: Continuation, node: Node | None) -> Node | None:
     """The node with its tangent from central-difference Jacobians."""
     if node is None:
@@ -393,6 +419,14 @@ def trace(fun: Callable, x0, direction, *, scales, monitors: Sequence[Monitor] =
                 return finish(names[seen_status], prev,
                               f"the branch reaches a boundary of the equations: "
                               f"{status_message(seen_status)}")
+            noise = _round_off(cont, prev)
+            if noise > PRECISION_SHARE * ROUND_OFF_FLOOR * tol:
+                # Newton stalls in the equations' own noise, not at a singularity: their
+                # terms have outgrown the tolerance (a balloon's stretches of ~100)
+                return finish("precision_limit", prev,
+                              f"the equations cannot be solved to the tolerance here: their "
+                              f"round-off ({noise:.2g}) is above what the corrector accepts "
+                              f"({ROUND_OFF_FLOOR * tol:.2g}), and the steps shrink without end")
             return finish("singular_point", prev, "the branch closes in on a singular point "
                           "of the equations (the steps shrink without end)")
         new = cont.correct(prev, h)
