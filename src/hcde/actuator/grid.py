@@ -66,12 +66,12 @@ class GridCheck:
     #: its own (made when the state's ``grid_error`` is read)
     covered: bool = False
 
-    @property
+    @functools.cached_property
     def error(self) -> float:
         """The state's estimate: the larger of its membranes' (NaN when neither has one)."""
         return largest((self.top_error, self.bottom_error))
 
-    @property
+    @functools.cached_property
     def flagged(self) -> bool:
         """The estimate is above the tolerance (a state without one is not flagged: its
         NaN estimate says so)."""

@@ -24,13 +24,20 @@ The least value of a step's cubic p inside the step, at p'(R*) = 0 with p''(R*) 
 with the unknowns as sum_k L_k(R*) (df_k - p'(R_k) dR_k) over its four nodes (L_k the
 Lagrange basis; the nodes R_k move with a contact radius).
 
+The nodes are kept in a ring of the last eight, written once per node (one value per
+extreme, one radius for all): the seven nodes b-3 .. b+3 of the least node b are copied out
+of it only when b has stayed the least for four more nodes (the ring would lose them
+next), so that a field falling along the whole grid (a new least node at every node)
+costs no copies; at the end of the grid they are read from the ring where b lies within
+four nodes of it.
+
 Layout of the tracker ``xs`` (6, :data:`N_TRACK`), per extreme: (R, f) of the seven nodes
-b-3 .. b+3 in columns 0..13, (R, f) of the last three nodes taken in (the oldest first)
-in 14..19, the least node value, the number of nodes taken in, the index of b, the number
-of nodes after b taken in. ``fl`` (6, :data:`N_FLAGS`): a node after b is awaited, this
-node is b, this node is b+1, b+2, b+3 (for the tangent's copy of the derivatives).
-``dxs`` (6, :data:`N_DTRACK`, m): d(R, f) of the seven nodes, then of the two nodes before
-the previous one.
+b-3 .. b+3 once copied, in columns 0..13; the ring of the last eight values in 14..21 (and
+in row 0 the ring of their radii in 22..29); the least node value, the number of nodes
+taken in (row 0), the index of b, whether the seven nodes are copied. ``fl`` (6,
+:data:`N_FLAGS`): b's nodes are still in the ring, (unused), they are copied at this node,
+and in row 0 the ring's slot of this node in three bits. ``dxs`` (6, :data:`N_DTRACK`, m):
+d(R, f) in the same columns as ``xs`` (without the counters).
 """
 
 from __future__ import annotations
@@ -45,15 +52,16 @@ N_EXTREMES = 6
 #: nodes kept on either side of the least node: a step's cubic reaches one node beyond
 #: the step, and at an end of the grid the cubic of the end step one more
 _SIDE = 3
+_RING = 8  # a power of two above the 2 _SIDE + 1 nodes of b's stencil
 #: columns of the tracker ``xs`` per extreme, of its flags ``fl`` and of its derivatives
 #: ``dxs`` (see the module's docstring)
-N_TRACK = 24
-N_FLAGS = 5
-N_DTRACK = 18
+N_TRACK = 34
+N_FLAGS = 6
+N_DTRACK = 30
 
-_WIN = 14  # the window of the last three nodes in xs (and of two in dxs)
-_LEAST, _COUNT, _AT, _AFTER = 20, 21, 22, 23
-_B = 2 * _SIDE  # column of R_b in the stencil (f_b beside it)
+_RING_F, _RING_R = 14, 22
+_LEAST, _COUNT, _AT, _COPIED = 30, 31, 32, 33
+_LIVE, _NOW, _SLOT = 0, 2, 3
 
 
 @njit(error_model="numpy", inline="always")
@@ -65,7 +73,7 @@ def start(xs, fl):
         xs[e, _LEAST] = math.inf
         xs[e, _COUNT] = 0.0
         xs[e, _AT] = 0.0
-        xs[e, _AFTER] = 0.0
+        xs[e, _COPIED] = 0.0
         for j in range(N_FLAGS):
             fl[e, j] = False
 
@@ -86,36 +94,51 @@ def node_values(fields, l1, f):
 def track(xs, fl, f, R, R_prev, first):
     """Take in the node at R with values f (``R_prev`` and ``first``, the previous node and
     whether this is the grid's first, are kept in the tracker itself)."""
+    i = int(xs[0, _COUNT])
+    slot = i & (_RING - 1)
     for e in range(N_EXTREMES):
+        now = False
+        if fl[e, _LIVE]:
+            b = int(xs[e, _AT])
+            if i == b + _SIDE + 1:  # the ring would lose b-3 at the next node
+                for k in range(2 * _SIDE + 1):
+                    q = (b - _SIDE + k) & (_RING - 1)
+                    xs[e, 2 * k] = xs[0, _RING_R + q]
+                    xs[e, 2 * k + 1] = xs[e, _RING_F + q]
+                xs[e, _COPIED] = 1.0
+                fl[e, _LIVE] = False
+                now = True
+        fl[e, _NOW] = now
         v = f[e]
-        for j in range(2, N_FLAGS):
-            fl[e, j] = False
-        if fl[e, 0]:  # a node after the least one
-            k = int(xs[e, _AFTER])
-            col = _B + 2 * (k + 1)
-            xs[e, col] = R
-            xs[e, col + 1] = v
-            fl[e, 2 + k] = True
-            xs[e, _AFTER] = k + 1.0
-            fl[e, 0] = k + 1 < _SIDE
-        hit = v < xs[e, _LEAST]
-        fl[e, 1] = hit
-        if hit:
+        xs[e, _RING_F + slot] = v
+        if v < xs[e, _LEAST]:
             xs[e, _LEAST] = v
-            for j in range(_B):
-                xs[e, j] = xs[e, _WIN + j]
-            xs[e, _B] = R
-            xs[e, _B + 1] = v
-            xs[e, _AT] = xs[e, _COUNT]
-            xs[e, _AFTER] = 0.0
-            fl[e, 0] = True
-            for j in range(2, N_FLAGS):
-                fl[e, j] = False
-        for j in range(_B - 2):
-            xs[e, _WIN + j] = xs[e, _WIN + 2 + j]
-        xs[e, _WIN + _B - 2] = R
-        xs[e, _WIN + _B - 1] = v
-        xs[e, _COUNT] += 1.0
+            xs[e, _AT] = i
+            xs[e, _COPIED] = 0.0
+            fl[e, _LIVE] = True
+    xs[0, _RING_R + slot] = R
+    xs[0, _COUNT] = i + 1.0
+    fl[0, _SLOT] = (slot & 1) != 0
+    fl[0, _SLOT + 1] = (slot & 2) != 0
+    fl[0, _SLOT + 2] = (slot & 4) != 0
+
+
+@njit(error_model="numpy", inline="always")
+def _node(xs, e, k):
+    """(R, f) of node b-3+k of extreme e: copied out, or still in the ring."""
+    if xs[e, _COPIED] > 0.0:
+        return xs[e, 2 * k], xs[e, 2 * k + 1]
+    q = (int(xs[e, _AT]) - _SIDE + k) & (_RING - 1)
+    return xs[0, _RING_R + q], xs[e, _RING_F + q]
+
+
+@njit(error_model="numpy", inline="always")
+def _dnode(xs, dxs, e, k, c):
+    """d(R, f) of node b-3+k of extreme e along tangent column c (see :func:`_node`)."""
+    if xs[e, _COPIED] > 0.0:
+        return dxs[e, 2 * k, c], dxs[e, 2 * k + 1, c]
+    q = (int(xs[e, _AT]) - _SIDE + k) & (_RING - 1)
+    return dxs[0, _RING_R + q, c], dxs[e, _RING_F + q, c]
 
 
 @njit(error_model="numpy", inline="always")
@@ -123,15 +146,17 @@ def _step_least(xs, e, k0, j):
     """The interior least value of the cubic through stencil nodes k0 .. k0+3 on the step
     from stencil node j to j+1: (value, R* - R_k0, c1, c2, c3) with p = f_k0 + c1 t + c2 t^2
     + c3 t^3 in t = R - R_k0, or (inf, nan, ...) when it has none there."""
-    r0 = xs[e, 2 * k0]
-    y0 = xs[e, 2 * k0 + 1]
-    t1 = xs[e, 2 * k0 + 2] - r0
-    t2 = xs[e, 2 * k0 + 4] - r0
-    t3 = xs[e, 2 * k0 + 6] - r0
+    r0, y0 = _node(xs, e, k0)
+    r1, y1 = _node(xs, e, k0 + 1)
+    r2, y2 = _node(xs, e, k0 + 2)
+    r3, y3 = _node(xs, e, k0 + 3)
+    t1 = r1 - r0
+    t2 = r2 - r0
+    t3 = r3 - r0
     # Newton's divided differences on the nodes 0, t1, t2, t3
-    d01 = (xs[e, 2 * k0 + 3] - y0) / t1
-    d12 = (xs[e, 2 * k0 + 5] - xs[e, 2 * k0 + 3]) / (t2 - t1)
-    d23 = (xs[e, 2 * k0 + 7] - xs[e, 2 * k0 + 5]) / (t3 - t2)
+    d01 = (y1 - y0) / t1
+    d12 = (y2 - y1) / (t2 - t1)
+    d23 = (y3 - y2) / (t3 - t2)
     d012 = (d12 - d01) / t2
     d123 = (d23 - d12) / (t3 - t1)
     a3 = (d123 - d012) / t3
@@ -151,8 +176,8 @@ def _step_least(xs, e, k0, j):
         ts = (sq - qb) / (2.0 * qa)
     else:
         return math.inf, math.nan, c1, c2, c3
-    lo = xs[e, 2 * j] - r0
-    hi = xs[e, 2 * j + 2] - r0
+    lo = _node(xs, e, j)[0] - r0
+    hi = _node(xs, e, j + 1)[0] - r0
     if not (lo < ts < hi):
         return math.inf, math.nan, c1, c2, c3
     return y0 + ts * (c1 + ts * (c2 + ts * c3)), ts, c1, c2, c3
@@ -168,7 +193,7 @@ def _least(xs, e):
     cb1 = 0.0
     cb2 = 0.0
     cb3 = 0.0
-    last = int(xs[e, _COUNT]) - 1
+    last = int(xs[0, _COUNT]) - 1
     if last >= 3:
         b = int(xs[e, _AT])
         # the cubic of step [j, j+1] starts at node j-1, shifted inwards at the grid's ends
@@ -217,30 +242,22 @@ def node_derivatives(fields, l1, e2, R, Y, dR, de2, df):
 @njit(error_model="numpy", inline="always")
 def track_derivatives(fl, df, df_prev, dR, dR_prev, got_c, dxs):
     """The tangent's share of :func:`track` at a node, called after it: ``dxs`` (6,
-    :data:`N_DTRACK`, m) holds d(R, f) of the stencil's nodes and of the two nodes before
-    the previous one (``got_c``, whether a node after the extreme was awaited, is read
-    from the flags that :func:`track` left)."""
+    :data:`N_DTRACK`, m) holds d(R, f) in the columns of the tracker's (R, f); the previous
+    node's derivatives and ``got_c`` are not needed (the ring keeps them)."""
     m = df.shape[1]
+    slot = int(fl[0, _SLOT]) + 2 * int(fl[0, _SLOT + 1]) + 4 * int(fl[0, _SLOT + 2])
     for e in range(N_EXTREMES):
-        for k in range(_SIDE):
-            if fl[e, 2 + k]:
-                col = _B + 2 * (k + 1)
+        if fl[e, _NOW]:
+            # b-3 .. b+3 are the seven nodes before this one
+            for k in range(2 * _SIDE + 1):
+                q = (slot + 1 + k) & (_RING - 1)
                 for c in range(m):
-                    dxs[e, col, c] = dR[c]
-                    dxs[e, col + 1, c] = df[e, c]
-        if fl[e, 1]:
-            for c in range(m):
-                for j in range(4):
-                    dxs[e, j, c] = dxs[e, _WIN + j, c]
-                dxs[e, 4, c] = dR_prev[c]
-                dxs[e, 5, c] = df_prev[e, c]
-                dxs[e, _B, c] = dR[c]
-                dxs[e, _B + 1, c] = df[e, c]
+                    dxs[e, 2 * k, c] = dxs[0, _RING_R + q, c]
+                    dxs[e, 2 * k + 1, c] = dxs[e, _RING_F + q, c]
         for c in range(m):
-            dxs[e, _WIN, c] = dxs[e, _WIN + 2, c]
-            dxs[e, _WIN + 1, c] = dxs[e, _WIN + 3, c]
-            dxs[e, _WIN + 2, c] = dR_prev[c]
-            dxs[e, _WIN + 3, c] = df_prev[e, c]
+            dxs[e, _RING_F + slot, c] = df[e, c]
+    for c in range(m):
+        dxs[0, _RING_R + slot, c] = dR[c]
 
 
 @njit(error_model="numpy", inline="always")
@@ -251,23 +268,23 @@ def derivative(xs, fl, dxs, e, out, row):
     _, k0, ts, c1, c2, c3 = _least(xs, e)
     if k0 < 0:
         for c in range(m):
-            out[row, c] = sign * dxs[e, _B + 1, c]
+            out[row, c] = sign * _dnode(xs, dxs, e, _SIDE, c)[1]
         return
-    r0 = xs[e, 2 * k0]
+    r0 = _node(xs, e, k0)[0]
     for c in range(m):
         out[row, c] = 0.0
     for k in range(4):
-        tk = xs[e, 2 * (k0 + k)] - r0
+        tk = _node(xs, e, k0 + k)[0] - r0
         # L_k(t*) and p'(t_k)
         lk = 1.0
         for q in range(4):
             if q != k:
-                tq = xs[e, 2 * (k0 + q)] - r0
+                tq = _node(xs, e, k0 + q)[0] - r0
                 lk *= (ts - tq) / (tk - tq)
         slope = c1 + tk * (2.0 * c2 + 3.0 * c3 * tk)
-        col = 2 * (k0 + k)
         for c in range(m):
-            out[row, c] += sign * lk * (dxs[e, col + 1, c] - slope * dxs[e, col, c])
+            d_r, d_f = _dnode(xs, dxs, e, k0 + k, c)
+            out[row, c] += sign * lk * (d_f - slope * d_r)
 
 
 __all__ = [
