@@ -23,7 +23,7 @@ from __future__ import annotations
 import functools
 import math
 from collections import OrderedDict
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -66,12 +66,14 @@ class GridCheck:
     #: its own (made when the state's ``grid_error`` is read)
     covered: bool = False
 
-    @functools.cached_property
-    def error(self) -> float:
-        """The state's estimate: the larger of its membranes' (NaN when neither has one)."""
-        return largest((self.top_error, self.bottom_error))
+    #: the state's estimate: the larger of its membranes' (NaN when neither has one)
+    error: float = field(init=False, repr=False, compare=False)
 
-    @functools.cached_property
+    def __post_init__(self):
+        # read several times by every state's builder
+        object.__setattr__(self, "error", largest((self.top_error, self.bottom_error)))
+
+    @property
     def flagged(self) -> bool:
         """The estimate is above the tolerance (a state without one is not flagged: its
         NaN estimate says so)."""
