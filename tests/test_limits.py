@@ -35,7 +35,8 @@ def test_the_ranges_read_as_words():
     assert limits.RANGES["time_points"].text() == "an integer in [1, 10000]"
     assert limits.RANGES["cycles"].text() == "a number in (0, 10000]"
     assert limits.RANGES["duration"].text() == "a time in [1e-09 s, 1e+09 s]"
-    assert limits.RANGES["voltage"].text() == "a voltage >= 0 V"
+    assert limits.RANGES["voltage"].text() == "a voltage >= 0 kV"
+    assert limits.RANGES["breakdown_field"].text() == "a field > 0 MV/m"
     assert [row[0] for row in limits.table_rows()] == list(limits.RANGES)
 
 
@@ -46,8 +47,10 @@ def test_the_ranges_read_as_words():
     ("time_points", True, "points: must be an integer in [1, 10000], got True"),
     ("rtol", math.nan, "points: must be a number in [1e-12, 0.5], got nan"),
     ("cycles", 0.0, "points: must be a number in (0, 10000], got 0.0"),
-    ("voltage", -1.0, "points: must be a voltage >= 0 V, got -1.0"),
-    ("voltage", math.inf, "points: must be a voltage >= 0 V, got inf"),
+    ("voltage", -1.0, "points: must be a voltage >= 0 kV, got -0.001 kV (-1 V)"),
+    ("voltage", math.inf, "points: must be a voltage >= 0 kV, got inf kV"),
+    ("breakdown_field", -5e6, "points: must be a field > 0 MV/m, got -5 MV/m (-5e+06 V/m)"),
+    ("duration", -1.0, "points: must be a time in [1e-09 s, 1e+09 s], got -1.0 s"),
 ])
 def test_check_names_the_field_and_its_range(key, value, message):
     with pytest.raises(ConfigError) as info:
@@ -75,7 +78,7 @@ def test_check_times_counts_bounds_and_orders():
         limits.check_times(np.linspace(1, 2, 10_001))
     with pytest.raises(ConfigError, match=r"^times \(how many\): .* got 0$"):
         limits.check_times([])
-    with pytest.raises(ConfigError, match=r"^times: must be a time in \[1e-09 s, 1e\+09 s\], got 0.0$"):
+    with pytest.raises(ConfigError, match=r"^times: must be a time in \[1e-09 s, 1e\+09 s\], got 0.0 s$"):
         limits.check_times([0.0, 1.0])
     with pytest.raises(ConfigError, match=r"^times: must increase, got 1 s after 2 s$"):
         limits.check_times([2.0, 1.0])
@@ -120,15 +123,17 @@ def test_paths_and_grids_refuse_counts_out_of_range():
 
 
 def test_waveforms_take_no_sign():
-    with pytest.raises(ConfigError, match=r"^start: must be a voltage >= 0 V, got -1000.0$"):
+    with pytest.raises(ConfigError, match=r"^start: must be a voltage >= 0 kV, got -1 kV \(-1000 V\)$"):
         Ramp(100.0, 2000.0, -1000.0)
-    with pytest.raises(ConfigError, match=r"^offset: must be >= the amplitude \(1000 V\), got 0 V"):
+    with pytest.raises(ConfigError, match=r"^offset: must be >= the amplitude \(1 kV \(1000 V\)\), "
+                                          r"got 0 kV"):
         Sine(1000.0, 1.0)
-    with pytest.raises(ConfigError, match=r"row 2: voltage: must be a voltage >= 0 V, got -2000 V"):
+    with pytest.raises(ConfigError, match=r"row 2: voltage: must be a voltage >= 0 kV, got -2 kV "
+                                          r"\(-2000 V\)"):
         Table((0.0, 1.0, 2.0), (0.0, -2000.0, 0.0))
     with pytest.raises(ConfigError, match=r"^repeat: must be an integer in \[1, 10000\], got 0$"):
         Table((0.0, 1.0), (0.0, 0.0), repeat=0)
-    with pytest.raises(ConfigError, match=r"^voltage: must be a voltage >= 0 V, got -2000.0$"):
+    with pytest.raises(ConfigError, match=r"^voltage: must be a voltage >= 0 kV, got -2 kV \(-2000 V\)$"):
         Actuator().solve(voltage=-2000.0)
     assert Sine(1000.0, 1.0, 1000.0).voltage(0.75) == pytest.approx(0.0, abs=1e-9)
 

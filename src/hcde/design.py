@@ -15,9 +15,15 @@ from dataclasses import dataclass, field, replace
 from hcde.errors import ConfigError
 from hcde.materials import Material, NeoHookean
 from hcde.materials.branches import ViscousBranch
+from hcde.units import quoted, shown_range
 
 #: vacuum permittivity [F/m]
 EPSILON_0 = 8.8541878128e-12
+
+
+#: the kind of quantity of each SI unit a design checks, so that its messages quote values
+#: in the text units (mm, mm^3, MV/m) a user reads everywhere else
+_KINDS = {"m": "length", "m^3": "volume", "V/m": "field"}
 
 
 def _require(name: str, value, low: float, high: float = math.inf, *, low_open=True, unit=""):
@@ -25,10 +31,19 @@ def _require(name: str, value, low: float, high: float = math.inf, *, low_open=T
     if ok:
         ok = (value > low if low_open else value >= low) and value <= high
     if not ok:
+        kind = _KINDS.get(unit)
+        if kind is not None:
+            rng = shown_range(low, high, kind, low_open=low_open)
+            got = quoted(value, kind) if _number(value) else repr(value)
+            raise ConfigError(f"{name} must be a finite number in {rng}; got {got}")
         lo = "(" if low_open else "["
         hi = f"{high:g}]" if math.isfinite(high) else "inf)"
         u = f" {unit}" if unit else ""
         raise ConfigError(f"{name} must be a finite number in {lo}{low:g}, {hi}{u}; got {value!r}")
+
+
+def _number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
 @dataclass(frozen=True)
@@ -93,8 +108,8 @@ class MembraneDesign:
             raise ConfigError(f"material must be a hcde Material, got {type(self.material).__name__}")
         if self.thickness >= self.ring_radius:
             raise ConfigError(
-                f"thickness ({self.thickness:g} m) must be much smaller than ring_radius "
-                f"({self.ring_radius:g} m): hcde is a membrane model"
+                f"thickness {quoted(self.thickness, 'length')} must be much smaller than "
+                f"ring_radius {quoted(self.ring_radius, 'length')}: hcde is a membrane model"
             )
 
     # --- the units of the normalisation -------------------------------------------------
@@ -275,8 +290,9 @@ class ActuatorDesign:
             _require("apex_height", self.apex_height, 0.0, unit="m")
             if self.apex_height > 5.0 * self.top.ring_radius:
                 raise ConfigError(
-                    f"apex_height must be in (0, {5 * self.top.ring_radius:g}] m (5 ring radii); "
-                    f"got {self.apex_height:g}"
+                    f"apex_height must be in "
+                    f"{shown_range(0.0, 5 * self.top.ring_radius, 'length', low_open=True)} "
+                    f"(5 ring radii); got {quoted(self.apex_height, 'length')}"
                 )
         if self.volume is not None:
             _require("volume", self.volume, 0.0, unit="m^3")

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hcde import units
 from hcde.errors import ConfigError
 
 
@@ -63,13 +64,23 @@ class Range:
                 "V/m": "a field"}.get(self.unit, "a value")
         if self.integer:
             noun = "an integer"
-        u = f" {self.unit}" if self.unit else ""
+        unit, factor = _text_unit(self.unit)
+        u = f" {unit}" if unit else ""
+        low, high = self.low * factor, self.high * factor
         if math.isinf(self.high):
             sign = ">" if self.low_open else ">="
-            return f"{noun} {sign} {_number(self.low, self.integer)}{u}"
+            return f"{noun} {sign} {_number(low, self.integer)}{u}"
         left = "(" if self.low_open else "["
-        return (f"{noun} in {left}{_number(self.low, self.integer)}{u}, "
-                f"{_number(self.high, self.integer)}{u}]")
+        return (f"{noun} in {left}{_number(low, self.integer)}{u}, "
+                f"{_number(high, self.integer)}{u}]")
+
+    def quoted(self, value) -> str:
+        """A value of this range as a message quotes it: in the text unit (kV, MV/m) with
+        the SI value beside it, a plain number as it was given."""
+        kind = _KINDS.get(self.unit)
+        if kind is None or isinstance(value, numbers.Integral):
+            return _shown(value) + (f" {self.unit}" if self.unit else "")
+        return units.quoted(float(value), kind)
 
     def contains(self, value: float) -> bool:
         """Whether a number lies in the range (and is whole, for a count).
@@ -90,6 +101,16 @@ class Range:
             return False
         above = value > self.low if self.low_open else value >= self.low
         return above and value <= self.high
+
+
+#: the kind of quantity of the SI units whose text unit differs (kV, MV/m): ranges and values
+#: in messages are written as the text output writes them
+_KINDS = {"V": "voltage", "V/m": "field"}
+
+
+def _text_unit(unit: str) -> tuple[str, float]:
+    kind = _KINDS.get(unit)
+    return units.TEXT_UNITS[kind] if kind is not None else (unit, 1.0)
 
 
 def _number(x: float, integer: bool) -> str:
@@ -191,7 +212,7 @@ def check(key: str, value, name: str | None = None, *, within: Range | None = No
         if not (math.isfinite(value) and float(value).is_integer()):
             raise ConfigError(f"{name}: must be {rng.text()}, got {value!r}")
     if not rng.contains(float(value)):
-        raise ConfigError(f"{name}: must be {rng.text()}, got {_shown(value)}")
+        raise ConfigError(f"{name}: must be {rng.text()}, got {rng.quoted(value)}")
     return int(value) if rng.integer else float(value)
 
 

@@ -436,6 +436,51 @@ def shown(value_si, kind: str, digits: int = 6) -> str:
     return f"{value_si * factor:.{digits}g} {unit}"
 
 
+#: the SI unit a message adds in parentheses after a value in its text unit
+_SI_TEXT = {"length": "m", "voltage": "V", "force": "N", "field": "V/m", "energy": "J",
+            "volume": "m^3"}
+
+
+def quoted(value_si, kind: str, digits: int = 6) -> str:
+    """An SI value as an error message quotes it: in the text unit of its kind, then the SI
+    value in parentheses where the units differ (a user who typed "5 mm" reads "5 mm", one
+    who passed 0.005 to the API finds their number too).
+
+    Examples
+    --------
+    >>> from hcde.units import quoted
+    >>> quoted(5e-3, "length")
+    '5 mm (0.005 m)'
+    >>> quoted(2.0, "time")
+    '2 s'
+    """
+    if value_si is None:
+        return "none"
+    try:
+        number = float(value_si)
+    except (TypeError, ValueError):
+        return repr(value_si)
+    text = shown(number, kind, digits)
+    si = _SI_TEXT.get(kind)
+    if si is None or not math.isfinite(number) or number == 0.0:
+        return text
+    return f"{text} ({number:.{digits}g} {si})"
+
+
+def shown_range(low_si: float, high_si: float, kind: str, *, low_open: bool = False,
+                high_open: bool = False) -> str:
+    """An allowed range in the text unit of its kind, for messages: ``[0.001 mm, 10000 mm]``;
+    an infinite end is written ``inf``."""
+    unit, factor = TEXT_UNITS[kind]
+
+    def end(x):
+        return "inf" if math.isinf(x) else f"{x * factor:.6g}"
+
+    left = "(" if low_open else "["
+    right = ")" if high_open or math.isinf(high_si) else "]"
+    return f"{left}{end(low_si)} {unit}, {end(high_si)} {unit}{right}"
+
+
 def format_quantity(value_si: float, kind: str, unit: str | None = None) -> str:
     """Text of an SI value of ``kind`` in ``unit`` (default a display unit: mm, kPa, kV, ...).
 

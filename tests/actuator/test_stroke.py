@@ -203,7 +203,8 @@ def test_a_stroke_beyond_the_branch_names_the_largest_stroke_it_reaches(act):
     assert err.value.largest_stroke == pytest.approx(largest * act.design.top.length_unit)
     assert 0.837e-3 < err.value.largest_stroke < 0.85e-3  # just past the snap-through
     assert err.value.reason == ("max_displacement" if inside else act.voltage_branch().end_status)
-    assert "reaches at most 0.00084" in str(err.value)
+    assert str(err.value).startswith("stroke 1.5 mm (0.6 A) is beyond the voltage branch from rest: "
+                                     "it reaches at most 0.84")
 
 
 @pytest.mark.parametrize("loads, words", [

@@ -5,6 +5,7 @@ an input out of range is refused at once (nothing is computed), on one line, wit
 from __future__ import annotations
 
 import argparse
+import re
 
 import pytest
 
@@ -65,9 +66,9 @@ def one_line_error(capsys) -> str:
     (["creep", "{d}", "--voltage", "1 kV", "--duration", "1 h", "--rtol", "0"],
      "--rtol: must be a number in [1e-12, 0.5], got 0.0"),
     (["creep", "{d}", "--voltage", "1 kV", "--duration", "1e12 s"],
-     "--duration: must be a time in [1e-09 s, 1e+09 s], got 1000000000000.0"),
+     "--duration: must be a time in [1e-09 s, 1e+09 s], got 1000000000000.0 s"),
     (["creep", "{d}", "--voltage", "1 kV", "--times", "1 s", "2e10 s"],
-     "--times: must be a time in [1e-09 s, 1e+09 s], got 20000000000.0"),
+     "--times: must be a time in [1e-09 s, 1e+09 s], got 20000000000.0 s"),
     (["drive", "{d}", "--waveform", "sine", "--amplitude", "1 kV", "--frequency", "1 Hz",
       "--cycles", "1e6"], "--cycles: must be a number in (0, 10000], got 1000000.0"),
     (["drive", "{d}", "--waveform", "sine", "--amplitude", "1 kV", "--frequency", "1 Hz",
@@ -158,15 +159,15 @@ def test_negative_voltages_are_refused_everywhere_alike(design, tmp_path, nothin
     table.write_text("time [s], voltage [kV]\n0, 0\n1, -2\n2, 0\n")
     assert main(["drive", design, "--waveform", str(table)]) == 2
     err = one_line_error(capsys)
-    assert "bipolar.csv: row 2: voltage: must be a voltage >= 0 V, got -2000 V" in err
+    assert "bipolar.csv: row 2: voltage: must be a voltage >= 0 kV, got -2 kV (-2000 V)" in err
     assert main(["solve", "--voltage", "-2 kV"]) == 2
-    assert one_line_error(capsys).startswith("--voltage: must be a voltage >= 0 V, got '-2 kV'")
+    assert one_line_error(capsys).startswith("--voltage: must be a voltage >= 0 kV, got '-2 kV'")
     assert main(["creep", design, "--voltage", "-2 kV", "--duration", "1 s"]) == 2
-    assert one_line_error(capsys).startswith("--voltage: must be a voltage >= 0 V")
+    assert one_line_error(capsys).startswith("--voltage: must be a voltage >= 0 kV")
     # a sine below 0 V is refused; by default it swings from 0 V (offset = amplitude)
     assert main(["drive", design, "--waveform", "sine", "--amplitude", "1 kV", "--frequency",
                  "1 Hz", "--offset", "0.5 kV"]) == 2
-    assert "the sine would go below 0 V" in one_line_error(capsys)
+    assert "the sine would go below 0 kV" in one_line_error(capsys)
 
 
 def test_relax_above_the_glassy_maximum_is_refused_not_printed_as_nan(design, nothing_computed,
@@ -176,7 +177,8 @@ def test_relax_above_the_glassy_maximum_is_refused_not_printed_as_nan(design, no
                  "--duration", "10 s", "--points", "3"]) == 2
     err = one_line_error(capsys)
     assert err.startswith("relax: no equilibrium at t = 0+ with the punch held 0.5 mm below")
-    assert "50000 V is above the glassy maximum voltage" in err
+    assert "at 50 kV: 50 kV is above the glassy maximum voltage " in err
+    assert re.search(r"glassy maximum voltage [0-9.]+ kV \([0-9.]+ V\); it snaps", err), err
     assert main(["relax", design, "--force", "5 mN", "--voltage", "50 kV", "--duration", "10 s",
                  "--points", "3"]) == 2
     assert "above the glassy maximum voltage" in one_line_error(capsys)

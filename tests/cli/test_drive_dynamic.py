@@ -23,7 +23,7 @@ def one_line_error(capsys) -> str:
 @pytest.mark.parametrize(("args", "text"), [
     (["--waveform", "step", "--to", "1 kV"], "--waveform step needs --to"),
     (["--waveform", "step", "--to", "1 kV", "--duration", "-1 s", "--dynamic"],
-     "--duration: must be a time in [1e-09 s, 1e+09 s], got -1.0"),
+     "--duration: must be a time in [1e-09 s, 1e+09 s], got -1.0 s"),
     (["--waveform", "step", "--to", "-1 kV", "--duration", "1 s", "--dynamic"],
      "--to: must be a voltage >= 0"),
     (["--waveform", "step", "--to", "1 kV", "--duration", "1 kV", "--dynamic"], "--duration"),

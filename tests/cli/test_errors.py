@@ -159,7 +159,7 @@ def test_no_design_file_is_still_table1(capsys):
 @pytest.mark.parametrize("argv,fragment", [
     (["solve", "--voltage", "2.5"], "no unit"),
     (["solve", "--voltage", "2.5 mm"], "expected a voltage"),
-    (["solve", "--voltage", "-1 kV"], "--voltage: must be a voltage >= 0 V"),
+    (["solve", "--voltage", "-1 kV"], "--voltage: must be a voltage >= 0 kV"),
     (["solve", "--voltage", "nan kV"], "voltage"),
     (["solve", "--voltage", "9 kV"], "maximum voltage"),
     (["solve", "--punch-displacement", "5 mm"], "punch_displacement"),

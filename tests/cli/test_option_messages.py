@@ -31,20 +31,20 @@ def one_line_error(capsys) -> str:
 def test_a_breakdown_field_not_above_zero_is_refused_naming_the_option(command, field, capsys):
     assert main([*command, "--breakdown-field", field]) == 2
     err = one_line_error(capsys)
-    assert err == f"hcde: error: --breakdown-field: must be a field > 0 V/m, got {field!r}"
+    assert err == f"hcde: error: --breakdown-field: must be a field > 0 MV/m, got {field!r}"
 
 
 def test_the_cell_report_refuses_a_breakdown_field_of_zero(act):
-    with pytest.raises(ConfigError, match=r"breakdown_field: must be a field > 0 V/m"):
+    with pytest.raises(ConfigError, match=r"breakdown_field: must be a field > 0 MV/m"):
         cell_report(act, named_spec("braille"), breakdown_field=0.0)
 
 
 @pytest.mark.parametrize(("option", "text", "expected"), [
-    ("--stroke", "-0.1 mm", "--stroke: must be a length > 0 m, got '-0.1 mm'"),
-    ("--stroke", "0 mm", "--stroke: must be a length > 0 m, got '0 mm'"),
-    ("--force", "-5 mN", "--force: must be a force >= 0 N, got '-5 mN'"),
+    ("--stroke", "-0.1 mm", "--stroke: must be a length > 0 mm, got '-0.1 mm'"),
+    ("--stroke", "0 mm", "--stroke: must be a length > 0 mm, got '0 mm'"),
+    ("--force", "-5 mN", "--force: must be a force >= 0 mN, got '-5 mN'"),
     ("--punch-displacement", "-1 mm",
-     "--punch-displacement: must be a length >= 0 m, got '-1 mm'"),
+     "--punch-displacement: must be a length >= 0 mm, got '-1 mm'"),
 ])
 def test_a_load_of_the_wrong_sign_names_its_option_and_unit(option, text, expected, capsys):
     assert main(["solve", f"{option}={text}"]) == 2
@@ -63,7 +63,8 @@ def test_a_stroke_of_parsecs_is_refused_before_the_branch_is_traced(monkeypatch,
 
 
 def test_the_api_refuses_a_stroke_beyond_a_few_ring_radii(act):
-    with pytest.raises(ConfigError, match=r"stroke: must be a length in \(0, 0.03\] m"):
+    with pytest.raises(ConfigError, match=r"stroke: must be a length in \(0 mm, 30 mm\] "
+                                          r"\(3 top ring radii\), got 1000 mm \(1 m\)"):
         act.solve(stroke="1 m")
 
 
@@ -71,7 +72,7 @@ def test_the_api_refuses_a_stroke_beyond_a_few_ring_radii(act):
     ("--fold-margin", "nan", "--fold-margin: must be a number >= 0, got nan"),
     ("--fold-margin", "-1", "--fold-margin: must be a number >= 0, got -1.0"),
     ("--max-voltage", "0 kV", "--max-voltage: must be > 0, got '0 kV'"),
-    ("--breakdown-field", "0 V/m", "--breakdown-field: must be a field > 0 V/m, got '0 V/m'"),
+    ("--breakdown-field", "0 V/m", "--breakdown-field: must be a field > 0 MV/m, got '0 V/m'"),
 ])
 def test_optimize_names_its_option_not_the_file_key(option, text, expected, tmp_path, capsys):
     out = tmp_path / "o3"

@@ -190,7 +190,7 @@ def test_creep_points_beyond_the_cap_are_refused_before_any_work(tmp_path, monke
         status, body = get(srv, "/api/creep", {"voltage": "2 kV", "duration": "1e12 s"})
         assert status == 400
         assert json.loads(body)["error"] == ("duration: must be a time in [1e-09 s, 1e+09 s], "
-                                             "got 1000000000000.0")
+                                             "got 1000000000000.0 s")
         status, body = get(srv, "/api/creep", {"voltage": "2 kV", "rtol": "1e-12"})
         assert status == 400
         assert json.loads(body)["error"] == "rtol: must be a number in [1e-06, 0.5], got 1e-12"
@@ -217,7 +217,7 @@ def test_malformed_queries_are_json_errors():
         assert status == 400 and "more than 64 keys" in json.loads(body)["error"]
         status, body = raw_get(srv, "/api/solve?voltage=-1%20kV")
         assert status == 400 and json.loads(body)["error"] == ("voltage: must be a voltage >= "
-                                                               "0 V, got -1000.0")
+                                                               "0 kV, got -1 kV (-1000 V)")
         # path traversal stays refused
         for target in ("/../../etc/passwd", "/static/../server.py", "/%2e%2e/%2e%2e/etc/passwd"):
             status, body = raw_get(srv, target)

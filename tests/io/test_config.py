@@ -247,7 +247,7 @@ def test_mooney_rivlin_from_c1_and_c2():
         (
             '[membrane]\nfield_unit = "-1e7 V/m"\n',
             ConfigError,
-            "[membrane] field_unit: must be in [100 V/m, 1e+11 V/m]",
+            "[membrane] field_unit: must be in [0.0001 MV/m, 100000 MV/m]",
         ),
         ("membrane = 3\n", ConfigError, "[membrane]: must be a table"),
         ("name = 3\n", ConfigError, "name: must be a string"),

@@ -34,12 +34,19 @@ def test_a_decimal_comma_in_a_data_cell_says_so():
 @pytest.mark.parametrize(("entry", "start"), [
     ('[membrane]\nshear_modulus = "1e300 Pa"\n',
      "[membrane] shear_modulus: must be in [1 Pa, 1e+09 Pa]"),
-    ('[bottom]\nthickness = "-60.6 um"\n', "[bottom] thickness: must be in [1e-09 m, 0.1 m]"),
-    ('[top]\nring_radius = "20 m"\n', "[top] ring_radius: must be in [1e-06 m, 10 m]"),
+    ('[bottom]\nthickness = "-60.6 um"\n',
+     "[bottom] thickness: must be in [1e-06 mm, 100 mm], a physically meaningful range; "
+     "got -0.0606 mm (-6.06e-05 m) (given as '-60.6 um')"),
+    ('[top]\nring_radius = "20 m"\n',
+     "[top] ring_radius: must be in [0.001 mm, 10000 mm], a physically meaningful range; "
+     "got 20000 mm (20 m)"),
     ("[membrane]\nrelative_permittivity = 0.5\n",
      "[membrane] relative_permittivity: must be in [1, 100000]"),
-    ('[membrane]\nfield_unit = "1e30 V/m"\n', "[membrane] field_unit: must be in [100 V/m"),
-    ('[fluid]\nvolume = "1e9 m^3"\n', "[fluid] volume: must be in [1e-24 m^3, 1000 m^3]"),
+    ('[membrane]\nfield_unit = "1e30 V/m"\n',
+     "[membrane] field_unit: must be in [0.0001 MV/m, 100000 MV/m]"),
+    ('[fluid]\nvolume = "1e9 m^3"\n',
+     "[fluid] volume: must be in [1e-15 mm^3, 1e+12 mm^3], a physically meaningful range; "
+     "got 1e+18 mm^3 (1e+09 m^3)"),
     ('[membrane]\nshear_modulus = "inf Pa"\n', "[membrane] shear_modulus: must be a finite"),
 ])
 def test_design_values_outside_a_physical_range_are_refused(entry, start):

@@ -15,7 +15,7 @@ import math
 from hcde.actuator.strokes import stroke_state
 from hcde.errors import ConfigError
 from hcde.results import State
-from hcde.units import as_si
+from hcde.units import as_si, quoted, shown_range
 
 #: the loads of :meth:`hcde.Actuator.solve` and the kind of quantity each takes (the
 #: options of ``hcde solve`` and the query keys of the explorer)
@@ -57,6 +57,17 @@ def finite(name: str, value, *, low: float | None = None, low_open: bool = False
         sign = ">" if low_open else ">="
         raise ConfigError(f"{name} must be {sign} {low:g}, got {v:g}")
     return v
+
+
+def _range(low: float, high: float, top, normalized: bool) -> str:
+    """[low, high) of normalised lengths, in A or in the text unit (mm)."""
+    if normalized:
+        return f"[{low:g}, {high:.6g}) A"
+    return shown_range(low * top.length_unit, high * top.length_unit, "length", high_open=True)
+
+
+def _got(value: float, top, normalized: bool) -> str:
+    return f"{value:g} A" if normalized else quoted(value, "length")
 
 
 def check_prestretch(design) -> None:
@@ -117,13 +128,14 @@ def solve_load(act, *, voltage=0.0, contact_radius=None, reference_contact_radiu
     if key == "punch_displacement":
         h0 = act.rest().normalized("top_apex_height")
         if not 0.0 <= vn < h0:
-            raise ConfigError(f"punch_displacement must be in [0, {h0 * top.length_unit:g}) m "
-                              f"(the rest apex height), got {value!r}")
+            raise ConfigError(f"punch_displacement must be in "
+                              f"{_range(0.0, h0, top, normalized)} (the rest apex height), "
+                              f"got {_got(v, top, normalized)}")
         return act.solve_punch(e2, height=h0 - vn)
     limit = act.pair.top.prestretch if key == "contact_radius" else 1.0
     if not 0.0 <= vn < limit:
-        raise ConfigError(f"{key} must be in [0, {limit * top.length_unit:g}) m "
-                          f"(inside the ring), got {value!r}")
+        raise ConfigError(f"{key} must be in {_range(0.0, limit, top, normalized)} "
+                          f"(inside the ring), got {_got(v, top, normalized)}")
     if key == "contact_radius":
         return act.solve_punch(e2, contact=vn)
     return act.solve_punch(e2, B=vn)
@@ -140,16 +152,17 @@ def _stroke_load(act, stroke, *, voltage, normalized: bool, others) -> State:
                           "or stroke")
     v = finite("stroke", stroke if normalized else as_si(stroke, "length", "stroke"))
     vn = v if normalized else v / act.design.top.length_unit
-    unit = "A" if normalized else "m"
+    unit = "A" if normalized else "mm"
     if not vn > 0.0:
         raise ConfigError(f"stroke must be > 0 {unit} (the apical displacement of the free "
-                          f"actuator, downward), got {stroke!r}")
+                          f"actuator, downward), got {_got(v, act.design.top, normalized)}")
     top = act.design.top
     high = stroke_limit(act.design)
     if vn > high / top.length_unit:
-        shown = high / top.length_unit if normalized else high
-        raise ConfigError(f"stroke: must be a length in (0, {shown:.4g}] {unit} "
-                          f"({STROKE_RING_RADII:g} top ring radii), got {stroke!r}")
+        rng = (f"(0, {high / top.length_unit:.4g}] A" if normalized
+               else shown_range(0.0, float(f"{high:.4g}"), "length", low_open=True))
+        raise ConfigError(f"stroke: must be a length in {rng} "
+                          f"({STROKE_RING_RADII:g} top ring radii), got {_got(v, top, normalized)}")
     return stroke_state(act, vn)
 
 

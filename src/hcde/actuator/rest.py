@@ -31,6 +31,7 @@ from hcde.membrane.characteristics import (
 from hcde.membrane.outputs import KERNEL_ENDS
 from hcde.results import State
 from hcde.solvers.curves import trace_curve
+from hcde.units import quoted, shown
 
 
 def filled_to_volume(pair, total: float):
@@ -88,10 +89,11 @@ def bottom_at_rest(design, pair, top) -> float:
                 else "where its inflation reaches the stretch limit of its material")
         raise Infeasible(
             f"rest state: no equilibrium can hold this fluid: the top membrane at apex_height "
-            f"{d.apex_height:g} m needs a fluid pressure of "
+            f"{quoted(d.apex_height, 'length')} needs a fluid pressure of "
             f"{top.pressure * d.top.pressure_unit:.6g} Pa, but the bottom membrane holds at "
             f"most {p_max:.6g} Pa ({what}, at apex height "
-            f"{inflation.apex_height * d.bottom.length_unit:.6g} m); lower the apex height or "
+            f"{shown(inflation.apex_height * d.bottom.length_unit, 'length')}); lower the apex "
+            "height or "
             "stiffen the bottom membrane")
     if inflation is not None and needed <= inflation.largest:
         # on the rising part the pressure is met once: Newton from the interpolated stretch
@@ -115,12 +117,14 @@ def bottom_at_rest(design, pair, top) -> float:
             p_max = limit[0] * d.bottom.pressure_unit
             raise Infeasible(
                 f"rest state: no equilibrium can hold this fluid: the top membrane at "
-                f"apex_height {d.apex_height:g} m needs a fluid pressure of {p_si:.6g} Pa, but "
-                f"the bottom membrane holds at most {p_max:.6g} Pa (its pressure maximum, at "
-                f"apex height {limit[1] * d.bottom.length_unit:.6g} m); lower the apex height "
+                f"apex_height {quoted(d.apex_height, 'length')} needs a fluid pressure of "
+                f"{p_si:.6g} Pa, but the bottom membrane holds at most {p_max:.6g} Pa (its "
+                f"pressure maximum, at apex height "
+                f"{shown(limit[1] * d.bottom.length_unit, 'length')}); lower the apex height "
                 "or stiffen the bottom membrane") from None
         raise NoEquilibrium(
-            f"rest state: with the top membrane at apex_height {d.apex_height:g} m the fluid "
+            f"rest state: with the top membrane at apex_height {quoted(d.apex_height, 'length')} "
+            "the fluid "
             f"pressure is {p_si:.6g} Pa, and the bottom membrane finds no equilibrium at that "
             f"pressure (above its pressure maximum, or on another branch); give the fluid by "
             f"volume instead ({exc})") from None
@@ -159,7 +163,7 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
             if x0 is None:
                 raise NoEquilibrium(
                     f"rest state: filling the pair from flat does not reach the volume "
-                    f"{d.volume:.6g} m^3 (a membrane fails, or the pressure passes a "
+                    f"{quoted(d.volume, 'volume')} (a membrane fails, or the pressure passes a "
                     "maximum first)")
     prob = free_problem(pair, total)
     pt = solve_point(prob, x0, "rest state")

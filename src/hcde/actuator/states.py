@@ -23,6 +23,7 @@ from hcde.membrane.model import status_error
 from hcde.membrane.outputs import OUT
 from hcde.results import State, overhanging
 from hcde.solvers.newton import max_abs
+from hcde.units import shown
 
 #: residual above which a state is not accepted (normalised units)
 ACCEPT_RESIDUAL = 1e-9
@@ -165,7 +166,7 @@ def build_state(pair, design, steps: int, problem: PairProblem, pt: SolvedPoint,
     if wide:
         ring = {"top": design.top.ring_radius, "bottom": design.bottom.ring_radius}
         why = "; ".join(f"overhang: the {name} membrane bulges outside its ring (radius "
-                        f"{ring[name]:.4g} m): it arrives at its clamp at "
+                        f"{shown(ring[name], 'length', 4)}): it arrives at its clamp at "
                         f"{math.degrees(float(out[OUT.theta_end])):.1f} deg, past vertical"
                         for name, out in (("top", pt.top_out), ("bottom", pt.bottom_out))
                         if name in wide)

@@ -32,6 +32,7 @@ from hcde.membrane.outputs import OUT
 from hcde.results import State
 from hcde.solvers.march import REACHED, STOPPED, Abort, march
 from hcde.solvers.newton import max_abs
+from hcde.units import quoted, shown
 
 
 def stroke_state(act, d: float) -> State:
@@ -98,9 +99,9 @@ def _not_reached(act, branch, d: float) -> StrokeNotReached:
         reason = branch.end_status
         why = f"the branch ends there: {branch.end_message}"
     return StrokeNotReached(
-        f"stroke {d * top.length_unit:.6g} m ({d:.6g} A) is beyond the voltage branch from "
-        f"rest: it reaches at most {d_max * top.length_unit:.6g} m ({d_max:.6g} A), at "
-        f"{e * bottom.voltage_unit:.6g} V; {why}",
+        f"stroke {shown(d * top.length_unit, 'length')} ({d:.6g} A) is beyond the voltage "
+        f"branch from rest: it reaches at most {shown(d_max * top.length_unit, 'length')} "
+        f"({d_max:.6g} A), at {quoted(e * bottom.voltage_unit, 'voltage')}; {why}",
         largest_stroke=d_max * top.length_unit, reason=reason)
 
 
@@ -363,9 +364,10 @@ def stable_stroke_state(act, d: float) -> State:
     why = ("where the actuator snaps through under voltage control" if reason == "max_voltage"
            else f"where the branch ends ({reason})")
     raise StrokeNotReached(
-        f"stroke {d * top.length_unit:.6g} m ({d:.6g} A) is not reached on the stable branch "
-        f"from rest: it reaches at most {q * top.length_unit:.6g} m ({q:.6g} A), at its "
-        f"maximum voltage {v:.6g} V, {why}", largest_stroke=q * top.length_unit, reason=reason)
+        f"stroke {shown(d * top.length_unit, 'length')} ({d:.6g} A) is not reached on the "
+        f"stable branch from rest: it reaches at most {shown(q * top.length_unit, 'length')} "
+        f"({q:.6g} A), at its maximum voltage {quoted(v, 'voltage')}, {why}",
+        largest_stroke=q * top.length_unit, reason=reason)
 
 
 def _near_the_limit(act, run: DisplacementMarch, d: float):

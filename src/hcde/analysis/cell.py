@@ -30,6 +30,7 @@ from dataclasses import replace
 from hcde import limits
 from hcde.errors import ConfigError, HCDEError, StrokeNotReached
 from hcde.results import overhanging
+from hcde.units import quoted
 
 #: thickness / ring radius above which a scaled membrane is no longer thin: the membrane
 #: model (no bending) would not hold there, so the route is reported, not solved
@@ -241,8 +242,9 @@ def cell_report(act, spec, *, breakdown_field: float | None = None,
             return type(act)(d, steps=act.steps)
     rest = act.rest()
     if not spec.dot_height < rest.top_apex_height:
-        raise ConfigError(f"the dot stands {rest.top_apex_height:g} m high at rest, not above "
-                          f"the specification's dot height {spec.dot_height:g} m: it cannot "
+        raise ConfigError(f"the dot stands {quoted(rest.top_apex_height, 'length')} high at rest, "
+                          f"not above the specification's dot height "
+                          f"{quoted(spec.dot_height, 'length')}: it cannot "
                           "travel that far down and stay above its ring")
     per_dot: dict = {}
     _twin(per_dot, "stroke", spec.dot_height, top.length_unit)

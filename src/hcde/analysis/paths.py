@@ -17,7 +17,7 @@ from hcde.actuator.branches import punch_guess
 from hcde.actuator.ramps import ramp_states
 from hcde.errors import ConfigError, NoEquilibrium, SolverError
 from hcde.results import Path, State
-from hcde.units import shown
+from hcde.units import quoted, shown
 
 
 def voltage_path(act, *, points: int = 100, to: float | None = None,
@@ -199,8 +199,9 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
             raise ConfigError(
                 f"to_displacement must lie between the free stroke at this voltage "
                 f"({shown((h0 - h_free) * top.length_unit, 'length')}) and the rest apex "
-                f"height ({shown(h0 * top.length_unit, 'length')}), got {to_displacement!r}"
-                + ("" if normalized else " m"))
+                f"height ({shown(h0 * top.length_unit, 'length')}), got "
+                + (f"{to_displacement!r} A" if normalized
+                   else quoted(to_displacement, "length")))
         target_h = h0 - dn
         branch = act.punch_branch(e2)
         punch_guess(act, e2, height=target_h)  # beyond the branch's own fold: FoldPassed
@@ -209,7 +210,8 @@ def punch_path(act, *, voltage: float = 0.0, to_displacement: float | None = Non
     else:
         fn = to_force if normalized else to_force / top.force_unit
         if not (math.isfinite(fn) and fn > 0):
-            raise ConfigError(f"to_force must be a positive force, got {to_force!r}")
+            raise ConfigError("to_force must be a positive force, got "
+                              + (f"{to_force!r}" if normalized else quoted(to_force, "force")))
         branch = act.punch_branch(e2)
         punch_guess(act, e2, force=fn)  # above the maximum force: FoldPassed
         values = np.linspace(0.0, fn, points)

@@ -20,7 +20,7 @@ from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
 from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
 from hcde.time.loads import Ramp, Sine, Step
-from hcde.units import unit_registry
+from hcde.units import quoted, unit_registry
 
 
 def register(sub) -> None:
@@ -129,17 +129,23 @@ def waveform_of(args, va):
         start = common.quantity(args.start, "voltage", "--from")
         to = (common.quantity(args.to, "voltage", "--to") if args.to is not None
               else 1.2 * va.glassy_max_voltage().state.voltage)
+        if rate == 0 or (to - start) / rate <= 0:
+            raise ConfigError(f"--rate: a ramp at {args.rate!r} from {quoted(start, 'voltage')} "
+                              f"never reaches --to {quoted(to, 'voltage')}: give a rate of "
+                              "the sign of to - from")
         return Ramp(rate, to, start)
     if kind.lower() == "sine":
         if args.amplitude is None or args.frequency is None:
             raise ConfigError("--waveform sine needs --amplitude and --frequency")
         f = physical(args.frequency, "Hz", "--frequency")
+        if not f > 0:
+            raise ConfigError(f"--frequency: must be a frequency > 0 Hz, got {args.frequency!r}")
         amplitude = common.quantity(args.amplitude, "voltage", "--amplitude")
         offset = (amplitude if args.offset is None
                   else common.quantity(args.offset, "voltage", "--offset"))
         if offset < amplitude:
             raise ConfigError(f"--offset: must be >= --amplitude ({args.amplitude}), got "
-                              f"{args.offset!r}: the sine would go below 0 V (voltages are >= 0 "
+                              f"{args.offset!r}: the sine would go below 0 kV (voltages are >= 0 "
                               "in hcde: the dielectric depends on the square of the voltage)")
         return Sine(amplitude, f, offset, args.cycles, math.radians(args.phase))
     path = Path(kind)

@@ -8,6 +8,7 @@ from hcde.cli.timecommon import finish, limit_reports, viscoelastic_actuator
 from hcde.errors import ConfigError, NoEquilibrium
 from hcde.plotting.time import plot_held_force, plot_relaxation
 from hcde.time.force import held_force
+from hcde.units import quoted, shown
 
 
 def register(sub) -> None:
@@ -82,7 +83,8 @@ def run(args) -> int:
                   "from t = 0",
                   lambda st: f"force {st.force * 1e3:.6g} mN",
                   [("force [mN]", 14, [f * 1e3 for f in result.force], ".8g"),
-                   ("contact [mm]", 14, [b * 1e3 for b in result.contact_radius], ".8g")])
+                   ("contact [mm]", 14, [b * 1e3 for b in result.contact_radius], ".8g")],
+                  design=design)
 
 
 def run_force(args, times) -> int:
@@ -90,7 +92,7 @@ def run_force(args, times) -> int:
 
     force = common.quantity(args.force, "force", "--force")
     if not force > 0:
-        raise ConfigError(f"--force must be > 0, got {args.force!r}")
+        raise ConfigError(f"--force: must be a force > 0 mN, got {args.force!r}")
     voltage = common.quantity(args.voltage, "voltage", "--voltage")
     design, va, bf = viscoelastic_actuator(args)
     with progress.time_steps("relax"):
@@ -114,19 +116,21 @@ def run_force(args, times) -> int:
                   f"design: {design.name}  punch force {force * 1e3:.6g} mN held from t = 0",
                   lambda st: f"stroke {st.apical_displacement * 1e3:.6g} mm",
                   [("stroke [mm]", 14, [x * 1e3 for x in result.apical_displacement], ".8g"),
-                   ("contact [mm]", 14, [b * 1e3 for b in result.contact_radius], ".8g")])
+                   ("contact [mm]", 14, [b * 1e3 for b in result.contact_radius], ".8g")],
+                  design=design)
 
 
 def _no_glassy_state(va, voltage: float, load: str, *, no_contact: bool = False) -> None:
     """A run with no glassy state at t = 0+ has nothing to relax: a one-line error (every
     row would be NaN), naming the glassy maximum voltage when the voltage is above it."""
     if no_contact:
-        raise NoEquilibrium(f"relax: {load} at {voltage:.6g} V, the punch does not touch the "
+        raise NoEquilibrium(f"relax: {load} at {shown(voltage, 'voltage')}, the punch does not touch the "
                             "top membrane at t = 0+ (the voltage pulls the apex below the punch "
                             "face): press further or lower --voltage")
     fold = va.glassy_max_voltage()
     above = ("" if fold is None or voltage <= fold.state.voltage
-             else f": {voltage:.6g} V is above the glassy maximum voltage "
-                  f"{fold.state.voltage:.6g} V")
-    raise NoEquilibrium(f"relax: no equilibrium at t = 0+ {load} at {voltage:.6g} V{above}; "
+             else f": {shown(voltage, 'voltage')} is above the glassy maximum voltage "
+                  f"{quoted(fold.state.voltage, 'voltage')}")
+    raise NoEquilibrium(f"relax: no equilibrium at t = 0+ {load} at "
+                        f"{shown(voltage, 'voltage')}{above}; "
                         "it snaps through at once")

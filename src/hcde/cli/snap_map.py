@@ -8,12 +8,14 @@ import numpy as np
 
 from hcde.cli import COMMANDS, common
 from hcde.cli.drive import csv_text
+from hcde.cli.timejson import time_json
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import plot_snap_map, save
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import snap_map
+from hcde.units import shown
 
 
 def register(sub) -> None:
@@ -55,11 +57,12 @@ def run(args) -> int:
     hi = (vg - 0.02 * (vg - vr) if args.to is None
           else common.quantity(args.to, "voltage", "--to"))
     if not (0 <= lo and (hi > lo or (args.points == 1 and hi >= lo))):
-        raise ConfigError(f"--from and --to: need 0 <= from < to, got {lo:g} V and {hi:g} V")
+        raise ConfigError(f"--from and --to: need 0 <= from < to, got {shown(lo, 'voltage')} and "
+                          f"{shown(hi, 'voltage')}")
     duration = (None if args.duration is None
                 else common.quantity(args.duration, "time", "--duration"))
     if duration is not None and not duration > 0:
-        raise ConfigError(f"--duration must be > 0, got {args.duration!r}")
+        raise ConfigError(f"--duration: must be a time > 0 s, got {args.duration!r}")
     voltages = np.linspace(lo, hi, args.points)
     with common.progress_bar(len(voltages), "snap-map") as bar:
         smap = snap_map(va, voltages, duration=duration, rtol=args.rtol, method=args.method,
@@ -84,7 +87,7 @@ def run(args) -> int:
         save(plot_snap_map(smap).figure, png)
         out["files"] = {"csv": str(csv), "png": str(png)}
     if args.json:
-        common.print_json(out)
+        common.print_json(time_json(out, design))
         return 0
     print(f"design: {design.name}  maximum voltage: relaxed {common.shown(vr, 'voltage')}, "
           f"glassy {common.shown(vg, 'voltage')}")

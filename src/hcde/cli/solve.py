@@ -51,8 +51,8 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-#: the unit of each kind in the messages (SI), and the word for a value of it
-_WORDS = {"length": ("a length", "m"), "force": ("a force", "N")}
+#: the unit of each kind in the messages (the text output's), and the word for a value of it
+_WORDS = {"length": ("a length", "mm"), "force": ("a force", "mN")}
 
 
 def _signed(value: float, text: str, kind: str, name: str, *, normalized: bool,

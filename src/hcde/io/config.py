@@ -73,7 +73,7 @@ from hcde.materials.branches import ViscousBranch
 from hcde.materials.sets import MATERIAL_SETS, expand_material_sets, material_set
 from hcde.materials.viscous_sets import PARAMETER_SETS, parameter_set
 from hcde.specs import specs_from_table
-from hcde.units import parse_quantity
+from hcde.units import parse_quantity, quoted, shown_range
 
 try:  # Python >= 3.11
     import tomllib
@@ -472,12 +472,21 @@ def check_range(key: str, value: float, where: str, given=None) -> float:
     low, high, unit = PHYSICAL_RANGES[key]
     if math.isfinite(value) and low <= value <= high:
         return value
-    unit = f" {unit}" if unit else ""
-    got = f"(given as {given!r})" if isinstance(given, str) else f"got {value!r}{unit}"
-    raise ConfigError(
-        f"{where}: must be in [{low:g}{unit}, {high:g}{unit}], a physically meaningful range; "
-        f"{got}"
-    )
+    kind = _RANGE_KINDS.get(unit)
+    if kind is not None:
+        rng = shown_range(low, high, kind)
+        got = quoted(value, kind) if math.isfinite(value) else repr(value)
+    else:
+        u = f" {unit}" if unit else ""
+        rng = f"[{low:g}{u}, {high:g}{u}]"
+        got = f"{value!r}{u}"
+    given = f" (given as {given!r})" if isinstance(given, str) else ""
+    raise ConfigError(f"{where}: must be in {rng}, a physically meaningful range; got {got}{given}")
+
+
+#: the kind of each SI unit of PHYSICAL_RANGES, so that a range is written in the units of
+#: the text output (mm, mm^3, MV/m) rather than in metres
+_RANGE_KINDS = {"m": "length", "m^3": "volume", "V/m": "field"}
 
 
 def _check_keys(table: str, entries: Mapping, allowed: tuple[str, ...]) -> None:

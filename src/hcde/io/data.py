@@ -63,7 +63,7 @@ from pathlib import Path
 import numpy as np
 
 from hcde.errors import DataError, UnitError
-from hcde.units import SI_UNITS, parse_quantity
+from hcde.units import SI_UNITS, parse_quantity, quoted
 
 #: canonical column -> (unit kind, accepted header names)
 COLUMNS: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -166,7 +166,8 @@ class MeasuredData:
             object.__setattr__(self, c, values)
         if self.voltage is not None and np.any(self.voltage < 0):
             i = int(np.argmax(self.voltage < 0))
-            raise DataError(f"{self._where(i)}: voltage must be >= 0, got {self.voltage[i]:g} V")
+            raise DataError(f"{self._where(i)}: voltage must be >= 0, got "
+                            f"{quoted(self.voltage[i], 'voltage')}")
         if self.lines is None:
             object.__setattr__(self, "lines", np.arange(1, len(self) + 1))
 
@@ -515,7 +516,8 @@ class TimeSeriesData:
         if self.voltage is not None:
             v = float(self.voltage)
             if not (math.isfinite(v) and v >= 0):
-                raise DataError(f"{self.source}: voltage must be >= 0, got {v!r} V")
+                raise DataError(f"{self.source}: voltage must be >= 0, got "
+                                f"{quoted(v, 'voltage') if math.isfinite(v) else repr(v)}")
             object.__setattr__(self, "voltage", v)
 
     @property
@@ -563,8 +565,8 @@ def _held_voltage(values, lines, source: str) -> float:
     if spread > 1e-9 * max(float(np.max(np.abs(v))), 1.0):
         i = int(np.argmax(np.abs(v - v[0]) > 1e-9 * max(abs(v[0]), 1.0)))
         raise _VaryingVoltage(f"{source} line {int(lines[i])}: the voltage of a time series must be "
-                        f"held constant (a step at t = 0), but it changes from {v[0]:g} V to "
-                        f"{v[i]:g} V")
+                        f"held constant (a step at t = 0), but it changes from "
+                        f"{quoted(v[0], 'voltage')} to {quoted(v[i], 'voltage')}")
     return float(v[0])
 
 

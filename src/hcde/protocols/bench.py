@@ -39,7 +39,7 @@ from hcde.design import ActuatorDesign
 from hcde.errors import ConfigError, FoldPassed, HCDEError, NoEquilibrium
 from hcde.io.data import atomic_write_text
 from hcde.results import CSV_FLOAT_FORMAT, State
-from hcde.units import as_si_array, shown
+from hcde.units import as_si_array, quoted, shown, shown_range
 
 #: column labels of :attr:`ExperimentResult.frame`: (key, SI unit, normalised unit)
 EXPERIMENT_COLUMNS = (
@@ -472,8 +472,9 @@ def experiment(act_voltage, act_force=None, *, voltages, normalized: bool = Fals
                 continue
             try:  # one by one, to find the stroke that fails
                 if strokes[j] >= h0f:
-                    raise ConfigError(f"the free stroke {strokes[j]:.6g} m reaches the rest "
-                                      f"apex height {h0f:.6g} m of the force design")
+                    raise ConfigError(f"the free stroke {quoted(strokes[j], 'length')} reaches "
+                                      f"the rest apex height {quoted(h0f, 'length')} of the "
+                                      "force design")
                 blocked_list[i] = blocking_states(act_force, [strokes[j]])[0]
             except (HCDEError, ValueError) as exc:
                 status_list[i] = (f"blocking_force: {type(exc).__name__}",
@@ -663,8 +664,10 @@ def force_stroke(act, voltages, *, to_displacement: float | None = None, points:
         Dn = _load("to_displacement", to_displacement, "length", normalized)
         Dn = Dn if normalized else Dn / A
         if not (math.isfinite(Dn) and 0.0 < Dn < h0n):
-            raise ConfigError(f"to_displacement must be in (0, {h0n * A:g}) m (the rest apex "
-                              f"height), got {to_displacement!r}")
+            raise ConfigError(f"to_displacement must be in "
+                              f"{shown_range(0.0, h0n * A, 'length', low_open=True, high_open=True)}"
+                              f" (the rest apex height), got "
+                              + (f"{Dn:g} A" if normalized else quoted(Dn * A, "length")))
     work_unit = d.top.force_unit * A  # mu A^2 H [J]
 
     def path_rows(path, vn):

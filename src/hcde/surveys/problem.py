@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from hcde import limits
 from hcde.errors import ConfigError
 from hcde.surveys.metrics import OBJECTIVES, MetricSpec
-from hcde.units import as_si
+from hcde.units import as_si, quoted
 
 OPTIMIZE_KEYS = ("objective", "voltage", "stroke", "max_voltage", "breakdown_field",
                  "fold_margin", "stable", "overhang", "parameters", "starts", "maxiter", "method",
@@ -173,8 +173,8 @@ def problem_from_survey(survey, **overrides) -> Problem:
     elif voltage is None:
         voltage = limit
     if stroke is None and limit is not None and voltage > limit:
-        raise ConfigError(f"[optimize] voltage: the operating voltage {voltage:g} V exceeds "
-                          f"max_voltage {limit:g} V")
+        raise ConfigError(f"[optimize] voltage: the operating voltage {quoted(voltage, 'voltage')} "
+                          f"exceeds max_voltage {quoted(limit, 'voltage')}")
     breakdown = quantity("breakdown_field", "field")
     margin = quantity("fold_margin", "dimensionless")
     margin = 0.05 if margin is None else margin

@@ -51,6 +51,7 @@ from hcde.results import Displayed, State
 from hcde.time import checks, stepper
 from hcde.time.checks import NO_CONTACT, SNAPPED, end_cause
 from hcde.time.tables import time_rows
+from hcde.units import quoted, shown_range
 
 
 class FrozenActuator(Actuator):
@@ -562,8 +563,10 @@ class ViscoelasticActuator:
         rest = self.rest()
         h0 = rest.normalized("top_apex_height")
         if not 0.0 < d < h0:
-            raise ConfigError(f"relax: punch_displacement must be in (0, {h0 * top.length_unit:g}) "
-                              "m (the rest apex height)")
+            rng = shown_range(0.0, h0 * top.length_unit, "length", low_open=True, high_open=True)
+            raise ConfigError(f"relax: punch_displacement must be in {rng} (the rest apex "
+                              f"height), got "
+                              f"{d if normalized else quoted(d * top.length_unit, 'length')}")
         height = h0 - d
         ga = self.glassy_actuator()
         try:

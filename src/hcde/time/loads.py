@@ -35,12 +35,14 @@ import numpy as np
 
 from hcde import limits
 from hcde.errors import ConfigError
+from hcde.units import quoted
 
 
-def _positive(name, value):
+def _positive(name, value, unit=""):
     v = float(value)
     if not (math.isfinite(v) and v > 0):
-        raise ConfigError(f"{name} must be finite and > 0, got {value!r}")
+        u = f" {unit}" if unit else ""
+        raise ConfigError(f"{name}: must be finite and > 0{u}, got {v:g}{u}")
     return v
 
 
@@ -95,7 +97,8 @@ class Ramp:
         rate = _finite("rate", self.rate)
         to, start = limits.check("voltage", self.to, "to"), limits.check("voltage", self.start, "start")
         if rate == 0 or (to - start) / rate <= 0:
-            raise ConfigError(f"a ramp at {rate:g} V/s from {start:g} V never reaches {to:g} V")
+            raise ConfigError(f"rate: a ramp at {rate * 1e-3:g} kV/s ({rate:g} V/s) from "
+                              f"{quoted(start, 'voltage')} never reaches {quoted(to, 'voltage')}")
         object.__setattr__(self, "rate", rate)
         object.__setattr__(self, "to", to)
         object.__setattr__(self, "start", start)
@@ -140,11 +143,12 @@ class Sine:
         amplitude = limits.check("voltage", self.amplitude, "amplitude")
         offset = limits.check("voltage", self.offset, "offset")
         if offset < amplitude:
-            raise ConfigError(f"offset: must be >= the amplitude ({amplitude:g} V), got "
-                              f"{offset:g} V: the sine would go below 0 V (voltages are >= 0 "
+            raise ConfigError(f"offset: must be >= the amplitude ({quoted(amplitude, 'voltage')}), "
+                              f"got {quoted(offset, 'voltage')}: the sine would go below 0 kV "
+                              "(voltages are >= 0 "
                               "in hcde; the dielectric depends on the square of the voltage)")
         _finite("phase", self.phase)
-        _positive("frequency", self.frequency)
+        _positive("frequency", self.frequency, "Hz")
         limits.check("cycles", self.n_cycles)
 
     @property
@@ -214,12 +218,13 @@ class Table:
         if np.any(v < 0):
             i = int(np.argmax(v < 0))
             raise ConfigError(f"{self.source}: row {i + 1}: voltage: must be "
-                              f"{limits.RANGES['voltage'].text()}, got {v[i]:g} V (the dielectric depends "
-                              "on the square of the voltage: give its magnitude)")
+                              f"{limits.RANGES['voltage'].text()}, got {quoted(v[i], 'voltage')} "
+                              "(the dielectric depends on the square of the voltage: give its "
+                              "magnitude)")
         limits.check("repeat", self.repeat)
         if self.repeat > 1 and v[0] != v[-1]:
             raise ConfigError(f"{self.source}: a repeated table must end at its first voltage "
-                              f"({v[0]:g} V), got {v[-1]:g} V")
+                              f"({quoted(v[0], 'voltage')}), got {quoted(v[-1], 'voltage')}")
         object.__setattr__(self, "times", tuple(t.tolist()))
         object.__setattr__(self, "voltages", tuple(v.tolist()))
         object.__setattr__(self, "repeat", int(self.repeat))

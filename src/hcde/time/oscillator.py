@@ -60,7 +60,7 @@ from hcde.time.response import (
 )
 from hcde.time.smallsignal import PairSignal, pair_signal, static_gain_fd
 from hcde.time.stokes import DEFAULT_MESH
-from hcde.units import as_si
+from hcde.units import as_si, quoted
 
 #: [kg/m^3], VHB 4910 (the default of ``[membrane] density``)
 DEFAULT_MEMBRANE_DENSITY = 960.0
@@ -390,7 +390,8 @@ def build_model(actuator, bias, *, membrane_density=None, fluid_density=None,
     k0 = signal.characteristics([0.0])
     k_rel = float((k0["k_top"] + k0["k_bottom"])[0].real)
     if not k_rel > 0.0:
-        raise ConfigError(f"frequency response: the bias {voltage:g} V is not a stable state "
+        raise ConfigError(f"frequency response: the bias {quoted(voltage, 'voltage')} is not a "
+                          "stable state "
                           f"(stiffness {k_rel:.4g} Pa/m^3)")
     factors = (signal.top.glassy_factor, signal.bottom.glassy_factor)
     modes = signal.modes(*factors)

@@ -55,6 +55,7 @@ from hcde.actuator.problems import free_problem
 from hcde.errors import ConfigError, SolverError
 from hcde.membrane import kernel as K
 from hcde.membrane.linear import DR, DS1, DZ, clamped, tangent_profile, tangent_profiles, tangent_shot
+from hcde.units import quoted
 
 #: relative step of the profiles' central differences along the tangent
 PROFILE_STEP = 1e-5
@@ -207,7 +208,8 @@ def static_gain_fd(actuator, voltage: float, *, step: float | None = None) -> fl
     v = float(voltage)
     dv = step if step is not None else max(1e-3 * v, 1.0)
     if v - dv < 0.0:
-        raise ConfigError(f"static_gain_fd: step {dv:g} V reaches below zero volts")
+        raise ConfigError(f"static_gain_fd: step {quoted(dv, 'voltage')} from "
+                          f"{quoted(v, 'voltage')} reaches below zero volts")
 
     def central(h):
         up = actuator.solve(voltage=v + h).apical_displacement
