@@ -55,8 +55,9 @@ def test_dynamic_step_json_is_the_time_layer(capsys, tmp_path, json_style_proble
     va = ViscoelasticActuator(table1_design(), steps=60)
     r = dynamic_drive(va, Step(1500.0, 0.02), points=10, fluid_viscosity=1000.0,
                       fluid_density=1000.0)
-    assert d["dynamic"] is True and d["waveform"] == {"waveform": "step", "to": 1500.0,
-                                                      "duration": 0.02}
+    assert d["dynamic"] is True and d["waveform"] == {
+        "waveform": "step", "to": 1500.0, "to_normalized": 1500.0 / va.design.bottom.voltage_unit,
+        "duration": 0.02}
     assert d["apical_displacement"] == pytest.approx(list(r.apical_displacement), rel=1e-12)
     assert d["peak_stroke"] == pytest.approx(r.peak_stroke, rel=1e-12)
     assert d["overshoot"] == 0.0 and d["snap_through_time"] is None

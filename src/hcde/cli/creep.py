@@ -68,8 +68,9 @@ def creep_report(args, design=None) -> tuple[dict, object]:
 
 
 def run(args) -> int:
+    design = common.load_design_arg(args)
     with progress.time_steps("creep"):
-        out, result = creep_report(args)
+        out, result = creep_report(args, design)
     voltage = out["voltage"]
     return finish(args, out, result, "creep", plot_creep,
                   f"design: {out['design']}  step voltage {common.shown(voltage, 'voltage')} held "
@@ -77,4 +78,4 @@ def run(args) -> int:
                   lambda st: f"apical displacement {st.apical_displacement * 1e3:.6g} mm",
                   [("displacement [mm]", 18, [d * 1e3 for d in result.apical_displacement],
                     ".8g"),
-                   ("pressure [Pa]", 14, result.pressure, ".6g")])
+                   ("pressure [Pa]", 14, result.pressure, ".6g")], design=design)

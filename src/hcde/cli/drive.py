@@ -10,6 +10,7 @@ import numpy as np
 from hcde import limits
 from hcde.cli import COMMANDS, common, progress
 from hcde.cli.frequency_response import add_inertia_options, fluid_options, si_value
+from hcde.cli.timejson import time_json
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
 from hcde.io.waveform import read_waveform
@@ -244,7 +245,7 @@ def run(args) -> int:
             save(plot_hysteresis(result).figure, files["hysteresis_png"])
         out["files"] = {k: str(v) for k, v in files.items()}
     if args.json:
-        common.print_json(out)
+        common.print_json(time_json(out, design))
         return 0
     _print(out, result, design)
     return 0
@@ -304,7 +305,7 @@ def run_dynamic(args, design, va, wf, resistance: float) -> int:
         save(plot_drive(result).figure, files["png"])
         out["files"] = {k: str(v) for k, v in files.items()}
     if args.json:
-        common.print_json(out)
+        common.print_json(time_json(out, design))
         return 0
     _print_dynamic(out, result, design)
     return 0

@@ -144,7 +144,8 @@ def run(args) -> int:
         **fluid_options(args, act.design))
     if replaced is not None:
         resp.messages.insert(0, replaced)
-    out = with_normalized_twins({"design": act.design.name, **resp.to_dict()}, act.design)
+    out = common.with_normalized_twins({"design": act.design.name, **resp.to_dict()}, act.design,
+                                       NORMALIZED_UNITS)
     out["branches"] = branch_report(resp, args.viscoelastic)
     if args.viscoelastic is not None:
         out["viscoelastic"] = args.viscoelastic
@@ -201,23 +202,6 @@ NORMALIZED_UNITS = {
     "glassy_stiffness": lambda d: d.top.force_unit / d.top.length_unit,
     "drive": lambda d: d.top.force_unit / d.bottom.voltage_unit,
 }
-
-
-def with_normalized_twins(out: dict, design) -> dict:
-    """``out`` with ``name_normalized`` beside each key of :data:`NORMALIZED_UNITS` (a
-    number or a list of numbers; None stays None), in the order of the keys."""
-
-    def scaled(value, unit):
-        if isinstance(value, list):
-            return [scaled(v, unit) for v in value]
-        return None if value is None else value / unit
-
-    twinned = {}
-    for key, value in out.items():
-        twinned[key] = value
-        if key in NORMALIZED_UNITS:
-            twinned[key + "_normalized"] = scaled(value, NORMALIZED_UNITS[key](design))
-    return twinned
 
 
 def _write(resp, directory) -> dict:

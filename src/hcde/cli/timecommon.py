@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from hcde.cli import common
 from hcde.cli.drive import csv_text
+from hcde.cli.timejson import time_json
 from hcde.io.data import output_directory, write_output
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import save
@@ -32,11 +33,13 @@ def limit_reports(va, result, args, command: str) -> dict:
     return reports.limit_reports(va, result, command, breakdown_field=bf)
 
 
-def finish(args, out: dict, result, stem: str, plot, header: str, limit_text, columns) -> int:
+def finish(args, out: dict, result, stem: str, plot, header: str, limit_text, columns, *,
+           design) -> int:
     """Write DIR/STEM.csv and .png with ``--out``; print the JSON, or a text table.
 
     ``limit_text(state)`` says what a limit state is (e.g. its force); ``columns`` is a
-    list of (title, width, values, format) for the table beside time and status.
+    list of (title, width, values, format) for the table beside time and status; the JSON
+    has the normalised twins in the units of ``design`` (:func:`time_json`).
     """
     # a row without a finite value never reads "ok" or blank (hcde.time.checks.row_status)
     out["status"] = row_status(out.get("status"), *[values for _, _, values, _ in columns])
@@ -48,7 +51,7 @@ def finish(args, out: dict, result, stem: str, plot, header: str, limit_text, co
         save(plot(result).figure, png)
         out["files"] = {"csv": str(csv), "png": str(png)}
     if args.json:
-        common.print_json(out)
+        common.print_json(time_json(out, design))
         return 0
     print(header)
     for name, state in (("glassy (t = 0+)", result.instantaneous),
