@@ -85,10 +85,11 @@ def test_the_kernels_margins_are_the_profiles_and_every_failed_state_is_screened
     settings = {"breakdown_field": 6e7, "stretch_limit": 6.0}
     est = failure.kernel_margins(gent, path.states, **settings)
     flags = failure.may_fail(gent, path.states, **settings)
-    assert flags["locking"].all()  # Gent: its margin needs the profile
+    assert not flags["locking"].all()  # Gent's locking is screened too, not profiled
     for i, state in enumerate(path.states):
         full = failure.margins(gent, state, **settings)
-        for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown"):
+        for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown",
+                     "locking"):
             # the kernel's extreme inside the grid is the vertex of the parabola through its
             # node and the two beside it (continuous in the grid, issue 19.1): never above
             # the profile's least node value, below it by the grid's local curvature only
@@ -96,30 +97,105 @@ def test_the_kernels_margins_are_the_profiles_and_every_failed_state_is_screened
             # nodes straddle the extreme). So the screen is conservative: it sends a state to
             # the profiles no later than they would flag it
             with_profiles = getattr(full, kind).margin
+            if not np.isfinite(est[kind][i]):  # out of tension: to the profiles
+                assert flags[kind][i], (i, kind)
+                continue
             assert est[kind][i] <= with_profiles + 1e-12, kind
             assert est[kind][i] == pytest.approx(with_profiles, rel=1e-6, abs=2e-4), kind
         for m in full.failed:
             assert flags[m.kind][i], (i, m.kind)
 
 
-def test_a_breakdown_field_that_is_a_function_sends_every_state_to_the_profiles(act, paths):
-    flags = failure.may_fail(act, paths["ramp"].states, breakdown_field=lambda a: 1e8 + 0 * a)
-    assert flags["breakdown"].all()
-    power = failure.kernel_margins(act, paths["ramp"].states,
+@pytest.mark.parametrize("jm", [40.0, 120.0])
+def test_gent_locking_from_the_extremes_is_a_bound_equal_where_one_node_holds_them(jm):
+    # I = l1^2 + l2^2 + (l1 l2)^-2 at the largest l1, l2 and areal stretch bounds every
+    # node's I; where the largest stretches sit at one node (the inflated apex: Jm = 120)
+    # it is that node's, where they part (Jm = 40, near the branch's end) a little above
+    gent = Actuator(table1_design().with_membranes(material=Gent(jm=jm)))
+    for path in (voltage_path(gent, points=14), punch_path(gent, to_force=0.02, points=6),
+                 punch_path(gent, to_force=0.02, points=6, voltage=2000.0)):
+        est = failure.kernel_margins(gent, path.states)["locking"]
+        for i, state in enumerate(path.states):
+            if not np.isfinite(est[i]):
+                continue
+            full = failure.margins(gent, state).locking.margin
+            assert est[i] <= full + 1e-12
+            assert est[i] == pytest.approx(full, abs=1e-12 if jm == 120.0 else 5e-4)
+
+
+def test_a_breakdown_field_that_is_a_function_is_screened_from_the_areal_stretch(act, paths):
+    states = paths["ramp"].states
+    # a function whose margin falls as the areal stretch rises: exact, as a constant field
+    for field in (lambda a: 1e8 + 0 * a, lambda a: 6e7 * (a / 16.0) ** 0.3):
+        est = failure.kernel_margins(act, states, breakdown_field=field)["breakdown"]
+        flags = failure.may_fail(act, states, breakdown_field=field)
+        for i, state in enumerate(states):
+            full = failure.margins(act, state, breakdown_field=field).breakdown
+            assert est[i] == pytest.approx(full.margin, rel=1e-12, abs=1e-12)
+            assert flags["breakdown"][i] == (not full.margin > failure.SCREEN_MARGIN)
+    power = failure.kernel_margins(act, states,
                                    breakdown_field=failure.BreakdownField(1e8, 0.5))
-    for i, state in enumerate(paths["ramp"].states):
+    for i, state in enumerate(states):
         full = failure.margins(act, state, breakdown_field=failure.BreakdownField(1e8, 0.5))
         assert power["breakdown"][i] == pytest.approx(full.breakdown.margin, rel=1e-12,
                                                       abs=1e-12)
+    # a power above 1 is least where the areal stretch is least, which the extremes do not
+    # give: its margin at l1 l2 = 1 bounds it (a membrane in tension has l1 l2 > 1), and
+    # only the states where that bound nears zero go to the profiles
+    steep = failure.BreakdownField(3e6, 1.5)
+    bound = failure.kernel_margins(act, states, breakdown_field=steep)["breakdown"]
+    flags = failure.may_fail(act, states, breakdown_field=steep)
+    assert not flags["breakdown"].all() and flags["breakdown"].any()
+    for i, state in enumerate(states):
+        full = failure.margins(act, state, breakdown_field=steep).breakdown
+        assert bound[i] <= full.margin + 1e-12
+        if full.failed:
+            assert flags["breakdown"][i]
 
 
-def test_the_first_failure_of_a_sweep_is_that_of_every_states_profiles(act, paths):
+def test_a_gent_sweep_takes_profiles_only_where_a_margin_nears_failing(monkeypatch):
+    gent = Actuator(table1_design().with_membranes(material=Gent(jm=120.0)))
+    path = voltage_path(gent, points=20, to=3000.0)
+    profiled = []
+    real = failure.margins
+
+    def counting(act, state, **kw):
+        profiled.append(state)
+        return real(act, state, **kw)
+
+    monkeypatch.setattr(failure, "margins", counting)
+    field = failure.BreakdownField(function=lambda a: 5e7 * (a / 16.0) ** 0.3)
+    got = failure.path_failure(gent, path, breakdown_field=field)
+    # only the states from the one before the first failed breakdown margin on
+    monkeypatch.setattr(failure, "margins", real)
+    series = [real(gent, s, breakdown_field=field).breakdown.margin for s in path.states]
+    first = next(i for i, m in enumerate(series) if m <= 0)
+    assert got.kind == "breakdown" and first - 1 <= got.position <= first
+    assert 0 < len(profiled) <= len(path.states) - first + 1
+    assert failure.path_failure(gent, voltage_path(gent, points=20, to=2000.0)) is None
+
+
+@pytest.fixture(scope="module")
+def gent_paths():
+    gent = Actuator(table1_design().with_membranes(material=Gent(jm=40.0)))
+    return gent, {"gent whole branch": voltage_path(gent, points=14),
+                  "gent punch": punch_path(gent, to_force=0.02, points=5, voltage=2000.0)}
+
+
+SETTINGS = ({"breakdown_field": 1.2e8}, {"breakdown_field": 6e7, "stretch_limit": 6.0}, {},
+            {"breakdown_field": lambda a: 6e7 * (a / 16.0) ** 0.3},
+            {"breakdown_field": failure.BreakdownField(4e6, 1.5)})
+
+
+def test_the_first_failure_of_a_sweep_is_that_of_every_states_profiles(act, paths,
+                                                                       gent_paths):
     # the reference: the margins of every state from its profiles, the first failure
-    for name, path in paths.items():
-        for settings in ({"breakdown_field": 1.2e8}, {"breakdown_field": 6e7,
-                                                       "stretch_limit": 6.0}, {}):
-            got = failure.path_failure(act, path, **settings)
-            series = [failure.margins(act, s, **settings) for s in path.states]
+    gent, more = gent_paths
+    for name, path in [*paths.items(), *more.items()]:
+        actuator = gent if name.startswith("gent") else act
+        for settings in SETTINGS:
+            got = failure.path_failure(actuator, path, **settings)
+            series = [failure.margins(actuator, s, **settings) for s in path.states]
             first = None
             for kind in failure.KINDS:
                 fails = [i for i, m in enumerate(series)

@@ -48,6 +48,7 @@ import numpy as np
 from hcde.analysis.bifurcation import sigma_of, voltage_family
 from hcde.analysis.equilibria import stable_rest
 from hcde.errors import ConfigError, HCDEError
+from hcde.materials import Gent, Material
 from hcde.membrane import kernel as K
 from hcde.membrane.outputs import OUT
 from hcde.results import LIMIT_PARAMETERS, Fold, Path, State
@@ -439,6 +440,12 @@ def margins(act, state: State, *, breakdown_field=None, stretch_limit: float | N
 SCREEN_MARGIN = 1e-9
 
 
+#: areal stretches at which a breakdown field given as a function (or a power of the areal
+#: stretch above 1) is read, from 1 to the largest along the membrane, geometrically: its
+#: margin is least at one end of that range wherever the margin is monotone in the stretch
+BREAKDOWN_SAMPLES = 257
+
+
 def kernel_margins(act, states, *, breakdown_field=None,
                    stretch_limit: float | None = None) -> dict[str, np.ndarray | None]:
     """Each mode's margin at every state from the kernel's extremes (no profile).
@@ -448,6 +455,16 @@ def kernel_margins(act, states, *, breakdown_field=None,
     with the apex's own fields (from its stretch) the margins of the modes that depend
     only on them follow, normalised as :func:`margins` normalises them, and equal those
     from the profiles to round-off (see :data:`SCREEN_MARGIN`).
+
+    Two modes depend on more than one extreme, and their margins here are lower bounds,
+    equal to the profiles' where the extremes decide them: the locking of a Gent membrane,
+    1 - (I - 3) / Jm at the largest l1 and l2 (I rises with both stretches wherever the
+    membrane is in tension, so no node's I is above it; equal where both are largest at one
+    node, as at an inflated apex), and a breakdown field that is a function of the areal
+    stretch (or a power above 1), the least of its margin over the areal stretches from 1
+    (the least a membrane in tension has: l1 l2 > 1 where s1, s2 > 0) to the largest
+    (equal where the margin falls as the stretch rises). A state whose membranes are not
+    both in tension gets NaN there: the bound needs it.
 
     Parameters
     ----------
@@ -464,10 +481,10 @@ def kernel_margins(act, states, *, breakdown_field=None,
     -------
     dict
         kind -> numpy.ndarray of the margins (one per state) for "loss_of_tension",
-        "material_instability", "rupture" (None without a stretch limit) and
-        "breakdown" (None without a breakdown field, or one whose margin along the
-        membrane is not least where the areal stretch is largest: a function, or a
-        power above 1).
+        "material_instability", "rupture" (None without a stretch limit), "breakdown"
+        (None without a breakdown field) and "locking" (inf for laws without a stretch
+        limit; None where a membrane's law has one the extremes cannot bound: a law
+        other than Gent).
     """
     bf = BreakdownField.of(breakdown_field)
     xl = check_stretch_limit(stretch_limit)
@@ -482,7 +499,7 @@ def kernel_margins(act, states, *, breakdown_field=None,
                np.array([s.reference_contact_radius_n == 0.0 for s in states], bool)),
               (bottom, pair.bottom, np.array([s.bottom_stretch for s in states], float), e2,
                np.ones(len(states), bool)))
-    tension, instability, stretch = [], [], []
+    tension, instability, stretch, locking = [], [], [], []
     for outs, mem, lam, e2_m, at_apex in apexes:
         s_ref, k_ref = _flat_references(mem)
         # the apex is equi-biaxial: l1 = l2 = lam, l1 l2^2 = lam^3
@@ -490,26 +507,62 @@ def kernel_margins(act, states, *, breakdown_field=None,
         s_apex = np.minimum(w1, w2) - e2_m * lam**3
         least_s = np.minimum(outs[:, OUT.min_s1], outs[:, OUT.min_s2])
         least_k = outs[:, OUT.min_ds1_dl1]
-        largest = np.maximum(outs[:, OUT.max_l1], outs[:, OUT.max_l2])
+        l1_max = np.where(at_apex, np.maximum(outs[:, OUT.max_l1], lam), outs[:, OUT.max_l1])
+        l2_max = np.where(at_apex, np.maximum(outs[:, OUT.max_l2], lam), outs[:, OUT.max_l2])
         least_s = np.where(at_apex, np.minimum(least_s, s_apex), least_s)
         least_k = np.where(at_apex, np.minimum(least_k, w11 - e2_m * lam * lam), least_k)
-        stretch.append(np.where(at_apex, np.maximum(largest, lam), largest))
+        stretch.append(np.maximum(l1_max, l2_max))
         tension.append(least_s / s_ref)
         instability.append(least_k / k_ref)
+        areal = np.where(at_apex, np.maximum(outs[:, OUT.max_areal], lam * lam),
+                         outs[:, OUT.max_areal])
+        locking.append(_locking_bound(mem.material, l1_max, l2_max, areal))
     out["loss_of_tension"] = np.minimum(*tension)
     out["material_instability"] = np.minimum(*instability)
+    in_tension = out["loss_of_tension"] > 0.0
     out["rupture"] = None
     if xl is not None:
         out["rupture"] = (xl - np.maximum(*stretch)) / (xl - 1.0)
+    out["locking"] = None
+    if locking[0] is not None and locking[1] is not None:
+        both = np.minimum(*locking)
+        out["locking"] = np.where(np.isinf(both) | in_tension, both, np.nan)
     out["breakdown"] = None
-    if bf is not None and bf.function is None and bf.exponent <= 1.0:
-        # 1 - e a sqrt(mu/eps) / (e0 a^k) falls as the areal stretch a rises (k <= 1)
+    if bf is not None:
         lam = apexes[1][2]
         areal = np.maximum(bottom[:, OUT.max_areal], lam * lam)
-        e = np.sqrt(np.maximum(e2, 0.0))
-        field_si = e * areal * act.design.bottom.field_unit
-        out["breakdown"] = 1.0 - field_si / bf(areal)
+        # the true field is the nominal one (e sqrt(mu/eps), the same all along the active
+        # membrane) times the areal stretch
+        nominal = np.sqrt(np.maximum(e2, 0.0)) * act.design.bottom.field_unit
+        if bf.function is None and bf.exponent <= 1.0:
+            # 1 - e a sqrt(mu/eps) / (e0 a^k) falls as the areal stretch a rises (k <= 1)
+            out["breakdown"] = 1.0 - nominal * areal / bf(areal)
+        else:
+            a = np.geomspace(1.0, np.maximum(areal, 1.0), BREAKDOWN_SAMPLES, axis=-1)
+            m = 1.0 - nominal[:, None] * a / bf(a)
+            least = np.min(m, axis=-1)
+            out["breakdown"] = np.where(in_tension, least, np.nan)
     return out
+
+
+def _locking_bound(material, l1_max, l2_max, areal_max):
+    """A lower bound of a membrane's locking margin from its largest stretches and areal
+    stretch: inf for a law without a stretch limit, None for a limit the extremes cannot
+    bound (a law other than Gent)."""
+    if type(material).stretch_margin is Material.stretch_margin:
+        return np.full(np.shape(l1_max), np.inf)
+    if not isinstance(material, Gent):
+        return None
+    # A node has l1 <= L1, l2 <= L2 and 1 < a = l1 l2 <= A (l1 l2 > 1 where s1, s2 > 0).
+    # At a given a, l1^2 + l2^2 is largest at an end of l1 in [a / L2, L1]; each end's
+    # I = l1^2 + l2^2 + a^-2 is convex in a^2, so largest at a = 1 or a = A. Equal to the
+    # node's I where the largest stretches are at one node (A = L1 L2), as at an apex
+    L1, L2, A = (np.asarray(v, float) for v in (l1_max, l2_max, areal_max))
+    excess = -np.inf
+    for a in (np.ones_like(A), np.minimum(A, L1 * L2)):
+        ends = np.maximum(L1**2 + (a / L1) ** 2, L2**2 + (a / L2) ** 2)
+        excess = np.maximum(excess, ends + a**-2 - 3.0)
+    return 1.0 - excess / material.jm
 
 
 def may_fail(act, states, *, breakdown_field=None,
@@ -517,9 +570,10 @@ def may_fail(act, states, *, breakdown_field=None,
     """Per mode, the states whose margin may be failed (a superset of those failed).
 
     From the kernel's extremes (:func:`kernel_margins`, within :data:`SCREEN_MARGIN` of
-    zero or below) and the stability sum (a snap-through margin is failed where the sum
-    is <= 0 or the state is unstable); a mode the extremes cannot decide (the locking of
-    a law with a stretch limit, a breakdown field that is a function) marks every state.
+    zero or below: its margins are exact or lower bounds) and the stability sum (a
+    snap-through margin is failed where the sum is <= 0 or the state is unstable); a mode
+    the extremes cannot bound (the locking of a law with a stretch limit other than
+    Gent) marks every state.
 
     Parameters
     ----------
@@ -541,7 +595,7 @@ def may_fail(act, states, *, breakdown_field=None,
     est = kernel_margins(act, states, breakdown_field=breakdown_field,
                          stretch_limit=stretch_limit)
     flags = {}
-    for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown"):
+    for kind in ("loss_of_tension", "material_instability", "rupture", "breakdown", "locking"):
         if est[kind] is not None:
             flags[kind] = ~(est[kind] > SCREEN_MARGIN)  # NaN: to the profiles
         elif kind == "rupture" and stretch_limit is None:
@@ -550,13 +604,6 @@ def may_fail(act, states, *, breakdown_field=None,
             flags[kind] = np.zeros(n, bool)
         else:
             flags[kind] = np.ones(n, bool)
-    limited = False
-    for mem in (act.pair.top, act.pair.bottom):
-        lam = mem.prestretch
-        probe = np.asarray(mem.material.stretch_margin(np.array([lam, 2.0 * lam]),
-                                                       np.array([lam, 1.0])), float)
-        limited = limited or bool(np.any(np.isfinite(probe)))
-    flags["locking"] = np.full(n, limited)
     S = np.array([s.stability for s in states], float)
     unstable = np.array([s.stable is False for s in states], bool)
     with np.errstate(invalid="ignore"):
@@ -807,6 +854,7 @@ __all__ = [
     "Failure",
     "Margin",
     "Margins",
+    "BREAKDOWN_SAMPLES",
     "SCREEN_MARGIN",
     "check_stretch_limit",
     "kernel_margins",
