@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from hcde import Actuator, MembraneDesign, table1_design
+from hcde import Actuator, MembraneDesign
 from hcde.cli import main
 from hcde.design import ActuatorDesign
 from hcde.errors import ConfigError, Infeasible
@@ -215,5 +215,11 @@ def test_relax_quotes_its_limits_in_kv_and_mm(tmp_path, capsys):
     assert one_line_error(capsys) == "--force: must be a force > 0 mN, got '-5 mN'"
 
 
-def test_the_default_design_still_reads_the_same():
-    assert table1_design().top.ring_radius == 10e-3  # nothing but the messages changed
+def test_frequency_response_names_the_unit_of_a_negative_option(tmp_path, capsys):
+    design = tmp_path / "vhb.toml"
+    design.write_text(T1 + '[membrane]\nmaterial = "hossain2012"\n')
+    assert main(["frequency-response", str(design), "--bias", "1 kV", "--from", "-1 Hz",
+                 "--to", "10 Hz"]) == 2
+    assert one_line_error(capsys) == "--from: must be finite and >= 0 Hz, got '-1 Hz'"
+    assert main(["frequency-response", str(design), "--bias", "-1 kV", "--frequencies", "1"]) == 2
+    assert one_line_error(capsys).startswith("--bias: must be a voltage >= 0 kV, got '-1 kV'")

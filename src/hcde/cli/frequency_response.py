@@ -91,7 +91,7 @@ def si_value(text, unit: str, name: str) -> float | None:
             raise ConfigError(f"{name}: expected a number in {unit} or a quantity with a unit "
                               f"of the same kind, got {text!r}") from None
     if not math.isfinite(v) or v < 0.0:
-        raise ConfigError(f"{name}: must be finite and >= 0, got {text!r}")
+        raise ConfigError(f"{name}: must be finite and >= 0 {unit}, got {text!r}")
     return v
 
 
