@@ -160,6 +160,18 @@ def test_a_fluid_no_equilibrium_holds_is_quoted_in_mm(tmp_path, capsys):
                                              "the top membrane at apex_height 0.6 mm")
 
 
+def test_a_volume_past_the_stretch_limit_names_it_in_mm3(tmp_path, capsys):
+    design = tmp_path / "full.toml"
+    design.write_text(T1 + '[membrane]\nmaterial = "gent"\njm = 40\n[fluid]\n'
+                           'volume = "20000 mm^3"\n')
+    assert main(["solve", str(design), "--voltage", "1 kV"]) == 2
+    err = one_line_error(capsys)
+    assert err.startswith("rest state: the top membrane filled with half the volume 20000 mm^3 "
+                          "(2e-05 m^3) (A = 2.5 mm): free membrane (e2 = 0, volume 640 A^3): "
+                          "the inflation stops at volume "), err
+    assert "A^3, where the material nears its stretch limit" in err
+
+
 # --- waveforms of hcde drive -------------------------------------------------------------------
 
 

@@ -18,7 +18,7 @@ from hcde.actuator.pair import PairProblem
 from hcde.actuator.problems import bottom_at_pressure, family_function, free_problem
 from hcde.actuator.states import build_state, solve_point
 from hcde.design import DEFAULT_GRID_TOLERANCE
-from hcde.errors import HCDEError, Infeasible, NoEquilibrium
+from hcde.errors import HCDEError, Infeasible, NoEquilibrium, SolverError
 from hcde.membrane import kernel as K
 from hcde.membrane.characteristics import (
     CHARACTERISTIC_NODES,
@@ -130,6 +130,16 @@ def bottom_at_rest(design, pair, top) -> float:
             f"volume instead ({exc})") from None
 
 
+def _top_at_rest(design, pair, where: str, **fluid):
+    """The top membrane's free state at its rest fluid; its failure says which fluid in the
+    design's units (the membrane's own message has only its normalised ones, in A)."""
+    try:
+        return pair.top.free_state(**fluid)
+    except SolverError as exc:
+        unit = shown(design.top.length_unit, "length")
+        raise type(exc)(f"rest state: the top membrane {where} (A = {unit}): {exc}") from None
+
+
 def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TOLERANCE
                ) -> tuple[State, PairProblem, float]:
     """The rest state of a design: (state, its problem with its Jacobian, total volume).
@@ -145,7 +155,8 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
     d = design
     if d.apex_height is not None:
         h0 = d.apex_height / d.top.length_unit
-        top = pair.top.free_state(apex_height=h0)
+        top = _top_at_rest(d, pair, f"at apex_height {quoted(d.apex_height, 'length')}",
+                           apex_height=h0)
         sb = top.apex_stretch if pair.identical else bottom_at_rest(design, pair, top)
         # an identical pair: the bottom is the top's mirror image (the same shot)
         bottom_volume = (top.volume if pair.identical
@@ -154,7 +165,8 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
         x0 = [top.apex_stretch, top.pressure, sb]
     else:
         total = d.volume / d.top.volume_unit
-        top = pair.top.free_state(volume=total / 2)
+        top = _top_at_rest(d, pair, f"filled with half the volume {quoted(d.volume, 'volume')}",
+                           volume=total / 2)
         if pair.identical:
             x0 = [top.apex_stretch, top.pressure, top.apex_stretch]
         else:

@@ -526,7 +526,8 @@ class Membrane:
         by_volume = volume is not None
         target = float(volume if by_volume else apex_height)
         row = K.V_END if by_volume else K.Z_END
-        what = f"free membrane (e2 = {e2:g}, {'volume' if by_volume else 'apex height'} {target:g})"
+        what = (f"free membrane (e2 = {e2:g}, "
+                + (f"volume {target:g} A^3)" if by_volume else f"apex height {target:g} A)"))
         far = guess is None
         if far:
             guess = self.cap_guess(volume=volume, apex_height=apex_height, e2=e2)
@@ -559,7 +560,8 @@ class Membrane:
         if run.status == REACHED:
             return run.answer
         x, trial = run.x, run.failure
-        reached = f"the inflation stops at {key.replace('_', ' ')} {run.q:.6g}"
+        reached = (f"the inflation stops at {key.replace('_', ' ')} {run.q:.6g} "
+                   + ("A^3" if key == "volume" else "A"))
         margin = float(self.material.stretch_margin(x[0], x[0]))
         if margin < 0.1:
             raise StretchLimit(f"{what}: {reached}, where the material nears its stretch "
