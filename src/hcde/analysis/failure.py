@@ -458,9 +458,10 @@ def kernel_margins(act, states, *, breakdown_field=None,
 
     Two modes depend on more than one extreme, and their margins here are lower bounds,
     equal to the profiles' where the extremes decide them: the locking of a Gent membrane,
-    1 - (I - 3) / Jm at the largest l1 and l2 (I rises with both stretches wherever the
-    membrane is in tension, so no node's I is above it; equal where both are largest at one
-    node, as at an inflated apex), and a breakdown field that is a function of the areal
+    1 - (I - 3) / Jm with I bounded from the largest l1, l2 and areal stretch (I rises with
+    both stretches wherever the membrane is in tension, so no node's I is above the bound;
+    equal where all three are largest at one node, as at an inflated apex), and a breakdown
+    field that is a function of the areal
     stretch (or a power above 1), the least of its margin over the areal stretches from 1
     (the least a membrane in tension has: l1 l2 > 1 where s1, s2 > 0) to the largest
     (equal where the margin falls as the stretch rises). A state whose membranes are not

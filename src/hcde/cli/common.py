@@ -172,6 +172,7 @@ def kind_of(text: str, kinds: tuple[str, ...], name: str) -> str:
 
 # the printers of every front end (re-exported for the commands)
 print_json = output.print_json
+progress_bar = output.progress_bar
 
 
 def with_normalized_twins(out: dict, design, units: dict, *, nested: bool = False) -> dict:
@@ -218,7 +219,6 @@ def with_normalized_twins(out: dict, design, units: dict, *, nested: bool = Fals
         if key in units and key + "_normalized" not in out:
             twinned[key + "_normalized"] = scaled(value, units[key](design))
     return twinned
-progress_bar = output.progress_bar
 
 
 def add_progress_option(parser) -> None:
