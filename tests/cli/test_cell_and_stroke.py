@@ -101,5 +101,7 @@ def test_solve_at_a_stroke_gives_the_same_json_as_a_solve_at_its_voltage(dot, ca
 def test_a_stroke_beyond_the_branch_is_exit_2_naming_the_largest(capsys):
     assert main(["solve", "--stroke", "2 mm"]) == 2
     err = capsys.readouterr().err
-    assert "reaches at most 0.00084" in err and "turns back in displacement" in err
+    assert err.startswith("hcde: error: stroke 2 mm (0.8 A) is beyond the voltage branch from "
+                          "rest: it reaches at most 0.84")
+    assert "mm (0.33" in err and "turns back in displacement" in err
     assert err.count("\n") == 1
