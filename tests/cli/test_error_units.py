@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import replace
 
 import pytest
 
-from hcde import Actuator, MembraneDesign
+from hcde import Actuator, MembraneDesign, table1_design
 from hcde.cli import main
 from hcde.design import ActuatorDesign
 from hcde.errors import ConfigError, Infeasible
+from hcde.fitting.static import design_value
 from hcde.io.config import loads_design
 from hcde.limits import check
 from hcde.time.loads import Ramp, Sine, Table
@@ -235,3 +237,11 @@ def test_frequency_response_names_the_unit_of_a_negative_option(tmp_path, capsys
     assert one_line_error(capsys) == "--from: must be finite and >= 0 Hz, got '-1 Hz'"
     assert main(["frequency-response", str(design), "--bias", "-1 kV", "--frequencies", "1"]) == 2
     assert one_line_error(capsys).startswith("--bias: must be a voltage >= 0 kV, got '-1 kV'")
+
+
+def test_a_fit_names_a_parameter_that_differs_between_the_membranes_in_mm():
+    d = table1_design()
+    d = replace(d, bottom=replace(d.bottom, thickness=40e-6))
+    with pytest.raises(ConfigError, match=r"^thickness: differs between the membranes \(0.0606 mm "
+                                          r"\(6.06e-05 m\) top, 0.04 mm \(4e-05 m\) bottom\)"):
+        design_value(d, "thickness")

@@ -13,7 +13,7 @@ from hcde.design import EPSILON_0, ActuatorDesign
 from hcde.errors import ConfigError
 from hcde.io.config import KEY_KINDS, override
 from hcde.materials import Gent, MooneyRivlin
-from hcde.units import DISPLAY_UNITS, parse_quantity
+from hcde.units import DISPLAY_UNITS, TEXT_UNITS, parse_quantity, quoted
 
 #: the constants a bench fit is usually after (any key of hcde.io.config.override works)
 FIT_KEYS = ("shear_modulus", "relative_permittivity", "field_unit", "jm", "prestretch",
@@ -88,8 +88,10 @@ def design_value(design: ActuatorDesign, key: str) -> float:
     sides = ("top", "bottom") if scope in ("", "membrane") else (scope,)
     values = [_membrane_value(getattr(design, s), name, key) for s in sides]
     if len(values) == 2 and values[0] != values[1]:
-        raise ConfigError(f"{key}: differs between the membranes ({values[0]:g} top, "
-                          f"{values[1]:g} bottom); fit top.{name} and/or bottom.{name}")
+        kind = KEY_KINDS[name]
+        top, bottom = ((quoted(v, kind) if kind in TEXT_UNITS else f"{v:g}") for v in values)
+        raise ConfigError(f"{key}: differs between the membranes ({top} top, {bottom} bottom); "
+                          f"fit top.{name} and/or bottom.{name}")
     return values[0]
 
 

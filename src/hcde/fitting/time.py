@@ -78,7 +78,7 @@ from hcde.materials.viscous_sets import PARAMETER_SETS
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.results import Displayed
 from hcde.time.creep import ViscoelasticActuator
-from hcde.units import SI_UNITS, as_si
+from hcde.units import SI_UNITS, as_si, quoted
 
 #: the largest ratio hi / lo of a 95 % interval of a meaningful value
 MAX_SPAN = 10.0
@@ -237,7 +237,9 @@ class TimeLoad:
         if self.kind not in QUANTITIES:
             raise ConfigError(f"kind must be one of {', '.join(QUANTITIES)}, got {self.kind!r}")
         if not (math.isfinite(self.voltage) and self.voltage >= 0):
-            raise ConfigError(f"voltage must be >= 0 [V], got {self.voltage!r}")
+            got = (quoted(self.voltage, "voltage") if math.isfinite(self.voltage)
+                   else repr(self.voltage))
+            raise ConfigError(f"voltage must be >= 0 kV, got {got}")
         if self.kind == "relaxation":
             d = self.punch_displacement
             if d is None or not (math.isfinite(d) and d > 0):
@@ -252,8 +254,8 @@ def load_of(data: TimeSeriesData, *, voltage=None, punch_displacement=None) -> T
     if voltage is not None:
         voltage = as_si(voltage, "voltage", "voltage")
         if v_file is not None and not math.isclose(voltage, v_file, rel_tol=1e-9, abs_tol=1e-9):
-            raise ConfigError(f"voltage {voltage:g} V differs from the voltage column of "
-                              f"{data.source} ({v_file:g} V)")
+            raise ConfigError(f"voltage {quoted(voltage, 'voltage')} differs from the voltage "
+                              f"column of {data.source} ({quoted(v_file, 'voltage')})")
     else:
         voltage = v_file
     if data.kind == "creep" and voltage is None:
