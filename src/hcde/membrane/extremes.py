@@ -35,8 +35,8 @@ Layout of the tracker ``xs`` (6, :data:`N_TRACK`), per extreme: (R, f) of the se
 b-3 .. b+3 once copied, in columns 0..13; the ring of the last eight values in 14..21 (and
 in row 0 the ring of their radii in 22..29); the least node value, the number of nodes
 taken in (row 0), the index of b, whether the seven nodes are copied. ``fl`` (6,
-:data:`N_FLAGS`): b's nodes are still in the ring, (unused), they are copied at this node,
-and in row 0 the ring's slot of this node in three bits. ``dxs`` (6, :data:`N_DTRACK`, m):
+:data:`N_FLAGS`): b's nodes are still in the ring, they are copied at this node, and in
+row 0 the ring's slot of this node in three bits. ``dxs`` (6, :data:`N_DTRACK`, m):
 d(R, f) in the same columns as ``xs`` (without the counters).
 """
 
@@ -56,12 +56,12 @@ _RING = 8  # a power of two above the 2 _SIDE + 1 nodes of b's stencil
 #: columns of the tracker ``xs`` per extreme, of its flags ``fl`` and of its derivatives
 #: ``dxs`` (see the module's docstring)
 N_TRACK = 34
-N_FLAGS = 6
+N_FLAGS = 5
 N_DTRACK = 30
 
 _RING_F, _RING_R = 14, 22
 _LEAST, _COUNT, _AT, _COPIED = 30, 31, 32, 33
-_LIVE, _NOW, _SLOT = 0, 2, 3
+_LIVE, _NOW, _SLOT = 0, 1, 2
 
 
 @njit(error_model="numpy", inline="always")
