@@ -178,3 +178,47 @@ def test_as_si_array_takes_lists_and_quantity_arrays():
         as_si_array(["1 kV", "2 mm"], "voltage", "voltages")
     with pytest.raises(UnitError, match=r"^voltages: with normalized=True give a plain number"):
         as_si_array("1 kV", "voltage", "voltages", normalized=True)
+
+
+# --- the common units read without pint ------------------------------------------------------
+
+COMMON_UNITS = ["m", "mm", "um", "µm", "μm", "nm", "cm", "mm^2", "mm^3", "mm**3", "m^3", "m^-3",
+                "Pa", "kPa", "MPa", "GPa", "mPa", "V", "kV", "mV", "N", "mN", "uN", "kN",
+                "J", "uJ", "mJ", "s", "ms", "us", "Hz", "kHz", "mHz", "V/m", "kV/mm", "V/um",
+                "MV/m", "kg/m^3", "g/cm^3", "Pa*s", "Pa s", "mPa*s", "Pa * s", "V/s", "kV/s",
+                "ohm", "Ohm", "kOhm", "MOhm", "Mohm", "W", "mW", "A", "mA", "F", "pF", "C",
+                "uC", "N/m", "kg", "g", "mg"]
+
+
+@pytest.mark.parametrize("unit", COMMON_UNITS)
+def test_common_units_read_without_pint_as_pint_reads_them(unit):
+    from hcde import units
+
+    fast = units._simple_unit(unit)
+    assert fast is not None, unit
+    ureg = units.unit_registry()
+    parsed = ureg.parse_units(unit)
+    pint_factor = ureg.Quantity(1.0, parsed).to_base_units().magnitude
+    assert float(fast[0]) == pytest.approx(pint_factor, rel=1e-14)
+    assert fast[1] == units._dimension_key(parsed.dimensionality)
+
+
+@pytest.mark.parametrize("unit", ["min", "h", "inch", "degC", "1/s", "mm2", "m/s/s", "psi",
+                                  "cd", "kg*m/s^2*m", "V/m/s", "N m s"])
+def test_other_units_are_left_to_pint(unit):
+    from hcde import units
+
+    assert units._simple_unit(unit) is None
+
+
+def test_a_common_quantity_is_parsed_without_building_pints_registry():
+    import subprocess
+    import sys
+
+    code = ("import sys; from hcde.units import parse_quantity; "
+            "v = parse_quantity('2 kV', 'voltage', 'voltage'); "
+            "t = parse_quantity('60.6 um', 'length', 'thickness'); "
+            "print(v, t, 'pint' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["2000.0", "6.06e-05", "False"]

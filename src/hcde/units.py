@@ -116,12 +116,100 @@ def _check_kind(kind: str) -> None:
         raise UnitError(f"unknown kind of quantity {kind!r}; use one of {', '.join(SI_UNITS)}")
 
 
+# --- the common units without pint ----------------------------------------------------------
+#
+# Building pint's registry costs ~0.6 s, most of a warm `hcde solve`. The units people type
+# at the boundary ("2 kV", "60.6 um", "kg/m^3", "Pa*s") are a prefixed symbol with a power,
+# or a quotient or product of two: those are read here, to the same factor and dimension
+# pint gives (tested against pint, unit by unit); anything else goes to pint.
+
+#: base dimensions of each symbol ([length], [mass], [time], [current]) and its SI factor
+_SYMBOLS: dict[str, tuple[tuple[int, int, int, int], Decimal]] = {
+    "m": ((1, 0, 0, 0), Decimal(1)),
+    "g": ((0, 1, 0, 0), Decimal("1e-3")),
+    "s": ((0, 0, 1, 0), Decimal(1)),
+    "A": ((0, 0, 0, 1), Decimal(1)),
+    "Hz": ((0, 0, -1, 0), Decimal(1)),
+    "N": ((1, 1, -2, 0), Decimal(1)),
+    "Pa": ((-1, 1, -2, 0), Decimal(1)),
+    "J": ((2, 1, -2, 0), Decimal(1)),
+    "W": ((2, 1, -3, 0), Decimal(1)),
+    "V": ((2, 1, -3, -1), Decimal(1)),
+    "ohm": ((2, 1, -3, -2), Decimal(1)),
+    "Ohm": ((2, 1, -3, -2), Decimal(1)),
+    "F": ((-2, -1, 4, 2), Decimal(1)),
+    "C": ((0, 0, 1, 1), Decimal(1)),
+}
+_PREFIXES: dict[str, Decimal] = {
+    "": Decimal(1), "p": Decimal("1e-12"), "n": Decimal("1e-9"), "u": Decimal("1e-6"),
+    "\u00b5": Decimal("1e-6"), "\u03bc": Decimal("1e-6"), "m": Decimal("1e-3"),
+    "c": Decimal("1e-2"), "k": Decimal("1e3"), "M": Decimal("1e6"), "G": Decimal("1e9"),
+}
+_BASE_NAMES = ("[length]", "[mass]", "[time]", "[current]")
+_FACTOR = re.compile(r"^(?P<prefix>[pnu\u00b5\u03bcmckMG]?)(?P<symbol>[A-Za-z]+)"
+                     r"(?:(?:\^|\*\*)(?P<power>[+-]?\d))?$")
+
+
+def _simple_factor(text: str):
+    """(factor, dimension exponents) of one prefixed symbol with a power, or None."""
+    match = _FACTOR.match(text)
+    if match is None:
+        return None
+    prefix, symbol = match["prefix"], match["symbol"]
+    if prefix + symbol in _SYMBOLS:  # "Pa", "mm" read as a whole symbol first: pint's order
+        prefix, symbol = "", prefix + symbol
+    if symbol not in _SYMBOLS:
+        return None
+    dims, factor = _SYMBOLS[symbol]
+    power = int(match["power"] or 1)
+    return (_CONTEXT.power(factor * _PREFIXES[prefix], power),
+            tuple(d * power for d in dims))
+
+
+def _simple_unit(text: str):
+    """(SI factor, dimensionality key) of "X", "X/Y", "X*Y" or "X Y" (X, Y prefixed symbols
+    with a power), or None for anything else."""
+    numerator, slash, denominator = text.partition("/")
+    parts = [p for p in re.split(r"(?<!\*)\s*\*\s*(?!\*)|\s+", numerator.strip()) if p]
+    if not parts or len(parts) > 2 or "/" in denominator:
+        return None
+    factors = [_simple_factor(p) for p in parts]
+    if slash:
+        below = _simple_factor(denominator.strip())
+        if below is None:
+            return None
+        factors.append((_CONTEXT.divide(1, below[0]), tuple(-d for d in below[1])))
+    if any(f is None for f in factors):
+        return None
+    factor = Decimal(1)
+    dims = [0, 0, 0, 0]
+    for value, exponents in factors:
+        factor = _CONTEXT.multiply(factor, value)
+        dims = [a + b for a, b in zip(dims, exponents)]
+    return factor, _dimension_key(dict(zip(_BASE_NAMES, dims)))
+
+
+def _dimension_key(exponents) -> tuple:
+    """A dimensionality as a sorted tuple of (base dimension, nonzero exponent): the same
+    for pint's and for :func:`_simple_unit`'s."""
+    return tuple(sorted((str(k), int(v) if float(v).is_integer() else float(v))
+                        for k, v in dict(exponents).items() if v != 0))
+
+
 @functools.cache
 def _dimensionality(kind: str):
-    ureg = unit_registry()
     if kind == "dimensionless":
-        return ureg.dimensionless.dimensionality
-    return ureg.parse_units(SI_UNITS[kind]).dimensionality
+        return ()
+    return _unit_factor(SI_UNITS[kind])[1]
+
+
+def _dimension_text(key: tuple) -> str:
+    """pint's way of writing a dimensionality ("[length] ** 2 / [time]")."""
+    if not key:
+        return "dimensionless"
+    up = [f"{k} ** {v}" if v != 1 else k for k, v in key if v > 0]
+    down = [f"{k} ** {-v}" if v != -1 else k for k, v in key if v < 0]
+    return " / ".join([" * ".join(up) or "1", *down])
 
 
 def _kind_of(dimensionality) -> str:
@@ -129,18 +217,21 @@ def _kind_of(dimensionality) -> str:
     for kind in SI_UNITS:
         if _dimensionality(kind) == dimensionality:
             return _KIND_WORDS[kind]
-    return f"dimension {dimensionality}"
+    return f"dimension {_dimension_text(dimensionality)}"
 
 
 @functools.lru_cache(maxsize=256)
-def _unit_factor(unit_text: str) -> tuple[Decimal, object]:
-    """(SI factor, dimensionality) of a unit expression; raises pint's errors."""
+def _unit_factor(unit_text: str) -> tuple[Decimal, tuple]:
+    """(SI factor, dimensionality key) of a unit expression; raises pint's errors."""
+    simple = _simple_unit(unit_text)
+    if simple is not None:
+        return simple
     ureg = unit_registry()
     units = ureg.parse_units(unit_text)
     factor = ureg.Quantity(1.0, units).to_base_units().magnitude
     # unit definitions are short decimals (1e-9, 0.0254, 6894.757...); 15 digits undo the
     # float rounding pint's products of prefixes introduce, e.g. (1e-3)^3 -> 1e-9 exactly
-    return Decimal(f"{float(factor):.15g}"), units.dimensionality
+    return Decimal(f"{float(factor):.15g}"), _dimension_key(units.dimensionality)
 
 
 def parse_quantity(value, kind: str, name: str, *, example_unit: str | None = None) -> float:
@@ -396,7 +487,7 @@ def _parse_expression(text: str, name: str, expected: str):
     if not isinstance(magnitude, numbers.Real) or isinstance(magnitude, bool):
         raise UnitError(f"{name}: cannot read {text!r} as {expected}")
     base = quantity.to_base_units()
-    return float(base.magnitude), Decimal(1), quantity.dimensionality
+    return float(base.magnitude), Decimal(1), _dimension_key(quantity.dimensionality)
 
 
 def _decimal_text(value: Decimal) -> str:

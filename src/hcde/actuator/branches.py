@@ -27,8 +27,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.interpolate import CubicSpline, PchipInterpolator
-from scipy.optimize import brentq
 
 from hcde.actuator.ends import end_monitors, voltage_monitors
 from hcde.actuator.pair import SolvedPoint
@@ -45,6 +43,7 @@ from hcde.errors import (
 from hcde.membrane.outputs import KERNEL_ENDS
 from hcde.results import Fold, State
 from hcde.solvers.arclength import Continuation, Monitor, Node, trace
+from hcde.solvers.roots import brentq
 from hcde.units import shown
 
 #: smallest contact radius / A that a punch state resolves (smaller: the free state)
@@ -82,6 +81,9 @@ class VoltageBranch:
 
     def _as_arrays(self):
         if self._arrays is None:
+            # lazy: scipy.interpolate costs ~0.5 s at import, and only a traced branch's
+            # interpolants need it
+            from scipy.interpolate import CubicSpline, PchipInterpolator
             s = np.array([p.s for p in self.points])
             y = np.array([np.append(p.x, p.d) for p in self.points])
             spline = CubicSpline(s, y, axis=0) if len(s) >= 4 else None

@@ -22,7 +22,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde.actuator.branches import height_point, hermite_point, hermite_root, trace_to_maximum
 from hcde.actuator.ends import inside_branch_ends
@@ -32,6 +31,7 @@ from hcde.membrane.outputs import OUT
 from hcde.results import State
 from hcde.solvers.march import REACHED, STOPPED, Abort, march
 from hcde.solvers.newton import max_abs
+from hcde.solvers.roots import brentq
 
 
 def stroke_state(act, d: float) -> State:

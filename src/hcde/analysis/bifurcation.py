@@ -39,7 +39,6 @@ import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde import limits
 from hcde.actuator.problems import family_function, free_problem
@@ -76,6 +75,7 @@ from hcde.results import (
     column_label,
     normalized_label,
 )
+from hcde.solvers.roots import brentq
 from hcde.units import shown
 
 # --- families of the pair -----------------------------------------------------------------------

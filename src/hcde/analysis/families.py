@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass, replace
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde.actuator.ends import end_monitors, voltage_starts
 from hcde.actuator.pair import AUX as PAIR_OUTPUTS
@@ -38,6 +37,7 @@ from hcde.results import (
     Fold,
     State,
 )
+from hcde.solvers.roots import brentq
 from hcde.units import shown
 
 AUX = {k: i for i, k in enumerate(PAIR_OUTPUTS)}

@@ -22,13 +22,13 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde.errors import NoEquilibrium
 from hcde.membrane import kernel as K
 from hcde.membrane.outputs import KERNEL_ENDS, OUT
 from hcde.solvers.arclength import Monitor
 from hcde.solvers.curves import Curve, trace_curve
+from hcde.solvers.roots import brentq
 
 #: stretch margin (Gent: 1 - (I - 3)/Jm) at which a branch ends at the stretch limit
 STRETCH_MARGIN = 1e-3

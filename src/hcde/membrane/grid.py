@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from scipy.interpolate import CubicSpline
 
 from hcde.errors import ConfigError
 
@@ -55,6 +54,8 @@ def spline_slopes(R, Y):
         coef = np.polynomial.polynomial.polyfit(R, Y.reshape(-1, R.size).T, deg)
         d = np.polynomial.polynomial.polyval(R, np.polynomial.polynomial.polyder(coef))
         return np.asarray(d).reshape(Y.shape)
+    from scipy.interpolate import CubicSpline  # lazy: ~0.5 s at import, for history grids only
+
     return CubicSpline(R, Y, axis=-1, bc_type="not-a-knot")(R, 1)
 
 

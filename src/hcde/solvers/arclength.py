@@ -33,10 +33,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde.errors import SolverError
 from hcde.solvers.newton import solve_small
+from hcde.solvers.roots import brentq
 
 #: node count that only a runaway trace reaches; reaching it is reported, never an end
 RESOURCE_LIMIT = 100_000

@@ -33,9 +33,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import minimize_scalar
 
 from hcde.errors import ConfigError
+from hcde.solvers.roots import brentq
 from hcde.time.vibration import complex_modulus_factor
 
 HALF_POWER = 1.0 / math.sqrt(2.0)  #: -3.01 dB

@@ -68,9 +68,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import brentq
 
 from hcde.errors import ConfigError, NoEquilibrium, SolverError
+from hcde.solvers.roots import brentq
 
 FINISHED = "finished"
 FOLD = "fold"
