@@ -30,27 +30,39 @@ import tempfile
 import time
 
 
-def _timed(cmd, env, cwd):
+def _timed(cmd, env, cwd, timeout):
     """(seconds, seconds to the first byte on stderr or None, stderr text, return code):
-    ``cmd`` run with its stderr on a pseudo-terminal, stdout discarded."""
+    ``cmd`` run with its stderr on a pseudo-terminal, stdout discarded; killed after
+    ``timeout`` seconds (return code None)."""
     master, slave = pty.openpty()
     t0 = time.perf_counter()
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=slave, env=env, cwd=cwd)
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=slave, env=env, cwd=cwd,
+                            stdin=subprocess.DEVNULL)
     os.close(slave)
-    first, chunks = None, []
+    first, chunks, closed = None, [], False
     while True:
-        ready, _, _ = select.select([master], [], [], 0.05)
+        if time.perf_counter() - t0 > timeout:
+            proc.kill()
+            proc.wait()
+            os.close(master)
+            return time.perf_counter() - t0, first, b"".join(chunks).decode(errors="replace"), None
+        ready = False
+        if not closed:
+            ready = bool(select.select([master], [], [], 0.05)[0])
+        else:
+            time.sleep(0.05)
         if ready:
             try:
                 data = os.read(master, 4096)
-            except OSError:  # the child closed the terminal
+            except OSError:  # every holder of the terminal has closed it (EIO on Linux)
                 data = b""
             if data:
                 if first is None:
                     first = time.perf_counter() - t0
                 chunks.append(data)
                 continue
-        if proc.poll() is not None and not ready:
+            closed = True  # a readable terminal with nothing to read: at its end, for good
+        if proc.poll() is not None and (closed or not ready):
             break
     elapsed = time.perf_counter() - t0
     os.close(master)
@@ -62,6 +74,8 @@ def main() -> int:
     parser.add_argument("--python", default=sys.executable, help="the interpreter to time")
     parser.add_argument("--cold", type=int, default=1, help="cold runs (each a new cache)")
     parser.add_argument("--repeat", type=int, default=3, help="warm runs (best taken)")
+    parser.add_argument("--timeout", type=float, default=600.0,
+                        help="seconds after which a run is stopped and reported as failed")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
 
@@ -73,17 +87,18 @@ def main() -> int:
         cold, first_line = [], []
         for i in range(args.cold):
             env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(work, f"cache{i}")}
-            t, first, err, code = _timed(reproduce, env, work)
+            t, first, err, code = _timed(reproduce, env, work, args.timeout)
             if code != 0:
-                print(err, file=sys.stderr)
+                print(err or f"{' '.join(reproduce)}: stopped after {args.timeout:g} s",
+                      file=sys.stderr)
                 return 1
             cold.append(t)
             first_line.append(first)
             results["first line on stderr, cold"] = err.strip().splitlines()[0] if err else ""
         env = {**os.environ, "NUMBA_CACHE_DIR": os.path.join(work, "cache0")}
-        warm = [_timed(reproduce, env, work) for _ in range(args.repeat)]
-        solved = [_timed(solve, env, work) for _ in range(args.repeat)]
-        imports = [_timed([args.python, "-c", "import hcde"], env, work)
+        warm = [_timed(reproduce, env, work, args.timeout) for _ in range(args.repeat)]
+        solved = [_timed(solve, env, work, args.timeout) for _ in range(args.repeat)]
+        imports = [_timed([args.python, "-c", "import hcde"], env, work, args.timeout)
                    for _ in range(args.repeat)]
         results.update({
             "hcde reproduce, cold [s]": min(cold),

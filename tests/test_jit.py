@@ -87,3 +87,38 @@ def test_a_kernel_called_with_arguments_of_other_types_does_not_compile():
 
     with pytest.raises(TypingError, match="called with"):
         wrong(0, np.zeros(2), np.empty(K.N_OUT))
+
+
+def test_a_second_process_compiles_alongside_and_is_waited_for(monkeypatch, tmp_path):
+    import sys
+
+    monkeypatch.setattr(jit, "_ALONGSIDE", {"listening": False, "process": None, "trigger": None})
+    marker = tmp_path / "done"
+    script = (f"import pathlib, time; time.sleep(0.5); "
+              f"pathlib.Path({str(marker)!r}).write_text('written')")
+    asked = []
+
+    def command_for(name):
+        asked.append(name)
+        return [sys.executable, "-c", script]
+
+    def compiled(name, value):
+        def fn(x):
+            return x + value
+
+        fn.__qualname__ = name
+        return njit(fn)
+
+    listener = jit.compile_alongside("alongside_trigger", command_for)
+    try:
+        assert jit.compile_alongside("alongside_trigger", command_for) is None  # once
+        assert compiled("unrelated", 1)(1) == 2
+        assert asked == [] and jit._ALONGSIDE["process"] is None
+        assert compiled("alongside_trigger_one", 2)(1) == 3
+        # the trigger's compilation ended only once the other process had
+        assert asked == ["alongside_trigger_one"] and marker.read_text() == "written"
+        assert jit._ALONGSIDE["process"].returncode == 0
+        assert compiled("alongside_trigger_two", 3)(1) == 4
+        assert asked == ["alongside_trigger_one"]  # once per process
+    finally:
+        event.unregister("numba:compile", listener)

@@ -92,3 +92,59 @@ def announce_compiling(stream=None, message: str = COMPILING_MESSAGE):
 
 
 ensure_cache_dir()
+
+
+_ALONGSIDE: dict = {"listening": False, "process": None, "trigger": None}
+
+
+def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
+    """On a cold cache, compile in a second process while this one compiles.
+
+    When this process starts compiling a function whose qualified name starts with
+    ``prefix``, ``command_for(qualname)`` gives a command (or None) that compiles into the
+    cache, in another process, what this one will need after it; that process runs while
+    this one compiles its function, and this one waits for it (at most ``timeout``
+    seconds) when its function is compiled, so that what follows loads from the cache
+    rather than being compiled a second time. Once per process; a warm cache never
+    triggers it (numba signals only compilations). Whatever the other process did not
+    write (it failed, it was slow) is compiled here as before: nothing depends on it but
+    the time. Returns the listener (None if one is registered already).
+    """
+    if _ALONGSIDE["listening"]:
+        return None
+    import subprocess  # lazy: only a process that compiles starts another
+
+    from numba.core import event  # lazy: as in announce_compiling
+
+    class _Alongside(event.Listener):
+        def on_start(self, ev):
+            if _ALONGSIDE["trigger"] is not None or _ALONGSIDE["process"] is not None:
+                return
+            dispatcher = ev.data.get("dispatcher")
+            name = getattr(getattr(dispatcher, "py_func", None), "__qualname__", "")
+            if not name.startswith(prefix):
+                return
+            command = command_for(name)
+            if not command:
+                return
+            try:
+                _ALONGSIDE["process"] = subprocess.Popen(
+                    command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL)
+            except OSError:
+                return
+            _ALONGSIDE["trigger"] = dispatcher
+
+        def on_end(self, ev):
+            if ev.data.get("dispatcher") is not _ALONGSIDE["trigger"]:
+                return
+            _ALONGSIDE["trigger"] = False  # done: never again in this process
+            try:
+                _ALONGSIDE["process"].wait(timeout)
+            except subprocess.TimeoutExpired:
+                pass  # it goes on writing the cache; what it has not written is compiled here
+
+    listener = _Alongside()
+    event.register("numba:compile", listener)
+    _ALONGSIDE["listening"] = True
+    return listener

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 from numba import njit
+from numba import types as nbt
 
 from hcde.membrane.compiled import (
     CONVERGED,
@@ -35,6 +36,7 @@ from hcde.solvers.newton import gauss_solve
 
 #: the source of everything the compiled functions embed (this iteration, the compiled
 #: linear solve, the kernel calls), in the cached functions' names
+_F1, _F2 = nbt.float64[::1], nbt.float64[:, ::1]
 _STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.newton").__file__,
                       importlib.import_module("hcde.membrane.compiled").__file__)
 
@@ -288,6 +290,20 @@ _free_pair_newton = compile_clone(_free_pair_newton_impl, "free_pair_newton", _S
 _free_pair_ramp = compile_clone(_pair_ramp_impl, "pair_ramp", _STAMP)
 _BOUND: dict = {}
 
+#: the argument types of the pair's compiled Newton as :class:`~hcde.actuator.pair.PairProblem`
+#: calls it: its one specialisation, compiled ahead by :func:`precompile_newton`
+PAIR_NEWTON_ARGS = (nbt.int64[::1], _F1, _F1, nbt.int64, nbt.int64, nbt.float64, nbt.float64,
+                    nbt.float64, nbt.float64, nbt.float64, nbt.float64, nbt.float64,
+                    nbt.boolean, nbt.boolean, _F1, nbt.float64, nbt.int64, _F1, _F1, _F2, _F2,
+                    _F1)
+
+
+def precompile_newton() -> None:
+    """Compile (or load from the cache) the pair's Newton for :data:`PAIR_NEWTON_ARGS`
+    (:mod:`hcde.actuator.warm`, a first run's second process)."""
+    _free_pair_newton.compile(PAIR_NEWTON_ARGS)
+
+
 
 def _compiled(top, bottom, what: str):
     # a membrane of another kind (a frozen viscous history) has no compiled exact shots
@@ -317,5 +333,6 @@ def free_pair_ramp(top, bottom):
     return _compiled(top, bottom, "ramp")
 
 
-__all__ = ["CONVERGED", "GAVE_UP", "INFO_SIZE", "RAMP_DONE", "RAMP_HANDOVER", "RAMP_STOP",
-           "free_pair_newton", "free_pair_ramp", "ramp_goes_on", "ramp_prediction"]
+__all__ = ["CONVERGED", "GAVE_UP", "INFO_SIZE", "PAIR_NEWTON_ARGS", "RAMP_DONE",
+           "RAMP_HANDOVER", "RAMP_STOP", "free_pair_newton", "free_pair_ramp",
+           "precompile_newton", "ramp_goes_on", "ramp_prediction"]

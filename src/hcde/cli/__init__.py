@@ -17,6 +17,7 @@ import os
 import sys
 
 from hcde import __version__
+from hcde.actuator import warm
 from hcde.cli.common import (
     allow_quick_exit,
     flush_notes,
@@ -26,7 +27,7 @@ from hcde.cli.common import (
 )
 from hcde.errors import HCDEError
 from hcde.io.output import NOTICES
-from hcde.jit import announce_compiling
+from hcde.jit import announce_compiling, compile_alongside
 
 #: the subcommands, in the order of ``hcde --help``: module name -> one-line help. The
 #: command is the module's name with dashes (snap_map: ``hcde snap-map``)
@@ -103,6 +104,8 @@ def run() -> None:
     """
     if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
         announce_compiling(NOTICES)
+    # a first run: the second core compiles what follows a law's tangent kernel meanwhile
+    compile_alongside(warm.TANGENT_PREFIX, warm.command_for)
     code = main()
     if code == 0 and quick_exit_allowed():
         try:

@@ -233,6 +233,21 @@ _free_membrane_newton = compile_clone(_free_membrane_newton_impl, "free_membrane
 _BOUND: dict = {}
 
 
+#: the argument types of the membrane's compiled Newton as :meth:`Membrane.free_state`
+#: calls it (tangent and integrate addresses, mp, n, lam, row, sign, target, e2, x, tol,
+#: maxiter, out, jac, info): its one specialisation, compiled ahead by
+#: :func:`precompile_newton`
+MEMBRANE_NEWTON_ARGS = (nbt.int64, nbt.int64, _F1, nbt.int64, nbt.float64, nbt.int64,
+                        nbt.float64, nbt.float64, nbt.float64, _F1, nbt.float64, nbt.int64,
+                        _F1, _F2, _F1)
+
+
+def precompile_newton() -> None:
+    """Compile (or load from the cache) the membrane's Newton for
+    :data:`MEMBRANE_NEWTON_ARGS` (:mod:`hcde.actuator.warm`, a first run's second process)."""
+    _free_membrane_newton.compile(MEMBRANE_NEWTON_ARGS)
+
+
 def free_membrane_newton(kernels: dict):
     """The compiled free-membrane iteration for a law's ``kernels``
     (:meth:`hcde.membrane.Membrane.compiled_kernels`): :func:`_free_membrane_newton_impl`
@@ -245,6 +260,6 @@ def free_membrane_newton(kernels: dict):
 
 
 __all__ = ["COARSE_STEPS", "COARSE_TOL", "CONVERGED", "FREE_INFO_SIZE", "GAVE_UP",
-           "INTEGRATE_ARGS", "TANGENT_ARGS", "call_integrate", "call_tangent", "coarse_start",
-           "compile_clone", "free_membrane_newton", "kernel_address", "kernel_addresses",
-           "source_stamp"]
+           "INTEGRATE_ARGS", "MEMBRANE_NEWTON_ARGS", "TANGENT_ARGS", "call_integrate",
+           "call_tangent", "coarse_start", "compile_clone", "free_membrane_newton",
+           "kernel_address", "kernel_addresses", "precompile_newton", "source_stamp"]

@@ -1,0 +1,69 @@
+"""What a first run compiles after a law's tangent kernel, compiled in a second process.
+
+On a cold cache a run compiles, in order, the law's tangent kernel (about half of the
+compile time of a first ``hcde reproduce``), its plain shot, the membrane's and the
+pair's compiled Newton iterations. Only the first is needed before the others can be
+used, and none of the others needs it compiled: the command line
+(:func:`hcde.cli.run`) has :func:`hcde.jit.compile_alongside` start
+``python -m hcde.actuator.warm LAW_SCHEME`` as it starts compiling the tangent, so that
+the second core compiles the rest into the cache meanwhile. The answers do not depend on
+which process compiled what (the same compiler, the same code).
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+
+from hcde.actuator import fastpair
+from hcde.materials import kernels as MK
+from hcde.membrane import compiled as C
+from hcde.membrane import kernel as K
+
+#: the prefix of a built-in law's tangent kernel in the cache (its qualified name)
+TANGENT_PREFIX = "tangent__"
+
+
+def law_code(suffix: str) -> int | None:
+    """The built-in law whose kernels are cached under ``suffix`` ("neo_hookean_rk4"), or
+    None (another scheme than RK4: no compiled Newton uses it)."""
+    for code, (_, _, name) in MK.LAWS.items():
+        if suffix == f"{name}_rk4":
+            return code
+    return None
+
+
+def command_for(qualname: str) -> list[str] | None:
+    """The command that compiles what follows the tangent ``qualname``
+    ("tangent__neo_hookean_rk4__<stamp>"), or None for any other function."""
+    if not qualname.startswith(TANGENT_PREFIX):
+        return None
+    suffix = qualname[len(TANGENT_PREFIX):].rsplit("__", 1)[0]
+    if law_code(suffix) is None:
+        return None
+    return [sys.executable, "-m", "hcde.actuator.warm", suffix]
+
+
+def compile_after_tangent(code: int) -> None:
+    """Compile (or load) into the cache the law's plain shot and the compiled Newton
+    iterations, for the argument types a run calls them with."""
+    mp = np.array([float(code)])
+    C.kernel_address(K.kernels(None, mp)["integrate"], C.INTEGRATE_ARGS)
+    C.precompile_newton()
+    fastpair.precompile_newton()
+
+
+def main(argv: list[str]) -> int:
+    codes = [law_code(suffix) for suffix in argv]
+    if not argv or None in codes:
+        print(f"usage: python -m hcde.actuator.warm LAW_rk4 ...; laws: "
+              f"{', '.join(name for _, _, name in MK.LAWS.values())}", file=sys.stderr)
+        return 2
+    for code in codes:
+        compile_after_tangent(code)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
