@@ -6,7 +6,6 @@ state between the relaxed and the glassy maxima, and ``/api/design`` as a design
 from __future__ import annotations
 
 import json
-import threading
 import urllib.error
 import urllib.parse
 import urllib.request
@@ -15,7 +14,7 @@ import pytest
 
 from hcde import table1_design
 from hcde.cli import main
-from hcde.explore import Explorer, ExplorerServer
+from hcde.explore import Explorer
 from hcde.io.config import load_design, loads_design, with_material_set
 
 VISCO = """\
@@ -37,25 +36,15 @@ PAGE = {"top.material": "vhb4910-wang2016", "viscoelastic": "off",
 
 
 @pytest.fixture(scope="module")
-def server():
-    srv = ExplorerServer(Explorer(table1_design()), 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield srv
-    srv.shutdown()
-    srv.server_close()
-    thread.join(timeout=10)
+def server(serve):
+    with serve(Explorer(table1_design())) as srv:
+        yield srv
 
 
 @pytest.fixture(scope="module")
-def visco_server():
-    srv = ExplorerServer(Explorer(loads_design(VISCO)), 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield srv
-    srv.shutdown()
-    srv.server_close()
-    thread.join(timeout=10)
+def visco_server(serve):
+    with serve(Explorer(loads_design(VISCO))) as srv:
+        yield srv
 
 
 def get(srv, path: str, query: dict | None = None):

@@ -9,7 +9,6 @@ import shutil
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 import urllib.error
 import urllib.parse
@@ -20,23 +19,16 @@ import pytest
 
 from hcde import Actuator
 from hcde.cli import main
-from hcde.explore import HOST, Explorer, ExplorerServer
+from hcde.explore import HOST, Explorer
 from hcde.io.config import load_design, loads_design
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def server():
-    from hcde import table1_design
-
-    srv = ExplorerServer(Explorer(table1_design()), 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield srv
-    srv.shutdown()
-    srv.server_close()
-    thread.join(timeout=5)
+def server(serve):
+    with serve() as srv:
+        yield srv
 
 
 def get(srv, path: str, query: dict | None = None) -> tuple[int, bytes, dict]:
@@ -89,14 +81,9 @@ def visco_file(tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def visco_server(visco_file):
-    srv = ExplorerServer(Explorer(load_design(visco_file), design_path=str(visco_file)), 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield srv
-    srv.shutdown()
-    srv.server_close()
-    thread.join(timeout=5)
+def visco_server(serve, visco_file):
+    with serve(Explorer(load_design(visco_file), design_path=str(visco_file))) as srv:
+        yield srv
 
 
 def test_listens_on_loopback_only(server):

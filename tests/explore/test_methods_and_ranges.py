@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import http.client
 import json
-import threading
 from pathlib import Path
 
 import pytest
 
-from hcde.explore import Explorer, ExplorerServer
+from hcde.explore import Explorer
 from hcde.io.config import load_design
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
@@ -22,14 +21,9 @@ def dot():
 
 
 @pytest.fixture(scope="module")
-def server(dot):
-    srv = ExplorerServer(dot, 0)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    yield srv
-    srv.shutdown()
-    srv.server_close()
-    thread.join(timeout=10)
+def server(serve, dot):
+    with serve(dot) as srv:
+        yield srv
 
 
 def request(srv, method: str, path: str, body: bytes | None = None):

@@ -24,7 +24,7 @@ from pathlib import Path
 import pytest
 
 from hcde import table1_design
-from hcde.explore import Explorer, ExplorerServer
+from hcde.explore import Explorer
 from hcde.explore import server as explore_server
 from hcde.io.config import loads_design
 
@@ -42,19 +42,6 @@ apex_height = "1.78 mm"
 #: the server's socket timeout where a test holds a connection idle: far above the client
 #: timeout of the requests that must not wait for it
 LONG = 600.0
-
-
-@contextmanager
-def serving(explorer=None, **options):
-    srv = ExplorerServer(explorer or Explorer(table1_design()), 0, **options)
-    thread = threading.Thread(target=srv.serve_forever, daemon=True)
-    thread.start()
-    try:
-        yield srv
-    finally:
-        srv.shutdown()
-        srv.server_close()
-        thread.join(timeout=10)
 
 
 def get(srv, path: str, query: dict | None = None, *, timeout: float = 60.0):
@@ -117,25 +104,25 @@ def rss_bytes() -> int:
 # --- one idle or slow client stops no one -------------------------------------------------------
 
 
-def test_an_idle_connection_does_not_hold_another_request():
+def test_an_idle_connection_does_not_hold_another_request(serve):
     # one idle half-open connection made every other request wait (a normal request timed
     # out at 15 s): here the idle one would hold it for LONG = 600 s, the request waits 60 s
-    with serving(socket_timeout=LONG, request_timeout=LONG) as srv:
+    with serve(socket_timeout=LONG, request_timeout=LONG) as srv:
         with idle_connection(srv, b"GET /api/solve?volt") as idle:
             status, body = get(srv, "/api/solve", {"voltage": "2.5 kV"}, timeout=60)
             assert status == 200 and json.loads(body)["voltage"] == 2500.0
             assert still_open(idle)  # it was answered while the idle one was held
 
 
-def test_an_idle_connection_is_closed_at_the_socket_timeout():
-    with serving(socket_timeout=0.5, request_timeout=LONG) as srv:
+def test_an_idle_connection_is_closed_at_the_socket_timeout(serve):
+    with serve(socket_timeout=0.5, request_timeout=LONG) as srv:
         with idle_connection(srv, b"GET /api/solve?volt") as idle:
             assert read_until_closed(idle) == b""  # closed by the server, nothing sent
 
 
-def test_a_client_that_sends_a_byte_at_a_time_is_closed_at_the_request_deadline():
+def test_a_client_that_sends_a_byte_at_a_time_is_closed_at_the_request_deadline(serve):
     # each byte comes within the socket timeout; the deadline on the whole head closes it
-    with serving(socket_timeout=LONG, request_timeout=0.5) as srv:
+    with serve(socket_timeout=LONG, request_timeout=0.5) as srv:
         with idle_connection(srv, b"G") as slow:
             stop = threading.Event()
 
@@ -157,8 +144,8 @@ def test_a_client_that_sends_a_byte_at_a_time_is_closed_at_the_request_deadline(
                 dripping.join(timeout=10)
 
 
-def test_connections_beyond_the_slots_are_told_busy_at_once():
-    with serving(socket_timeout=LONG, request_timeout=LONG, max_connections=2) as srv:
+def test_connections_beyond_the_slots_are_told_busy_at_once(serve):
+    with serve(socket_timeout=LONG, request_timeout=LONG, max_connections=2) as srv:
         with idle_connection(srv, b"GET /"), idle_connection(srv, b"GET /"):
             status, body = get(srv, "/api/solve", {"voltage": "1 kV"}, timeout=60)
             assert status == 503 and "busy: 2 connections are open" in json.loads(body)["error"]
@@ -174,13 +161,13 @@ def test_connections_beyond_the_slots_are_told_busy_at_once():
 # --- the work of one request, the values it takes ----------------------------------------------
 
 
-def test_creep_points_beyond_the_cap_are_refused_before_any_work(tmp_path, monkeypatch):
+def test_creep_points_beyond_the_cap_are_refused_before_any_work(serve, tmp_path, monkeypatch):
     # GET /api/creep?points=100000000 got the server killed by the OOM killer at 11.9 GB
     def refuse(*args, **kwargs):
         raise AssertionError("computed although the input is out of range")
 
     monkeypatch.setattr(explore_server, "creep_report", refuse)
-    with serving(Explorer(loads_design(VISCO))) as srv:
+    with serve(Explorer(loads_design(VISCO))) as srv:
         for points, message in (("100000000", "points: must be an integer in [1, 1000], got "
                                               "100000000"),
                                 ("0", "points: must be an integer in [1, 1000], got 0"),
@@ -202,14 +189,14 @@ def test_creep_points_beyond_the_cap_are_refused_before_any_work(tmp_path, monke
     "/api/solve?voltage=1%20kV&prestretch=4%1B",
     "/api/solve?volt%00age=1%20kV",
 ])
-def test_a_value_with_a_control_character_is_refused(target):
-    with serving() as srv:
+def test_a_value_with_a_control_character_is_refused(serve, target):
+    with serve() as srv:
         status, body = raw_get(srv, target)
     assert status == 400 and "control characters are not allowed" in json.loads(body)["error"]
 
 
-def test_malformed_queries_are_json_errors():
-    with serving() as srv:
+def test_malformed_queries_are_json_errors(serve):
+    with serve() as srv:
         status, body = raw_get(srv, "/api/solve?voltage=%FF%FE")
         assert status == 400 and json.loads(body)["error"] == "query: not UTF-8 text"
         many = "&".join(f"k{i}=1" for i in range(100))
@@ -263,7 +250,7 @@ def test_one_computation_per_key_and_others_in_parallel():
 
 
 @pytest.mark.slow
-def test_200_requests_8_at_a_time_all_answer_with_an_idle_connection_open():
+def test_200_requests_8_at_a_time_all_answer_with_an_idle_connection_open(serve):
     """Many requests, several at a time, while an idle connection is held open: all answer,
     and memory stays bounded (the caches by their sizes, the process within a generous
     bound). 200 requests over 40 designs; the second half must not grow the process by more
@@ -282,7 +269,7 @@ def test_200_requests_8_at_a_time_all_answer_with_an_idle_connection_open():
         return get(srv, path, query, timeout=120)[0]
 
     explorer = Explorer(table1_design())
-    with serving(explorer, socket_timeout=LONG, request_timeout=LONG) as srv:
+    with serve(explorer, socket_timeout=LONG, request_timeout=LONG) as srv:
         with idle_connection(srv, b"GET /api/solve?volt") as idle:
             with ThreadPoolExecutor(8) as pool:
                 first = list(pool.map(request, range(100)))
