@@ -122,3 +122,68 @@ def test_a_second_process_compiles_alongside_and_is_waited_for(monkeypatch, tmp_
         assert asked == ["alongside_trigger_one"]  # once per process
     finally:
         event.unregister("numba:compile", listener)
+
+
+def test_hcde_functions_compile_without_vectorizers_and_others_as_before():
+    jit.compile_without_vectorizers()  # registered already (the kernels' modules call it)
+    seen = {}
+
+    class Recorder(event.Listener):
+        def on_start(self, ev):
+            seen[ev.data["dispatcher"].py_func.__name__] = (config.LOOP_VECTORIZE,
+                                                            config.SLP_VECTORIZE)
+
+        def on_end(self, ev):
+            pass
+
+    def ours(x):
+        return x + 1.0
+
+    def theirs(x):
+        return x + 2.0
+
+    ours.__module__ = "hcde.membrane.somewhere"
+    before = (config.LOOP_VECTORIZE, config.SLP_VECTORIZE)
+    recorder = Recorder()
+    event.register("numba:compile", recorder)
+    try:
+        assert njit(ours)(1.0) == 2.0
+        assert njit(theirs)(1.0) == 3.0
+    finally:
+        event.unregister("numba:compile", recorder)
+    assert seen["ours"] == (False, False)
+    assert seen["theirs"] == before
+    assert (config.LOOP_VECTORIZE, config.SLP_VECTORIZE) == before
+
+
+_SHOTS = """
+import sys
+import numpy as np
+from hcde import jit
+if sys.argv[1] == "vectorized":
+    jit._LEAN["listening"] = True  # as numba compiles by default
+from hcde.membrane.model import Membrane
+from hcde.materials.laws import Gent
+m = Membrane()
+g = Membrane(material=Gent(jm=30.0))
+rows = []
+for mem in (m, g):
+    for s, p in ((4.3, 0.6), (4.6, 1.1)):
+        shot = mem.shot(0, s, p, 0.05, 0.0, (0, 1, 2), exact=True, extremes=True)
+        rows.append(np.concatenate([shot.out, shot.jac.ravel()]))
+print(np.concatenate(rows).tobytes().hex())
+"""
+
+
+@pytest.mark.slow
+def test_the_shots_are_the_same_to_the_bit_without_vectorizers(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    out = {}
+    for kind in ("lean", "vectorized"):
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / kind)}
+        out[kind] = subprocess.run([sys.executable, "-c", _SHOTS, kind], env=env, check=True,
+                                   capture_output=True, text=True, timeout=1200).stdout
+    assert out["lean"] and out["lean"] == out["vectorized"]

@@ -148,3 +148,50 @@ def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
     event.register("numba:compile", listener)
     _ALONGSIDE["listening"] = True
     return listener
+
+
+_LEAN = {"listening": False}
+
+
+def compile_without_vectorizers():
+    """Compile hcde's own functions without LLVM's loop and SLP vectorizers.
+
+    The kernels' loops run over 2 to 6 columns, stages or extremes: vectorizing them gains
+    nothing (measured: the exact shots 0-6 % faster without) and costs about an eighth of a
+    first run's compile time. Floating-point results are the same either way (without
+    fast-math LLVM vectorizes no reduction). numba's switches are process-wide, so they are
+    turned off only while a function of an ``hcde`` module compiles (numba compiles one
+    function at a time, under its compiler lock) and restored after: other numba code in
+    the same process compiles as it would without hcde. Returns the listener (None if one
+    is registered already).
+    """
+    if _LEAN["listening"]:
+        return None
+    from numba.core import config, event  # lazy: called by the modules that define kernels
+
+    class _Lean(event.Listener):
+        depth = 0
+        saved = None
+
+        def on_start(self, ev):
+            if self.depth == 0:
+                module = getattr(getattr(ev.data.get("dispatcher"), "py_func", None),
+                                 "__module__", "") or ""
+                if module.split(".")[0] != "hcde":
+                    return
+                self.saved = (config.LOOP_VECTORIZE, config.SLP_VECTORIZE)
+                config.LOOP_VECTORIZE = False
+                config.SLP_VECTORIZE = False
+            self.depth += 1
+
+        def on_end(self, ev):
+            if self.depth == 0:
+                return
+            self.depth -= 1
+            if self.depth == 0:
+                config.LOOP_VECTORIZE, config.SLP_VECTORIZE = self.saved
+
+    listener = _Lean()
+    event.register("numba:compile", listener)
+    _LEAN["listening"] = True
+    return listener

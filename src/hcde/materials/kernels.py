@@ -30,6 +30,10 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
+from hcde.jit import compile_without_vectorizers
+
+compile_without_vectorizers()  # before any of this module's functions compiles
+
 NEO_HOOKEAN = 0
 GENT = 1
 MOONEY_RIVLIN = 2

@@ -9,6 +9,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from hcde.jit import compile_without_vectorizers
+
+compile_without_vectorizers()  # before any of this module's functions compiles
+
 
 @njit(cache=True)
 def gauss_solve(J, b, x):
