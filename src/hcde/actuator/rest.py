@@ -18,7 +18,7 @@ from hcde.actuator.pair import PairProblem
 from hcde.actuator.problems import bottom_at_pressure, family_function, free_problem
 from hcde.actuator.states import build_state, solve_point
 from hcde.design import DEFAULT_GRID_TOLERANCE
-from hcde.errors import HCDEError, Infeasible, NoEquilibrium
+from hcde.errors import HCDEError, Infeasible, NoEquilibrium, SolverError
 from hcde.membrane import kernel as K
 from hcde.membrane.characteristics import (
     CHARACTERISTIC_NODES,
@@ -31,6 +31,7 @@ from hcde.membrane.characteristics import (
 from hcde.membrane.outputs import KERNEL_ENDS
 from hcde.results import State
 from hcde.solvers.curves import trace_curve
+from hcde.units import quoted, shown
 
 
 def filled_to_volume(pair, total: float):
@@ -88,10 +89,11 @@ def bottom_at_rest(design, pair, top) -> float:
                 else "where its inflation reaches the stretch limit of its material")
         raise Infeasible(
             f"rest state: no equilibrium can hold this fluid: the top membrane at apex_height "
-            f"{d.apex_height:g} m needs a fluid pressure of "
+            f"{quoted(d.apex_height, 'length')} needs a fluid pressure of "
             f"{top.pressure * d.top.pressure_unit:.6g} Pa, but the bottom membrane holds at "
             f"most {p_max:.6g} Pa ({what}, at apex height "
-            f"{inflation.apex_height * d.bottom.length_unit:.6g} m); lower the apex height or "
+            f"{shown(inflation.apex_height * d.bottom.length_unit, 'length')}); lower the apex "
+            "height or "
             "stiffen the bottom membrane")
     if inflation is not None and needed <= inflation.largest:
         # on the rising part the pressure is met once: Newton from the interpolated stretch
@@ -115,15 +117,27 @@ def bottom_at_rest(design, pair, top) -> float:
             p_max = limit[0] * d.bottom.pressure_unit
             raise Infeasible(
                 f"rest state: no equilibrium can hold this fluid: the top membrane at "
-                f"apex_height {d.apex_height:g} m needs a fluid pressure of {p_si:.6g} Pa, but "
-                f"the bottom membrane holds at most {p_max:.6g} Pa (its pressure maximum, at "
-                f"apex height {limit[1] * d.bottom.length_unit:.6g} m); lower the apex height "
+                f"apex_height {quoted(d.apex_height, 'length')} needs a fluid pressure of "
+                f"{p_si:.6g} Pa, but the bottom membrane holds at most {p_max:.6g} Pa (its "
+                f"pressure maximum, at apex height "
+                f"{shown(limit[1] * d.bottom.length_unit, 'length')}); lower the apex height "
                 "or stiffen the bottom membrane") from None
         raise NoEquilibrium(
-            f"rest state: with the top membrane at apex_height {d.apex_height:g} m the fluid "
+            f"rest state: with the top membrane at apex_height {quoted(d.apex_height, 'length')} "
+            "the fluid "
             f"pressure is {p_si:.6g} Pa, and the bottom membrane finds no equilibrium at that "
             f"pressure (above its pressure maximum, or on another branch); give the fluid by "
             f"volume instead ({exc})") from None
+
+
+def _top_at_rest(design, pair, where: str, **fluid):
+    """The top membrane's free state at its rest fluid; its failure says which fluid in the
+    design's units (the membrane's own message has only its normalised ones, in A)."""
+    try:
+        return pair.top.free_state(**fluid)
+    except SolverError as exc:
+        unit = shown(design.top.length_unit, "length")
+        raise type(exc)(f"rest state: the top membrane {where} (A = {unit}): {exc}") from None
 
 
 def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TOLERANCE
@@ -141,7 +155,8 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
     d = design
     if d.apex_height is not None:
         h0 = d.apex_height / d.top.length_unit
-        top = pair.top.free_state(apex_height=h0)
+        top = _top_at_rest(d, pair, f"at apex_height {quoted(d.apex_height, 'length')}",
+                           apex_height=h0)
         sb = top.apex_stretch if pair.identical else bottom_at_rest(design, pair, top)
         # an identical pair: the bottom is the top's mirror image (the same shot)
         bottom_volume = (top.volume if pair.identical
@@ -150,7 +165,8 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
         x0 = [top.apex_stretch, top.pressure, sb]
     else:
         total = d.volume / d.top.volume_unit
-        top = pair.top.free_state(volume=total / 2)
+        top = _top_at_rest(d, pair, f"filled with half the volume {quoted(d.volume, 'volume')}",
+                           volume=total / 2)
         if pair.identical:
             x0 = [top.apex_stretch, top.pressure, top.apex_stretch]
         else:
@@ -159,7 +175,7 @@ def rest_state(design, pair, steps: int, grid_tolerance: float = DEFAULT_GRID_TO
             if x0 is None:
                 raise NoEquilibrium(
                     f"rest state: filling the pair from flat does not reach the volume "
-                    f"{d.volume:.6g} m^3 (a membrane fails, or the pressure passes a "
+                    f"{quoted(d.volume, 'volume')} (a membrane fails, or the pressure passes a "
                     "maximum first)")
     prob = free_problem(pair, total)
     pt = solve_point(prob, x0, "rest state")
