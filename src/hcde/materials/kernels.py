@@ -129,19 +129,26 @@ def builtin_derivs(l1, l2, mp):
     return LAWS[int(mp[0])][0].py_func(l1, l2, mp)
 
 
-@overload(builtin_derivs, inline="always", jit_options={"error_model": "numpy"})
-def _compiled_builtin_derivs(l1, l2, mp):
+def _dispatch_on_code(neo_hookean, gent, mooney_rivlin, ogden):
+    """The compiled dispatch on the law's code in ``mp[0]`` to one of four compiled laws
+    (numba's overloads take a function of the arguments: one per set of values)."""
+
     def dispatch(l1, l2, mp):
         code = int(mp[0])
         if code == NEO_HOOKEAN:
-            return neo_hookean_derivs(l1, l2, mp)
+            return neo_hookean(l1, l2, mp)
         if code == GENT:
-            return gent_derivs(l1, l2, mp)
+            return gent(l1, l2, mp)
         if code == MOONEY_RIVLIN:
-            return mooney_rivlin_derivs(l1, l2, mp)
-        return ogden_derivs(l1, l2, mp)
+            return mooney_rivlin(l1, l2, mp)
+        return ogden(l1, l2, mp)
 
     return dispatch
+
+
+@overload(builtin_derivs, inline="always", jit_options={"error_model": "numpy"})
+def _compiled_builtin_derivs(l1, l2, mp):
+    return _dispatch_on_code(neo_hookean_derivs, gent_derivs, mooney_rivlin_derivs, ogden_derivs)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -234,17 +241,8 @@ def builtin_derivs3(l1, l2, mp):
 
 @overload(builtin_derivs3, inline="always", jit_options={"error_model": "numpy"})
 def _compiled_builtin_derivs3(l1, l2, mp):
-    def dispatch(l1, l2, mp):
-        code = int(mp[0])
-        if code == NEO_HOOKEAN:
-            return neo_hookean_derivs3(l1, l2, mp)
-        if code == GENT:
-            return gent_derivs3(l1, l2, mp)
-        if code == MOONEY_RIVLIN:
-            return mooney_rivlin_derivs3(l1, l2, mp)
-        return ogden_derivs3(l1, l2, mp)
-
-    return dispatch
+    return _dispatch_on_code(neo_hookean_derivs3, gent_derivs3, mooney_rivlin_derivs3,
+                             ogden_derivs3)
 
 
 #: the built-in laws by code: (four values, eight values, name)
