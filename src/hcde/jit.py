@@ -92,3 +92,106 @@ def announce_compiling(stream=None, message: str = COMPILING_MESSAGE):
 
 
 ensure_cache_dir()
+
+
+_ALONGSIDE: dict = {"listening": False, "process": None, "trigger": None}
+
+
+def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
+    """On a cold cache, compile in a second process while this one compiles.
+
+    When this process starts compiling a function whose qualified name starts with
+    ``prefix``, ``command_for(qualname)`` gives a command (or None) that compiles into the
+    cache, in another process, what this one will need after it; that process runs while
+    this one compiles its function, and this one waits for it (at most ``timeout``
+    seconds) when its function is compiled, so that what follows loads from the cache
+    rather than being compiled a second time. Once per process; a warm cache never
+    triggers it (numba signals only compilations). Whatever the other process did not
+    write (it failed, it was slow) is compiled here as before: nothing depends on it but
+    the time. Returns the listener (None if one is registered already).
+    """
+    if _ALONGSIDE["listening"]:
+        return None
+    import subprocess  # lazy: only a process that compiles starts another
+
+    from numba.core import event  # lazy: as in announce_compiling
+
+    class _Alongside(event.Listener):
+        def on_start(self, ev):
+            if _ALONGSIDE["trigger"] is not None or _ALONGSIDE["process"] is not None:
+                return
+            dispatcher = ev.data.get("dispatcher")
+            name = getattr(getattr(dispatcher, "py_func", None), "__qualname__", "")
+            if not name.startswith(prefix):
+                return
+            command = command_for(name)
+            if not command:
+                return
+            try:
+                _ALONGSIDE["process"] = subprocess.Popen(
+                    command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL)
+            except OSError:
+                return
+            _ALONGSIDE["trigger"] = dispatcher
+
+        def on_end(self, ev):
+            if ev.data.get("dispatcher") is not _ALONGSIDE["trigger"]:
+                return
+            _ALONGSIDE["trigger"] = False  # done: never again in this process
+            try:
+                _ALONGSIDE["process"].wait(timeout)
+            except subprocess.TimeoutExpired:
+                pass  # it goes on writing the cache; what it has not written is compiled here
+
+    listener = _Alongside()
+    event.register("numba:compile", listener)
+    _ALONGSIDE["listening"] = True
+    return listener
+
+
+_LEAN = {"listening": False}
+
+
+def compile_without_vectorizers():
+    """Compile hcde's own functions without LLVM's loop and SLP vectorizers.
+
+    The kernels' loops run over 2 to 6 columns, stages or extremes: vectorizing them gains
+    nothing (measured: the exact shots 0-6 % faster without) and costs about an eighth of a
+    first run's compile time. Floating-point results are the same either way (without
+    fast-math LLVM vectorizes no reduction). numba's switches are process-wide, so they are
+    turned off only while a function of an ``hcde`` module compiles (numba compiles one
+    function at a time, under its compiler lock) and restored after: other numba code in
+    the same process compiles as it would without hcde. Returns the listener (None if one
+    is registered already).
+    """
+    if _LEAN["listening"]:
+        return None
+    from numba.core import config, event  # lazy: called by the modules that define kernels
+
+    class _Lean(event.Listener):
+        depth = 0
+        saved = None
+
+        def on_start(self, ev):
+            if self.depth == 0:
+                module = getattr(getattr(ev.data.get("dispatcher"), "py_func", None),
+                                 "__module__", "") or ""
+                if module.split(".")[0] != "hcde":
+                    return
+                self.saved = (config.LOOP_VECTORIZE, config.SLP_VECTORIZE)
+                config.LOOP_VECTORIZE = False
+                config.SLP_VECTORIZE = False
+            self.depth += 1
+
+        def on_end(self, ev):
+            if self.depth == 0:
+                return
+            self.depth -= 1
+            if self.depth == 0:
+                config.LOOP_VECTORIZE, config.SLP_VECTORIZE = self.saved
+
+    listener = _Lean()
+    event.register("numba:compile", listener)
+    _LEAN["listening"] = True
+    return listener
