@@ -133,6 +133,24 @@ def test_piped_stderr_shows_no_bar_unless_forced(design, capsys):
     assert "creep:" in captured.err and "step" in captured.err
 
 
+def dynamic_args(*more):
+    return ["drive", "--waveform", "step", "--to", "1.5 kV", "--duration", "5 ms", "--dynamic",
+            "--fluid-viscosity", "1000 Pa s", "--fluid-density", "1000", "--points", "5",
+            "--steps", "40", "--json", *more]
+
+
+def test_the_dynamic_drive_draws_its_steps_on_a_terminal(terminal, capsys):
+    terminal.install()
+    assert main(dynamic_args()) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["dynamic"] is True and printed["time_steps"] > 5
+    drawn = terminal.read()
+    assert "drive --dynamic:" in drawn and "step" in drawn and "of 0.005 s" in drawn
+    assert main(dynamic_args("--no-progress")) == 0
+    json.loads(capsys.readouterr().out)
+    assert "drive --dynamic:" not in terminal.read()
+
+
 def test_time_steps_counts_the_steps_and_draws_nothing_without_an_integration(capsys):
     output.set_progress(True)
     with progress.time_steps("idle") as holder:

@@ -11,7 +11,7 @@ import pytest
 from hcde.design import table1_design
 from hcde.errors import ConfigError
 from hcde.materials.branches import ViscousBranch
-from hcde.time import frequency_response
+from hcde.time import frequency_response, stepper
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
 from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
@@ -49,6 +49,18 @@ def test_bad_options_fail_before_any_solve(elastic):
         dynamic_drive(va, Step(1000.0, 0.01), source_resistance=-1.0)
     with pytest.raises(ConfigError, match="times"):
         dynamic_drive(va, Step(1000.0, 0.01), times=[0.02])
+
+
+def test_every_accepted_step_is_reported_to_the_watchers(elastic):
+    va, _ = elastic
+    seen = []
+    with stepper.watching(lambda t0, t, t_end: seen.append((t0, t, t_end))):
+        r = dynamic_drive(va, Step(1500.0, 0.005), points=5, **viscous(1000.0))
+    assert seen[0] == (0.0, 0.0, 0.005)  # the start, then one call per accepted step
+    assert len(seen) == r.steps + 1
+    assert [s[1] for s in seen[1:]] == pytest.approx(list(r.step_time[1:]), rel=1e-12)
+    assert seen[-1][1] == pytest.approx(0.005, rel=1e-12)
+    assert stepper.WATCHERS == []
 
 
 # --- water: little damping ----------------------------------------------------------------------

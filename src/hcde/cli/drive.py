@@ -249,11 +249,12 @@ def run_dynamic(args, design, va, wf, resistance: float) -> int:
     points = 200 if args.points is None else args.points
     bf = (None if args.breakdown_field is None
           else common.quantity(args.breakdown_field, "field", "--breakdown-field"))
-    result = dynamic_drive(
-        va, wf, points=points, rtol=args.rtol, source_resistance=resistance,
-        membrane_density=si_value(args.membrane_density, "kg/m^3", "--membrane-density"),
-        breakdown_field=bf, stretch_limit=args.stretch_limit, **fluid_options(args, design))
-    vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
+    with progress.time_steps("drive --dynamic"):
+        result = dynamic_drive(
+            va, wf, points=points, rtol=args.rtol, source_resistance=resistance,
+            membrane_density=si_value(args.membrane_density, "kg/m^3", "--membrane-density"),
+            breakdown_field=bf, stretch_limit=args.stretch_limit, **fluid_options(args, design))
+        vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
     out = {
         "design": design.name,
         "waveform": wf.describe(),

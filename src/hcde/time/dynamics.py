@@ -612,7 +612,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
                   membrane_density=None, fluid_density=None, fluid_viscosity=None,
                   source_resistance: float = 0.0, rtol: float = 1e-4,
                   breakdown_field: float | None = None, stretch_limit: float | None = None,
-                  static=None, progress=None, model: DynamicModel | None = None,
+                  static=None, model: DynamicModel | None = None,
                   max_steps: int = 200_000) -> DynamicResult:
     """Drive ``va`` from its rest (t = 0-) by ``waveform`` with inertia (module docstring).
 
@@ -636,12 +636,13 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     static : callable, optional
         ``static(times) -> stroke [m]`` of the quasi-static course (for the overshoot and
         the settling); default :func:`quasi_static_course`.
-    progress : optional
-        A progress bar (``update(dt)`` with the simulated time).
     model : DynamicModel, optional
         The coefficients (default :func:`dynamic_model` at the reference voltage).
     max_steps : int
         Safety limit on the accepted and rejected steps.
+
+    Each accepted step is reported to :func:`hcde.time.stepper.watching` (a progress bar),
+    as the quasi-static integrations report theirs.
     """
     T = float(waveform.duration)
     if times is None:
@@ -662,6 +663,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     t = 0.0
     h = min(1.0 / (50.0 * model.natural_frequency), T / 50.0)
     end, end_message = None, ""
+    stepper.tell_watchers(0.0, 0.0, T)
     while t < T * (1 - 1e-12):
         if len(run.points) + run.rejected > max_steps:
             raise SolverError(f"drive --dynamic: more than {max_steps} steps at t = {t:g} s")
@@ -683,8 +685,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
             continue
         failure = run.accept(pt, y_new, h)
         t += h
-        if progress is not None:
-            progress.update(h)
+        stepper.tell_watchers(0.0, t, T)
         if failure is not None:
             end, end_message = failure, f"the motion reached a named end of the branch: " \
                 f"{END_CAUSES_DYNAMIC[failure]}"

@@ -222,7 +222,9 @@ def watching(callback: Callable):
         WATCHERS.remove(callback)
 
 
-def _tell_watchers(t0: float, t: float, t_end: float) -> None:
+def tell_watchers(t0: float, t: float, t_end: float) -> None:
+    """Report to every watcher (:func:`watching`) that an integration from ``t0`` to
+    ``t_end`` has reached ``t`` [s] (``t == t0``: it starts)."""
     for watcher in WATCHERS:
         watcher(t0, t, t_end)
 
@@ -358,7 +360,7 @@ def integrate(
     events = []
     i_out = 0
     t = float(t0)
-    _tell_watchers(t, t, t_end)
+    tell_watchers(t, t, t_end)
 
     def finish(status, snap=None, bracket=None, n_steps=0, n_rej=0):
         ta = np.array(out_t)
@@ -523,7 +525,7 @@ def integrate(
         hist.append((t, a_new, o_new))
         if len(hist) > 3:
             hist.pop(0)
-        _tell_watchers(t0, t, t_end)
+        tell_watchers(t0, t, t_end)
         if fixed_step is None:
             fac = 0.9 * err ** (-1.0 / (order + 1)) if err > 0 else max_growth
             h_next = h * min(max_growth, max(0.2, fac))
