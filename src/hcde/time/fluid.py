@@ -49,32 +49,13 @@ import numpy as np
 
 from hcde import limits
 from hcde.errors import SolverError
-from hcde.time.lens import Lens, segments, uniform_rate
+from hcde.time.lens import Lens, column_radii, lens_grid, uniform_rate
 
 __all__ = ["DEFAULT_MESH", "Lens", "LensMesh", "PotentialFlow", "lens_mesh", "potential_flow",
            "uniform_rate"]
 
 #: columns and layers of the default lens mesh (P2; added mass within ~2e-4, see the tests)
 DEFAULT_MESH = (32, 8)
-
-
-def _radii(at: float, ab: float, columns: int) -> np.ndarray:
-    """Column radii from the axis to the outer ring, graded as r = a sin(pi s / 2).
-
-    The grading keeps the arc length of a hemisphere uniform and refines the
-    thin wedge at the ring of a shallow lens. With two rings the inner one is
-    a node.
-    """
-    segs = segments(at, ab)
-    hi = segs[-1][1]
-    out = [np.array([0.0])]
-    for lo, up in segs:
-        n = max(2, int(round(columns * (up - lo) / hi)))
-        s = np.arange(1, n + 1) / n
-        out.append(lo + (up - lo) * np.sin(0.5 * math.pi * s))
-    r = np.concatenate(out)
-    r[-1] = hi
-    return r
 
 
 @dataclass(frozen=True)
@@ -99,31 +80,12 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
 
     limits.check("mesh_columns", columns, "lens mesh columns")
     limits.check("mesh_layers", layers, "lens mesh layers")
-    z_top, z_bottom = lens.surfaces()
-    r = _radii(lens.top_radius, lens.bottom_radius, columns)
-    nc = len(r) - 1  # columns of nodes before the rim node
-    zt, zb = z_top(r[:-1]), z_bottom(r[:-1])
-    if np.any(zt - zb <= 0.0):
-        raise SolverError("lens mesh: the membranes touch inside the rings (the lens has no thickness)")
-    t = np.arange(layers + 1) / layers
-    Z = zb[:, None] + (zt - zb)[:, None] * t[None, :]
-    pts = np.vstack([np.column_stack([np.repeat(r[:-1], layers + 1), Z.ravel()]), [[r[-1], 0.0]]])
-    rim = nc * (layers + 1)
+    grid = lens_grid(lens, column_radii(lens.top_radius, lens.bottom_radius, columns),
+                     np.arange(layers + 1) / layers)
+    pts = grid.points
+    mesh = MeshTri(pts.T.copy(), grid.triangles.T.copy())
 
-    def node(i, j):
-        return i * (layers + 1) + j
-
-    tris = []
-    for i in range(nc - 1):
-        for j in range(layers):
-            a, b, c, d = node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)
-            tris += [(a, b, c), (a, c, d)]
-    for j in range(layers):
-        tris.append((node(nc - 1, j), rim, node(nc - 1, j + 1)))
-    mesh = MeshTri(pts.T.copy(), np.array(tris, dtype=np.int64).T.copy())
-
-    top_nodes = [node(i, layers) for i in range(nc)] + [rim]
-    bot_nodes = [node(i, 0) for i in range(nc)] + [rim]
+    top_nodes, bot_nodes = grid.top_nodes.tolist(), grid.bottom_nodes.tolist()
     index = {tuple(sorted(f)): k for k, f in enumerate(mesh.facets.T.tolist())}
 
     def facets(nodes, radius):

@@ -174,10 +174,83 @@ def vertical_tangential(lens: Lens, top_rate, bottom_rate):
 
 
 
+def column_radii(at: float, ab: float, columns: int, refine: int = 0) -> np.ndarray:
+    """Column radii of the lens meshes, from the axis to the outer ring [m].
+
+    On each segment r = lo + (hi - lo) sin(pi s / 2): the arc length of a hemisphere stays
+    uniform and the thin wedge at the ring of a shallow lens is refined. With two rings the
+    inner one is a node. ``refine`` halves every column that many times.
+    """
+    segs = segments(at, ab)
+    hi = segs[-1][1]
+    out = [np.array([0.0])]
+    for lo, up in segs:
+        n = max(2, int(round(columns * (up - lo) / hi))) * 2 ** refine
+        s = np.arange(1, n + 1) / n
+        out.append(lo + (up - lo) * np.sin(0.5 * math.pi * s))
+    r = np.concatenate(out)
+    r[-1] = hi
+    return r
+
+
+@dataclass(frozen=True)
+class LensGrid:
+    """The straight triangles of a lens on a grid of columns and layers (both meshes' vertices).
+
+    Node (i, j), column i at ``radii[i]`` and layer fraction ``t[j]`` (0 bottom, 1 top), is
+    ``i * (t.size) + j``; the rim (the outer ring, where both surfaces meet z = 0) is the
+    last node, closing the last column in a fan.
+    """
+
+    points: np.ndarray  #: (n, 2) vertex coordinates (r, z) [m]
+    triangles: np.ndarray  #: (k, 3) vertex indices, counter-clockwise
+    radii: np.ndarray  #: column radii, the rim's last [m]
+    t: np.ndarray  #: layer fractions
+    top_nodes: np.ndarray  #: the top surface's vertices, axis to rim
+    bottom_nodes: np.ndarray  #: the bottom surface's vertices, axis to rim
+    gap: np.ndarray  #: Z_top - Z_bottom at each column before the rim [m]
+
+    @property
+    def rim(self) -> int:
+        return int(self.points.shape[0] - 1)
+
+
+def lens_grid(lens: Lens, radii: np.ndarray, t: np.ndarray) -> LensGrid:
+    """:class:`LensGrid` of ``lens`` at column ``radii`` (the rim's last) and layer
+    fractions ``t``: (r, t) -> (r, Z_bottom(r) + t (Z_top(r) - Z_bottom(r)))."""
+    z_top, z_bottom = lens.surfaces()
+    r = np.asarray(radii, float)
+    t = np.asarray(t, float)
+    L = t.size - 1
+    nc = len(r) - 1  # columns of nodes before the rim node
+    zt, zb = z_top(r[:-1]), z_bottom(r[:-1])
+    if np.any(zt - zb <= 0.0):
+        raise SolverError("lens mesh: the membranes touch inside the rings (the lens has no "
+                          "thickness)")
+    Z = zb[:, None] + (zt - zb)[:, None] * t[None, :]
+    pts = np.vstack([np.column_stack([np.repeat(r[:-1], L + 1), Z.ravel()]), [[r[-1], 0.0]]])
+    rim = nc * (L + 1)
+
+    def node(i, j):
+        return i * (L + 1) + j
+
+    tris = []
+    for i in range(nc - 1):
+        for j in range(L):
+            a, b, c, d = node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)
+            tris += [(a, b, c), (a, c, d)]
+    for j in range(L):
+        tris.append((node(nc - 1, j), rim, node(nc - 1, j + 1)))
+    top = np.array([node(i, L) for i in range(nc)] + [rim], dtype=np.int64)
+    bottom = np.array([node(i, 0) for i in range(nc)] + [rim], dtype=np.int64)
+    return LensGrid(pts, np.array(tris, dtype=np.int64), r, t, top, bottom, zt - zb)
+
+
 def uniform_rate(value: float = 1.0):
     """w(r) = value: a rigid vertical translation of a surface (for checks)."""
     return lambda r: np.full_like(np.asarray(r, float), value)
 
 
-__all__ = ["Lens", "cap_height_rate", "segments", "spherical_cap_lens", "surface_function",
-           "tangential_from_material", "uniform_rate", "vertical_tangential"]
+__all__ = ["Lens", "LensGrid", "cap_height_rate", "column_radii", "lens_grid", "segments",
+           "spherical_cap_lens", "surface_function", "tangential_from_material", "uniform_rate",
+           "vertical_tangential"]

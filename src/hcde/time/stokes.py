@@ -109,7 +109,7 @@ import numpy as np
 
 from hcde import limits
 from hcde.errors import ConfigError, SolverError
-from hcde.time.lens import Lens, segments, surface_function
+from hcde.time.lens import Lens, column_radii, lens_grid, surface_function
 
 #: (columns, layers) of the default lens mesh
 DEFAULT_MESH = (64, 8)
@@ -117,21 +117,6 @@ DEFAULT_MESH = (64, 8)
 GROWTH = 1.25
 #: wall cells per Stokes-layer thickness delta at the apex gap (automatic grading)
 CELLS_PER_DELTA = 2.0
-
-
-def _radii(at: float, ab: float, columns: int, refine: int = 0) -> np.ndarray:
-    """Column radii from the axis to the outer ring [m], r = lo + (hi - lo) sin(pi s / 2) on
-    each segment (the inner ring a node); ``refine`` halves every column that many times."""
-    segs = segments(at, ab)
-    hi = segs[-1][1]
-    out = [np.array([0.0])]
-    for lo, up in segs:
-        n = max(2, int(round(columns * (up - lo) / hi))) * 2 ** refine
-        s = np.arange(1, n + 1) / n
-        out.append(lo + (up - lo) * np.sin(0.5 * math.pi * s))
-    r = np.concatenate(out)
-    r[-1] = hi
-    return r
 
 
 def layer_fractions(layers: int, wall_cell: float | None = None, refine: int = 0,
@@ -233,31 +218,14 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
     columns = limits.check("mesh_columns", columns, "lens mesh columns")
     layers = limits.check("mesh_layers", layers, "lens mesh layers")
     z_top, z_bottom = lens.surfaces()
-    r = _radii(lens.top_radius, lens.bottom_radius, int(columns), refine)
-    t = layer_fractions(int(layers), wall_cell, refine, growth)
+    grid = lens_grid(lens, column_radii(lens.top_radius, lens.bottom_radius, int(columns), refine),
+                     layer_fractions(int(layers), wall_cell, refine, growth))
+    r, t, pts = grid.radii, grid.t, grid.points
     L = t.size - 1
     nc = len(r) - 1  # columns of nodes before the rim node
-    zt, zb = z_top(r[:-1]), z_bottom(r[:-1])
-    if np.any(zt - zb <= 0.0):
-        raise SolverError("lens mesh: the membranes touch inside the rings (the lens has no "
-                          "thickness)")
-    Z = zb[:, None] + (zt - zb)[:, None] * t[None, :]
-    pts = np.vstack([np.column_stack([np.repeat(r[:-1], L + 1), Z.ravel()]), [[r[-1], 0.0]]])
     par_r = np.concatenate([np.repeat(r[:-1], L + 1), [r[-1]]])
     par_t = np.concatenate([np.tile(t, nc), [np.nan]])  # the rim: any t
-    rim = nc * (L + 1)
-
-    def node(i, j):
-        return i * (L + 1) + j
-
-    tris = []
-    for i in range(nc - 1):
-        for j in range(L):
-            a, b, c, d = node(i, j), node(i + 1, j), node(i + 1, j + 1), node(i, j + 1)
-            tris += [(a, b, c), (a, c, d)]
-    for j in range(L):
-        tris.append((node(nc - 1, j), rim, node(nc - 1, j + 1)))
-    m1 = MeshTri(pts.T.copy(), np.array(tris, dtype=np.int64).T.copy())
+    m1 = MeshTri(pts.T.copy(), grid.triangles.T.copy())
     m2 = MeshTri2.from_mesh(m1)
     nv = m1.p.shape[1]
     f = m2.facets
@@ -273,8 +241,8 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
 
     is_top = np.zeros(nv, bool)
     is_bot = np.zeros(nv, bool)
-    is_top[[node(i, L) for i in range(nc)] + [rim]] = True
-    is_bot[[node(i, 0) for i in range(nc)] + [rim]] = True
+    is_top[grid.top_nodes] = True
+    is_bot[grid.bottom_nodes] = True
     bf = mesh.boundary_facets()
     a_, b_ = mesh.facets[0, bf], mesh.facets[1, bf]
     mid = 0.5 * (pts[a_, 0] + pts[b_, 0])
@@ -288,7 +256,7 @@ def lens_mesh(lens: Lens, columns: int = DEFAULT_MESH[0], layers: int = DEFAULT_
     if top.size + bottom.size + wall.size + axis.size != bf.size:
         raise SolverError("lens mesh: unclassified boundary facets")
     edges = pts[mesh.facets[1]] - pts[mesh.facets[0]]
-    gap = zt - zb
+    gap = grid.gap
     return LensMesh(mesh, top, bottom, wall, axis, t, r, float(gap.max()),
                     float(np.min(np.diff(t)) * gap.max()), float(np.max(np.hypot(*edges.T))))
 
