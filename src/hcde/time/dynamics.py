@@ -80,6 +80,9 @@ SETTLING_BAND = 0.02
 #: Newton's step tolerance, relative to the reference state's (q, eps): the membranes'
 #: solves carry noise of ~1e-11 (normalised), which the forces take to ~1e-9 of x
 NEWTON_TOL = 1e-8
+#: the smallest Newton correction (relative to the scales) Broyden's update of the stiffness
+#: is carried to the next steps from: the solves' noise over it stays below ~1e-4 of it
+LEARN_FLOOR = 1e-6
 #: fit band of the fluid's states around the natural frequency (decades either side)
 FIT_DECADES = 2.0
 
@@ -206,9 +209,8 @@ class _Membranes:
     def capacitance(self, pair, bottom) -> tuple[float, np.ndarray]:
         """(C [F], its stretches at the history grid) of the bottom membrane's shape."""
         lq = pair.bottom.stretches(K.APEX, *bottom)
-        m = lq.shape[1]
-        both = np.concatenate([np.ones((2, m)), lq], axis=1)  # the top's are not read
-        return self.energies.charge(both, 1.0), lq
+        # Energies.charge's sum over the bottom's half, without building both halves
+        return float(np.sum(self.energies.charge_w * (lq[0] * lq[1]) ** 2)), lq
 
     def solve(self, pair, t: float, x, phi: float, *, guess=None) -> _Point:
         """Both membranes at x = (q, eps) and the generalised forces under the voltage Phi
@@ -424,6 +426,8 @@ class _Run:
         self.rejected = 0
         self.kq = None  # the membranes' stiffness in q at the last accepted step [Pa/m^3]
         self.k_eps = None  # and in eps [J]
+        self.K = None  # -dF/dx learnt by the Newton iterations (2, 2)
+        self.K_trial = None  # as the last solved step left it, kept if the step is accepted
 
     def stored(self, point, a) -> float:
         return self.energies.stored(point.lq, a, point.phi)
@@ -431,10 +435,9 @@ class _Run:
     def rates(self, point, y) -> tuple[float, float, float]:
         """Dissipated power of the fluid, the branches and the resistor [W]."""
         v, z = y["v"], y["z"]
-        fl = float(v @ self.model.damping @ v)
-        for A, nu, zk in zip(self.A, self.nu, z):
-            d = v - zk
-            fl += nu * float(d @ A @ d)
+        d = v[None] - z
+        fl = float(v @ self.model.damping @ v) + float(np.einsum("k,ki,kij,kj->", self.nu, d,
+                                                                   self.A, d))
         br = self.energies.dissipation_rate(point.lq, y["a"]) if self.va.n_branches else 0.0
         res = ((float(self.waveform.voltage(point.t)) - point.phi) ** 2 / self.R
                if self.R > 0 else 0.0)
@@ -450,31 +453,36 @@ class _Run:
         return stepper.bdf2_frozen(y["a"], self.hist[-2][1]["a"], h,
                                    self.hist[-1][0] - self.hist[-2][0], tau, tn)
 
-    def _residual(self, pair, tn, Vs, coef, x, phi):
-        """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals."""
+    def _residual(self, pair, tn, Vs, coef, x, phi, guess):
+        """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals
+        (``guess``: the membranes' (stretch, pressure) to start their solves from)."""
         Yx, Yv, Yz, YQ, beta = coef
         M, C0, A, nu, R = self.model.mass, self.model.damping, self.A, self.nu, self.R
-        last = self.points[-1]
-        pt = self.mem.solve(pair, tn, x, phi, guess=[last.top[0][:2], last.bottom[0][:2]])
+        pt = self.mem.solve(pair, tn, x, phi, guess=guess)
         v = (x - Yx) / beta
         z = (Yz + beta * nu[:, None] * v[None]) / (1 + beta * nu[:, None])
         acc = (v - Yv) / beta
-        fl = C0 @ v
-        for Ak, nk, zk in zip(A, nu, z):
-            fl = fl + nk * (Ak @ (v - zk))
+        fl = C0 @ v + np.einsum("k,kij,kj->i", nu, A, v[None] - z)
         r = M @ acc + fl - pt.force
         rc = (pt.charge - YQ - beta * (Vs - phi) / R) if R > 0 else 0.0
         return r, rc, pt, v, z
 
-    def _jacobian(self, beta, pair, point):
-        """The motion's Jacobian in x: inertia and damping of the step and the last step's
-        stiffnesses (inertia M / beta^2 rules it at the steps the motion takes)."""
+    def _inertia(self, beta):
+        """The motion's Jacobian in x less the stiffness: inertia and damping of the step
+        (inertia M / beta^2 rules it at the steps the motion takes)."""
         M, C0, A, nu = self.model.mass, self.model.damping, self.A, self.nu
-        Cb = C0 + sum((nk / (1 + beta * nk)) * Ak for Ak, nk in zip(A, nu)) if nu.size else C0
-        if self.kq is None:
-            self.kq = self.mem.stiffness(pair, point)
-            self.k_eps = self._k_eps(point)
-        return M / beta ** 2 + Cb / beta + np.diag([-self.kq, self.k_eps])
+        Cb = C0 + np.einsum("k,kij->ij", nu / (1 + beta * nu), A)
+        return M / beta ** 2 + Cb / beta
+
+    def _stiffness(self, pair, point):
+        """-dF/dx as the steps have learnt it (Broyden's updates carried from step to step),
+        or at the start the last point's own slopes without the coupling of q and eps."""
+        if self.K is None:
+            if self.kq is None:
+                self.kq = self.mem.stiffness(pair, point)
+                self.k_eps = self._k_eps(point)
+            self.K = np.diag([-self.kq, self.k_eps])
+        return self.K
 
     def _k_eps(self, point) -> float:
         """-dF_eps/deps ~ U^2 C_eps / 2 at the point [J]."""
@@ -491,41 +499,60 @@ class _Run:
         coef = (Yx, _bdf("v", h, self.hist)[0], _bdf("z", h, self.hist)[0],
                 _bdf("Q", h, self.hist)[0], beta)
         scales = np.array(self.model.scales)
+        last = self.points[-1]
+        guess = [last.top[0][:2], last.bottom[0][:2]]
         if len(self.hist) >= 3:
             ts = [s_[0] for s_ in self.hist[-3:]]
             x = _lagrange(ts, [s_[1]["x"] for s_ in self.hist[-3:]], tn)
+            # the membranes' unknowns on the same quadratic as x: their Newton starts within
+            # the predictor's error (~1e-5), a shot or two from their answer
+            for j, side in enumerate(("top", "bottom")):
+                g = _lagrange(ts, [np.array(getattr(p_, side)[0][:2]) for p_ in self.points[-3:]],
+                              tn)
+                if g[0] > 1e-3:
+                    guess[j] = (float(g[0]), float(g[1]))
         else:
             x = y["x"] + h * y["v"]
         phi = Vs if self.R == 0 else self.points[-1].phi
-        J = self._jacobian(beta, pair, self.points[-1])
+        base = self._inertia(beta)
+        K = self._stiffness(pair, self.points[-1]).copy()
+        J = base + K
         r_prev = dx_prev = None
         for _ in range(25):
-            r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
+            r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi, guess)
+            guess = [pt.top[0][:2], pt.bottom[0][:2]]
+            if r_prev is not None:  # Broyden's update of the stale Jacobian
+                dr = r - r_prev
+                update = np.outer(dr - J @ dx_prev, dx_prev) / float(dx_prev @ dx_prev)
+                J = J + update
+                # a correction near the solves' noise would teach the next steps that noise
+                if np.max(np.abs(dx_prev) / scales) > LEARN_FLOOR:
+                    K = K + update
             if self.R > 0:
                 dphi = 1e-6 * max(abs(phi), 1.0)
-                rp, rcp, *_ = self._residual(pair, tn, Vs, coef, x, phi + dphi)
+                rp, rcp, *_ = self._residual(pair, tn, Vs, coef, x, phi + dphi, guess)
                 Jf = np.zeros((3, 3))
                 Jf[:2, :2] = J
                 Jf[:2, 2] = (rp - r) / dphi
                 Jf[2, 2] = (rcp - rc) / dphi
                 Jf[2, :2] = phi * np.array(pt.slopes)  # dQ/dx = Phi (C_V, C_eps)
                 dx = np.linalg.solve(Jf, -np.concatenate([r, [rc]]))
+                # converged: the point just solved stands, no solve at a corrected x
+                if np.all(np.abs(dx[:2]) < NEWTON_TOL * scales) and abs(dx[2]) < NEWTON_TOL * max(
+                        abs(phi), 1.0):
+                    break
+                # no Broyden update here: Phi moves too, so r's change is not x's alone
                 x, phi = x + dx[:2], phi + dx[2]
-                done = np.all(np.abs(dx[:2]) < NEWTON_TOL * scales) and abs(dx[2]) < NEWTON_TOL * max(
-                    abs(phi), 1.0)
             else:
-                if r_prev is not None:  # Broyden's update of the stale Jacobian
-                    dr = r - r_prev
-                    J = J + np.outer(dr - J @ dx_prev, dx_prev) / float(dx_prev @ dx_prev)
-                dx = np.linalg.solve(J, -r)
+                dx = _solve2(J, r)
+                if np.all(np.abs(dx) < NEWTON_TOL * scales):
+                    break
                 x = x + dx
                 r_prev, dx_prev = r, dx
-                done = np.all(np.abs(dx) < NEWTON_TOL * scales)
-            if done:
-                break
         else:
+            self.K = None  # start again from the membranes' own slopes
             raise SolverError("drive --dynamic: Newton did not converge in a time step")
-        r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
+        self.K_trial = K
         pt.act = pair
         self.mem.with_stretches(pair, pt)
         a_new = fr.complete(relaxed_target(pt.lq[0], pt.lq[1])) if fr is not None else y["a"]
@@ -573,6 +600,7 @@ class _Run:
         self.points.append(pt)
         self.kq = kq
         self.k_eps = self._k_eps(pt)
+        self.K = self.K_trial
         failure = _end_of(pt, pt.act, *self.limits)
         return failure if failure in END_STATUS else None
 
@@ -699,6 +727,14 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     return _result(va, waveform, times, run.points, model, run.energy(), run.snap, end,
                    end_message, len(run.points) - 1, run.rejected, static, breakdown_field,
                    stretch_limit)
+
+
+def _solve2(J, r):
+    """-J^-1 r of a 2 x 2 system (numpy's solve costs ~20 times more at this size)."""
+    det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    if det == 0.0 or not math.isfinite(det):
+        raise SolverError("drive --dynamic: singular Newton matrix in a time step")
+    return np.array([J[0, 1] * r[1] - J[1, 1] * r[0], J[1, 0] * r[0] - J[0, 0] * r[1]]) / det
 
 
 def _lagrange(ts, ys, t):
