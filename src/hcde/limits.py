@@ -123,6 +123,10 @@ RANGES: dict[str, Range] = {
                                   "step is the period over this)"),
     "frequencies": Range(1, 100_000, integer=True,
                          what="frequencies of a frequency response"),
+    "coefficient_states": Range(1, 64, integer=True,
+                                what="states along the static branch at which a dynamic "
+                                     "drive's mass and fluid damping are tabulated (a "
+                                     "small-signal model each)"),
     "mesh_columns": Range(2, 512, integer=True, what="columns of the fluid's lens mesh"),
     "mesh_layers": Range(1, 128, integer=True, what="layers of the fluid's lens mesh"),
     "per_decade": Range(1, 1_000, integer=True,

@@ -14,7 +14,15 @@ from hcde.materials.branches import ViscousBranch
 from hcde.time import frequency_response, stepper
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
-from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
+from hcde.time.dynamics import (
+    SETTLING_BAND,
+    CoefficientTable,
+    DynamicModel,
+    dynamic_drive,
+    dynamic_model,
+    kinetic_energy,
+    motion_force,
+)
 from hcde.time.loads import Ramp, Sine, Step
 
 STEPS = 60
@@ -203,3 +211,80 @@ def test_source_resistance_charges_with_its_rc_time_and_balances(elastic):
     assert e["source_jump_loss"] == 0.0  # no jump behind a resistance
     assert e["dissipated_resistor"] == pytest.approx(0.5 * e["source_work"], rel=0.05)
     assert abs(e["balance_error"]) < 1e-4  # 8e-6 seen
+
+
+# --- coefficients that follow the state ---------------------------------------------------------
+
+def _psd(rng, scale):
+    a = rng.normal(size=(2, 2))
+    return scale * (a @ a.T + 0.1 * np.eye(2))
+
+
+def test_the_inertia_and_fluid_force_of_moving_coefficients_conserve_energy_exactly():
+    """v . motion_force = d/dt kinetic_energy + the fluid's dissipation, with the mass and
+    the fluid's masses changing by factors of several along q: Lagrange's terms in dM/dq
+    and the states' z.dA/dq z / 2 make it exact (without them it misses by far)."""
+    from scipy.integrate import solve_ivp
+
+    rng = np.random.default_rng(7)
+    nu = np.array([3.0, 40.0])
+    qs = np.array([0.0, 0.4, 1.0, 1.6])
+    values = np.array([np.concatenate([_psd(rng, 1.0 + 3 * i).ravel(), _psd(rng, 0.5).ravel(),
+                                       _psd(rng, 2.0 / (1 + i)).ravel(), _psd(rng, 1.0).ravel()])
+                       for i in range(qs.size)])
+    table = CoefficientTable(qs, values, (0.0, 1.0, 2.0, 3.0))
+    model = DynamicModel(np.eye(2), np.zeros((2, 2)), (np.eye(2), np.eye(2)), tuple(nu), 0.0,
+                         1.0, (1.0, 1.0), table=table)
+
+    def x_of(t):  # a path through every interval of the table and beyond its end
+        return np.array([0.9 - 0.85 * math.cos(1.3 * t), 0.3 * math.sin(2.1 * t)])
+
+    def v_of(t):
+        return np.array([0.85 * 1.3 * math.sin(1.3 * t), 0.3 * 2.1 * math.cos(2.1 * t)])
+
+    def a_of(t):
+        return np.array([0.85 * 1.3 ** 2 * math.cos(1.3 * t), -0.3 * 2.1 ** 2 * math.sin(2.1 * t)])
+
+    sol = solve_ivp(lambda t, z: (nu[:, None] * (v_of(t)[None] - z.reshape(2, 2))).ravel(),
+                    (0.0, 3.0), np.zeros(4), rtol=1e-12, atol=1e-14, dense_output=True)
+
+    def energy(t):
+        return kinetic_energy(model.coefficients(x_of(t)[0]), v_of(t), sol.sol(t).reshape(2, 2))
+
+    worst = worst_without = 0.0
+    for t in np.linspace(0.2, 2.8, 27):
+        c = model.coefficients(x_of(t)[0])
+        v, z = v_of(t), sol.sol(t).reshape(2, 2)
+        d = v[None] - z
+        loss = float(v @ c[2] @ v) + float(np.einsum("k,ki,kij,kj->", nu, d, c[3], d))
+        dt = 1e-5
+        rate = (energy(t + dt) - energy(t - dt)) / (2 * dt)
+        power = float(v @ motion_force(c, nu, v, a_of(t), z))
+        scale = abs(rate) + loss
+        worst = max(worst, abs(power - loss - rate) / scale)
+        frozen = (c[0], 0 * c[1], c[2], c[3], 0 * c[4])  # the slopes' terms left out
+        worst_without = max(worst_without,
+                            abs(float(v @ motion_force(frozen, nu, v, a_of(t), z)) - loss - rate)
+                            / scale)
+    assert worst < 1e-6  # the finite difference's own error, ~1e-9 seen
+    assert worst_without > 0.05
+
+
+def test_the_table_holds_the_small_signal_coefficients_at_its_states(elastic):
+    va, vmax = elastic
+    m = dynamic_model(va, 0.5 * vmax, states=3, **WATER)
+    t = m.table
+    assert t.voltages[0] == 0.0 and 0.5 * vmax in t.voltages and len(t.voltages) == 3
+    assert np.all(np.diff(t.q) > 0)
+    # the reference state's coefficients are the reference model's
+    at_ref = m.coefficients(float(t.q[t.voltages.index(0.5 * vmax)]))
+    np.testing.assert_allclose(at_ref[0], m.mass, rtol=1e-14)
+    np.testing.assert_allclose(at_ref[2], m.damping, rtol=1e-14, atol=1e-300)
+    np.testing.assert_allclose(at_ref[3], np.array(m.masses), rtol=1e-14)
+    # the eps coordinate's own entries stay the reference's at every state
+    np.testing.assert_allclose(t.values[:, 3], m.mass[1, 1], rtol=1e-14)
+    np.testing.assert_allclose(t.values[:, 7], m.damping[1, 1], rtol=1e-14)
+    states = m.reference["coefficient_states"]
+    assert states[0]["voltage"] == 0.0
+    # the damping of q grows with the stroke along the branch (the gap narrows)
+    assert states[0]["damping"] < states[1]["damping"] < states[2]["damping"]

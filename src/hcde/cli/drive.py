@@ -18,7 +18,7 @@ from hcde.plotting.time import plot_drive, plot_hysteresis, save
 from hcde.time.checks import row_status
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import drive
-from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
+from hcde.time.dynamics import COEFFICIENT_STATES, SETTLING_BAND, dynamic_drive
 from hcde.time.loads import Ramp, Sine, Step
 from hcde.units import unit_registry
 
@@ -90,6 +90,12 @@ def register(sub) -> None:
                         "rate")
     g.add_argument("--source-resistance", default="0 ohm",
                    help="the voltage source's series resistance (e.g. '1 MOhm'; default 0)")
+    g.add_argument("--coefficient-states", type=common.limited("coefficient_states"),
+                   default=COEFFICIENT_STATES,
+                   help="states along the static branch, from rest to twice the static "
+                        "stroke of the largest voltage, at which the mass and the fluid's "
+                        f"damping are tabulated and followed (default {COEFFICIENT_STATES}; 1: "
+                        "those of one reference state throughout, faster)")
     add_inertia_options(g)
     common.add_common_options(p, normalized=False)
     common.add_progress_option(p)
@@ -171,7 +177,9 @@ def run(args) -> int:
     dynamic_only = [name for name, value in (
         ("--source-resistance", args.source_resistance if resistance > 0.0 else None),
         ("--membrane-density", args.membrane_density), ("--fluid", args.fluid),
-        ("--fluid-density", args.fluid_density), ("--fluid-viscosity", args.fluid_viscosity))
+        ("--fluid-density", args.fluid_density), ("--fluid-viscosity", args.fluid_viscosity),
+        ("--coefficient-states", args.coefficient_states
+         if args.coefficient_states != COEFFICIENT_STATES else None))
         if value is not None]
     if dynamic_only and not args.dynamic:
         raise ConfigError(f"{dynamic_only[0]}: only with --dynamic (the quasi-static drive has "
@@ -253,7 +261,8 @@ def run_dynamic(args, design, va, wf, resistance: float) -> int:
         result = dynamic_drive(
             va, wf, points=points, rtol=args.rtol, source_resistance=resistance,
             membrane_density=si_value(args.membrane_density, "kg/m^3", "--membrane-density"),
-            breakdown_field=bf, stretch_limit=args.stretch_limit, **fluid_options(args, design))
+            breakdown_field=bf, stretch_limit=args.stretch_limit,
+            coefficient_states=args.coefficient_states, **fluid_options(args, design))
         vr, vg = va.relaxed_max_voltage(), va.glassy_max_voltage()
     out = {
         "design": design.name,
@@ -311,6 +320,11 @@ def _print_dynamic(out, result, design) -> None:
     print(f"  natural frequency {ref['natural_frequency']:.6g} Hz at "
           f"{common.shown(ref['voltage'], 'voltage')}, effective mass "
           f"{ref['effective_mass'] * 1e3:.4g} g")
+    table = ref.get("coefficient_states")
+    if table:
+        print(f"  mass and fluid damping followed along the static branch: {len(table)} states, "
+              f"{common.shown(table[0]['voltage'], 'voltage')} to "
+              f"{common.shown(table[-1]['voltage'], 'voltage')}")
 
     def mm(v):
         return "none" if v is None else f"{v * 1e3:.6g} mm"

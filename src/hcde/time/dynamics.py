@@ -88,9 +88,42 @@ FIT_DECADES = 2.0
 
 
 @dataclass(frozen=True)
+class CoefficientTable:
+    """M, C0 and the A_k (on the rates shared by every state) at states along the static
+    branch, against their q [m^3] (the q coordinate's entries, see :func:`_follow_q`).
+
+    Between two states the coefficients are blended by w = 10 t^3 - 15 t^4 + 6 t^5 (t the
+    fraction of the interval in q): a convex combination, so matrices that are positive
+    semi-definite at the states stay so between them (the fluid's states stay passive),
+    with two continuous derivatives in q (the inertia's dM/dq term and its rate have no
+    jumps, which the step's error control would see at every state crossed). Outside the
+    states' range they are those of the nearest end, slopes 0.
+    """
+
+    q: np.ndarray  #: (N,) increasing [m^3]
+    values: np.ndarray  #: (N, 8 + 4 K): M, C0, then A_1..A_K, each (2, 2) flattened
+    voltages: tuple  #: of the states [V]
+
+    def at(self, q: float) -> tuple[np.ndarray, np.ndarray]:
+        """(values, d values / dq) at q."""
+        qs, vals = self.q, self.values
+        if q <= qs[0]:
+            return vals[0], np.zeros_like(vals[0])
+        if q >= qs[-1]:
+            return vals[-1], np.zeros_like(vals[-1])
+        i = int(np.searchsorted(qs, q)) - 1
+        dq = qs[i + 1] - qs[i]
+        t = (q - qs[i]) / dq
+        diff = vals[i + 1] - vals[i]
+        w = t * t * t * (10.0 + t * (6.0 * t - 15.0))
+        dw = 30.0 * t * t * (1.0 - t) ** 2 / dq
+        return vals[i] + w * diff, dw * diff
+
+
+@dataclass(frozen=True)
 class DynamicModel:
-    """The constant coefficients of the motion of x = (q, eps) (SI, per unit q [m^3] and
-    eps [-])."""
+    """The coefficients of the motion of x = (q, eps) (SI, per unit q [m^3] and eps [-]):
+    at the reference state, and, with a ``table``, along the static branch."""
 
     mass: np.ndarray  #: M (2, 2)
     damping: np.ndarray  #: C0 (2, 2)
@@ -100,17 +133,108 @@ class DynamicModel:
     natural_frequency: float  #: of q at the reference [rad/s]
     scales: tuple  #: (q, eps) of the reference state: the error weights
     reference: dict = field(default_factory=dict)  #: voltage, modes, fluid, realisation
+    #: the coefficients along the static branch, on ``rates`` (None: the reference's at
+    #: every state)
+    table: CoefficientTable | None = None
 
     @property
     def states(self) -> int:
         return len(self.masses)
 
+    def coefficients(self, q: float):
+        """(M, dM/dq, C0, A (K, 2, 2), dA/dq) at the stroke volume q [m^3]."""
+        K = len(self.rates)
+        if self.table is None:
+            A = np.array(self.masses, float).reshape(K, 2, 2)
+            return self.mass, ZERO2, self.damping, A, np.zeros_like(A)
+        v, d = self.table.at(q)
+        return (v[:4].reshape(2, 2), d[:4].reshape(2, 2), v[4:8].reshape(2, 2),
+                v[8:].reshape(K, 2, 2), d[8:].reshape(K, 2, 2))
+
+
+ZERO2 = np.zeros((2, 2))
+#: states of the coefficients' table along the static branch (1: the reference alone)
+COEFFICIENT_STATES = 5
+#: the table reaches this multiple of the largest voltage's static q (a step's swing goes
+#: to about twice its static stroke), within 0.98 of the maximum voltage
+SWING = 2.0
+
+
+def _coefficients_at(act, voltage, band, consts, source_resistance):
+    """(M, C0, {rate: A}) of the small-signal model at the relaxed state of ``voltage``,
+    the fluid realised on ``band`` (the rates of one band are the same for every state)."""
+    model, _ = build_model(act, voltage, source_resistance=source_resistance, **consts)
+    M = np.array(model.mass_matrix, float)
+    C0, masses = np.zeros((2, 2)), {}
+    if model.fluid is not None:
+        if model.fluid.viscosity > 0.0:
+            r = model.fluid.realization(*band)
+            C0, M = np.asarray(r.damping, float), M + r.mass
+            masses = {float(nu): np.asarray(A, float) for A, nu in zip(r.masses, r.rates)}
+        else:
+            M = M + model.fluid.high_frequency_mass(band[1])
+    return M, C0, masses
+
+
+def _follow_q(X, X_ref):
+    """A state's matrix as the table holds it: its q-q entry its own, the reference's
+    eps-eps entry, the reference's q-eps entry scaled with the root of the q-q ratio (the
+    congruence diag(s, 1) X_ref diag(s, 1): positive semi-definite stays so).
+
+    The eps coordinate's own inertia and damping depend on the shape's field, which the
+    static branch ties to q: along q they would give a shape that has already taken its
+    field (a step's first milliseconds, at q ~ 0) the field-free shape's inertia, some
+    times lighter; so they stay the reference's. Where the reference's q-q entry is 0 (a
+    fluid rate its fit left out) the state's q-q entry stands alone.
+    """
+    if X_ref[0, 0] > 0.0:
+        sc = math.sqrt(max(X[0, 0], 0.0) / X_ref[0, 0])
+        return np.array([[sc * sc * X_ref[0, 0], sc * X_ref[0, 1]],
+                         [sc * X_ref[1, 0], X_ref[1, 1]]])
+    return np.array([[max(X[0, 0], 0.0), 0.0], [0.0, X_ref[1, 1]]])
+
+
+def _stroke_volume(act, state, rest) -> float:
+    """q of a state: the bottom bulge's volume less its rest volume [m^3]."""
+    return float(state.bottom_out[K.V_END] - rest.bottom_out[K.V_END]) \
+        * act.design.bottom.volume_unit
+
+
+def _table_voltages(va, reference_voltage, top_voltage, states):
+    """Voltages of the table's states: evenly spaced in q from rest to SWING times the
+    static q of ``top_voltage`` (within 0.98 of the relaxed maximum), the reference's
+    among them."""
+    act = va.elastic
+    rest = act.rest()
+    fold = va.relaxed_max_voltage()
+    cap = 0.98 * fold.state.voltage if fold is not None else top_voltage
+    scan_v = np.linspace(0.0, cap, 41)
+    scan_q = []
+    for V in scan_v:
+        try:
+            scan_q.append(_stroke_volume(act, act.solve(voltage=float(V)), rest))
+        except HCDEError:
+            break
+    scan_v, scan_q = scan_v[:len(scan_q)], np.maximum.accumulate(np.array(scan_q))
+    q_top = min(SWING * float(np.interp(min(top_voltage, cap), scan_v, scan_q)), scan_q[-1])
+    volts = list(np.interp(np.linspace(0.0, q_top, states), scan_q, scan_v))
+    q_ref = float(np.interp(reference_voltage, scan_v, scan_q))
+    # the reference a state of its own: its coefficients exactly the small signal's
+    near = int(np.argmin([abs(float(np.interp(v, scan_v, scan_q)) - q_ref) for v in volts]))
+    volts[near] = float(reference_voltage)
+    return sorted(set(float(v) for v in volts))
+
 
 def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membrane_density=None,
-                  fluid_density=None, fluid_viscosity=None, source_resistance: float = 0.0
+                  fluid_density=None, fluid_viscosity=None, source_resistance: float = 0.0,
+                  states: int = COEFFICIENT_STATES, top_voltage: float | None = None
                   ) -> DynamicModel:
     """The coefficients at the relaxed state of ``reference_voltage`` [V] (the modes' glassy
-    tangent), from the small-signal model of :func:`hcde.time.oscillator.build_model`."""
+    tangent), from the small-signal model of :func:`hcde.time.oscillator.build_model`, and
+    with ``states`` > 1 a :class:`CoefficientTable` of that many states along the static
+    branch, from rest to SWING times the static q of ``top_voltage`` [V] (default the
+    reference), the fluid realised on the reference's band at each."""
+    states = limits.check("coefficient_states", states)
     act = va.elastic
     model, _ = build_model(act, reference_voltage, membrane_density=membrane_density,
                            fluid_density=fluid_density, fluid_viscosity=fluid_viscosity,
@@ -122,6 +246,7 @@ def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membran
     C0, masses, rates, err = np.zeros((2, 2)), (), (), 0.0
     M = np.array(model.mass_matrix, float)
     fluid = {}
+    band = None
     if model.fluid is not None:
         band = (wn * 10 ** -FIT_DECADES, min(wn * 10 ** FIT_DECADES, model.fluid.reach))
         if model.fluid.viscosity > 0.0:
@@ -142,8 +267,38 @@ def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membran
            "membrane_mass": model.membrane_mass / xq ** 2,
            "creeping_damping": float(C0[0, 0]) / xq ** 2, "fluid": fluid,
            "natural_frequency": wn / (2 * math.pi)}
-    return DynamicModel(M, np.asarray(C0, float), tuple(np.asarray(A, float) for A in masses),
-                        tuple(rates), float(source_resistance), wn, (q_scale, e_scale), ref)
+    masses = tuple(np.asarray(A, float) for A in masses)
+    table = None
+    if states > 1:
+        consts = {"membrane_density": membrane_density, "fluid_density": fluid_density,
+                  "fluid_viscosity": fluid_viscosity}
+        top = reference_voltage if top_voltage is None else float(top_voltage)
+        volts = _table_voltages(va, reference_voltage, top, states)
+        rest = act.rest()
+        rows = [(_stroke_volume(act, act.solve(voltage=V), rest) if V > 0.0 else 0.0,
+                 *(_coefficients_at(act, V, band, consts, source_resistance)
+                   if V != reference_voltage else
+                   (M, np.asarray(C0, float), dict(zip(map(float, rates), masses)))))
+                for V in volts]
+        # every state on the union of the rates (a rate a state's fit left out: A = 0)
+        rates = tuple(sorted({nu for row in rows for nu in row[3]}))
+        masses = tuple(dict(zip(map(float, r.rates), r.masses)).get(nu, ZERO2)
+                       for nu in rates) if masses else tuple(ZERO2 for _ in rates)
+        own = [M, np.asarray(C0, float), *masses]
+        values = np.array([np.concatenate([
+            _follow_q(X, X_ref).ravel()
+            for X, X_ref in zip([Mi, Ci, *(Ai.get(nu, ZERO2) for nu in rates)], own)])
+            for _, Mi, Ci, Ai in rows])
+        table = CoefficientTable(np.array([row[0] for row in rows]), values, tuple(volts))
+        nus = np.array(rates, float)
+        # each state's damping of q at the reference's natural frequency: Re Z(wn)
+        resonant = values[:, 4] + (values[:, 8::4] * nus * wn ** 2 / (nus ** 2 + wn ** 2)).sum(1)
+        ref["coefficient_states"] = [{"voltage": V, "stroke_volume": float(q),
+                                      "effective_mass": float(v[0]) / xq ** 2,
+                                      "damping": float(c) / xq ** 2}
+                                     for V, q, v, c in zip(volts, table.q, values, resonant)]
+    return DynamicModel(M, np.asarray(C0, float), masses, tuple(rates), float(source_resistance),
+                        wn, (q_scale, e_scale), ref, table)
 
 
 @dataclass
@@ -395,7 +550,6 @@ class _Run:
         self.mem = _Membranes(va, self.energies)
         self.mem.eps_scale = model.scales[1]
         self.limits = (breakdown_field, stretch_limit, va.design.bottom.field_unit)
-        self.A = np.array(model.masses).reshape(-1, 2, 2)
         self.nu = np.array(model.rates, float)
         self.R = model.resistance
         a0 = va.initial_history()
@@ -435,9 +589,9 @@ class _Run:
     def rates(self, point, y) -> tuple[float, float, float]:
         """Dissipated power of the fluid, the branches and the resistor [W]."""
         v, z = y["v"], y["z"]
+        _, _, C0, A, _ = self.model.coefficients(point.q)
         d = v[None] - z
-        fl = float(v @ self.model.damping @ v) + float(np.einsum("k,ki,kij,kj->", self.nu, d,
-                                                                   self.A, d))
+        fl = float(v @ C0 @ v) + float(np.einsum("k,ki,kij,kj->", self.nu, d, A, d))
         br = self.energies.dissipation_rate(point.lq, y["a"]) if self.va.n_branches else 0.0
         res = ((float(self.waveform.voltage(point.t)) - point.phi) ** 2 / self.R
                if self.R > 0 else 0.0)
@@ -457,20 +611,21 @@ class _Run:
         """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals
         (``guess``: the membranes' (stretch, pressure) to start their solves from)."""
         Yx, Yv, Yz, YQ, beta = coef
-        M, C0, A, nu, R = self.model.mass, self.model.damping, self.A, self.nu, self.R
+        nu, R = self.nu, self.R
         pt = self.mem.solve(pair, tn, x, phi, guess=guess)
         v = (x - Yx) / beta
         z = (Yz + beta * nu[:, None] * v[None]) / (1 + beta * nu[:, None])
         acc = (v - Yv) / beta
-        fl = C0 @ v + np.einsum("k,kij,kj->i", nu, A, v[None] - z)
-        r = M @ acc + fl - pt.force
+        r = motion_force(self.model.coefficients(float(x[0])), nu, v, acc, z) - pt.force
         rc = (pt.charge - YQ - beta * (Vs - phi) / R) if R > 0 else 0.0
         return r, rc, pt, v, z
 
-    def _inertia(self, beta):
+    def _inertia(self, beta, q):
         """The motion's Jacobian in x less the stiffness: inertia and damping of the step
-        (inertia M / beta^2 rules it at the steps the motion takes)."""
-        M, C0, A, nu = self.model.mass, self.model.damping, self.A, self.nu
+        at the stroke volume q (inertia M / beta^2 rules it at the steps the motion takes;
+        the coefficients' slopes in q are left to Broyden's updates)."""
+        M, _, C0, A, _ = self.model.coefficients(q)
+        nu = self.nu
         Cb = C0 + np.einsum("k,kij->ij", nu / (1 + beta * nu), A)
         return M / beta ** 2 + Cb / beta
 
@@ -514,7 +669,7 @@ class _Run:
         else:
             x = y["x"] + h * y["v"]
         phi = Vs if self.R == 0 else self.points[-1].phi
-        base = self._inertia(beta)
+        base = self._inertia(beta, float(x[0]))
         K = self._stiffness(pair, self.points[-1]).copy()
         J = base + K
         r_prev = dx_prev = None
@@ -621,10 +776,7 @@ class _Run:
     def energy(self) -> dict:
         """The terms of the energy balance [J] and its relative error."""
         y, p = self.hist[-1][1], self.points[-1]
-        v = y["v"]
-        kinetic = 0.5 * float(v @ self.model.mass @ v)
-        for A, zk in zip(self.A, y["z"]):
-            kinetic += 0.5 * float(zk @ A @ zk)
+        kinetic = kinetic_energy(self.model.coefficients(p.q), y["v"], y["z"])
         stored = self.stored(p, y["a"]) - self.stored0 + self.jump["stored"]
         diss = {k: val[-1] for k, val in self.diss.items()}
         jump_loss = self.jump["work"] - self.jump["stored"]
@@ -641,6 +793,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
                   source_resistance: float = 0.0, rtol: float = 1e-4,
                   breakdown_field: float | None = None, stretch_limit: float | None = None,
                   static=None, model: DynamicModel | None = None,
+                  coefficient_states: int = COEFFICIENT_STATES,
                   max_steps: int = 200_000) -> DynamicResult:
     """Drive ``va`` from its rest (t = 0-) by ``waveform`` with inertia (module docstring).
 
@@ -666,6 +819,10 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
         the settling); default :func:`quasi_static_course`.
     model : DynamicModel, optional
         The coefficients (default :func:`dynamic_model` at the reference voltage).
+    coefficient_states : int
+        States along the static branch at which the mass and the fluid's damping are
+        tabulated, from rest to twice the static stroke volume of the waveform's largest
+        voltage (1: the reference state's everywhere).
     max_steps : int
         Safety limit on the accepted and rejected steps.
 
@@ -683,10 +840,12 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     R = float(source_resistance)
     if not (math.isfinite(R) and R >= 0):
         raise ConfigError(f"source resistance must be >= 0 ohm, got {source_resistance!r}")
+    coefficient_states = limits.check("coefficient_states", coefficient_states)
     if model is None:
         model = dynamic_model(va, reference_voltage(va, waveform),
                               membrane_density=membrane_density, fluid_density=fluid_density,
-                              fluid_viscosity=fluid_viscosity, source_resistance=R)
+                              fluid_viscosity=fluid_viscosity, source_resistance=R,
+                              states=coefficient_states, top_voltage=_largest_voltage(waveform))
     run = _Run(va, waveform, model, rtol, breakdown_field, stretch_limit)
     t = 0.0
     h = min(1.0 / (50.0 * model.natural_frequency), T / 50.0)
@@ -727,6 +886,29 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     return _result(va, waveform, times, run.points, model, run.energy(), run.snap, end,
                    end_message, len(run.points) - 1, run.rejected, static, breakdown_field,
                    stretch_limit)
+
+
+def motion_force(coefficients, nu, v, acc, z) -> np.ndarray:
+    """The inertia's and the fluid's generalised force on x = (q, eps) [N per unit x].
+
+    ``coefficients`` = (M, dM/dq, C0, A, dA/dq) at the state (:meth:`DynamicModel.coefficients`),
+    v = x', acc = x'', z (K, 2) the fluid's states (z_k' = nu_k (v - z_k)). Lagrange's
+    equations of T = v.M(q)v/2 give M acc + (dM/dq) v v_q - (v.dM/dq v / 2, 0); the
+    fluid's states add C0 v + sum_k nu_k A_k (v - z_k) and, their energy z.A(q)z/2 moving
+    with q, (sum_k z_k.dA_k/dq z_k / 2, 0). Then v . force is exactly
+    d/dt (T + sum_k z_k.A_k z_k / 2) + v.C0 v + sum_k nu_k (v - z_k).A_k (v - z_k): the
+    kinetic energy's change and the fluid's dissipation, however the coefficients vary.
+    """
+    M, dM, C0, A, dA = coefficients
+    out = M @ acc + v[0] * (dM @ v) + C0 @ v + np.einsum("k,kij,kj->i", nu, A, v[None] - z)
+    out[0] += 0.5 * (float(np.einsum("ki,kij,kj->", z, dA, z)) - float(v @ dM @ v))
+    return out
+
+
+def kinetic_energy(coefficients, v, z) -> float:
+    """v.M v / 2 + sum_k z_k.A_k z_k / 2 [J] at the coefficients of the state."""
+    M, _, _, A, _ = coefficients
+    return 0.5 * float(v @ M @ v) + 0.5 * float(np.einsum("ki,kij,kj->", z, A, z))
 
 
 def _solve2(J, r):
@@ -830,6 +1012,11 @@ def _result(va, waveform, times, pts, model, energy, snap, end, end_message, n_s
                                 "reached the last output time"))
 
 
+def _largest_voltage(waveform) -> float:
+    ts = np.linspace(0.0, float(waveform.duration), 401)
+    return float(np.max(np.abs(waveform.voltage(ts))))
+
+
 def reference_voltage(va: ViscoelasticActuator, waveform) -> float:
     """The voltage of the coefficients' reference state: a sine's offset, else the
     waveform's largest voltage, kept below 0.98 of the relaxed maximum (where the relaxed
@@ -837,8 +1024,7 @@ def reference_voltage(va: ViscoelasticActuator, waveform) -> float:
     if getattr(waveform, "name", "") == "sine":
         v = abs(float(waveform.offset))
     else:
-        ts = np.linspace(0.0, float(waveform.duration), 401)
-        v = float(np.max(np.abs(waveform.voltage(ts))))
+        v = _largest_voltage(waveform)
     fold = va.relaxed_max_voltage()
     if fold is not None:
         v = min(v, 0.98 * fold.state.voltage)
@@ -872,5 +1058,6 @@ def quasi_static_course(va: ViscoelasticActuator, waveform):
     return course
 
 
-__all__ = ["END_CAUSES_DYNAMIC", "SETTLING_BAND", "DynamicModel", "DynamicResult",
-           "dynamic_drive", "dynamic_model", "quasi_static_course", "reference_voltage"]
+__all__ = ["COEFFICIENT_STATES", "END_CAUSES_DYNAMIC", "SETTLING_BAND", "CoefficientTable",
+           "DynamicModel", "DynamicResult", "dynamic_drive", "dynamic_model", "kinetic_energy",
+           "motion_force", "quasi_static_course", "reference_voltage"]
