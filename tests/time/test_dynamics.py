@@ -229,10 +229,11 @@ def test_the_inertia_and_fluid_force_of_moving_coefficients_conserve_energy_exac
     rng = np.random.default_rng(7)
     nu = np.array([3.0, 40.0])
     qs = np.array([0.0, 0.4, 1.0, 1.6])
-    values = np.array([np.concatenate([_psd(rng, 1.0 + 3 * i).ravel(), _psd(rng, 0.5).ravel(),
-                                       _psd(rng, 2.0 / (1 + i)).ravel(), _psd(rng, 1.0).ravel()])
-                       for i in range(qs.size)])
-    table = CoefficientTable(qs, values, (0.0, 1.0, 2.0, 3.0))
+    reference = np.array([_psd(rng, 1.0), _psd(rng, 0.5), _psd(rng, 2.0), _psd(rng, 1.0)])
+    # the q-q entries of M, C0, A_1, A_2 change four- to tenfold along the table
+    qq = reference[:, 0, 0] * np.array([[1.0, 1.0, 1.0, 1.0], [2.0, 3.0, 0.5, 1.5],
+                                        [4.0, 10.0, 0.3, 2.0], [6.0, 40.0, 0.2, 5.0]])
+    table = CoefficientTable(qs, qq, reference, (0.0, 1.0, 2.0, 3.0))
     model = DynamicModel(np.eye(2), np.zeros((2, 2)), (np.eye(2), np.eye(2)), tuple(nu), 0.0,
                          1.0, (1.0, 1.0), table=table)
 
@@ -281,9 +282,15 @@ def test_the_table_holds_the_small_signal_coefficients_at_its_states(elastic):
     np.testing.assert_allclose(at_ref[0], m.mass, rtol=1e-14)
     np.testing.assert_allclose(at_ref[2], m.damping, rtol=1e-14, atol=1e-300)
     np.testing.assert_allclose(at_ref[3], np.array(m.masses), rtol=1e-14)
-    # the eps coordinate's own entries stay the reference's at every state
-    np.testing.assert_allclose(t.values[:, 3], m.mass[1, 1], rtol=1e-14)
-    np.testing.assert_allclose(t.values[:, 7], m.damping[1, 1], rtol=1e-14)
+    # at every state: the q coordinate's entries the state's own, the eps coordinate's the
+    # reference's, and each matrix positive semi-definite
+    for q, row in zip(t.q, t.qq):
+        M, _, C0, A, _ = m.coefficients(float(q))
+        assert M[0, 0] == pytest.approx(row[0], rel=1e-12)
+        assert C0[0, 0] == pytest.approx(row[1], rel=1e-12)
+        assert M[1, 1] == m.mass[1, 1] and C0[1, 1] == m.damping[1, 1]
+        for X in (M, C0, *A):
+            assert np.linalg.eigvalsh(X).min() >= -1e-12 * abs(X).max()
     states = m.reference["coefficient_states"]
     assert states[0]["voltage"] == 0.0
     # the damping of q grows with the stroke along the branch (the gap narrows)

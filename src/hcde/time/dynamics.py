@@ -89,35 +89,60 @@ FIT_DECADES = 2.0
 
 @dataclass(frozen=True)
 class CoefficientTable:
-    """M, C0 and the A_k (on the rates shared by every state) at states along the static
-    branch, against their q [m^3] (the q coordinate's entries, see :func:`_follow_q`).
+    """M, C0 and the A_k (on the rates shared by every state) along the static branch:
+    their q-q entries at states of stroke volume q [m^3], the rest from the reference.
 
-    Between two states the coefficients are blended by w = 10 t^3 - 15 t^4 + 6 t^5 (t the
-    fraction of the interval in q): a convex combination, so matrices that are positive
-    semi-definite at the states stay so between them (the fluid's states stay passive),
-    with two continuous derivatives in q (the inertia's dM/dq term and its rate have no
-    jumps, which the step's error control would see at every state crossed). Outside the
-    states' range they are those of the nearest end, slopes 0.
+    Each matrix is diag(s, 1) X_ref diag(s, 1) with s = sqrt(a(q) / a_ref), a its q-q
+    entry: the q coordinate's mass, damping and added masses are the states' own, the eps
+    coordinate's stay the reference's, and positive semi-definite stays so (the fluid's
+    states stay passive) whatever a(q) >= 0 is. The eps entries depend on the shape's
+    field, which the static branch ties to q: along q they would give a shape that has
+    already taken its field (a step's first milliseconds, at q ~ 0) the field-free shape's
+    inertia, some times lighter. Between states, log(a + floor) is blended by
+    w = 10 t^3 - 15 t^4 + 6 t^5 (t the fraction of the interval): the fluid's damping grows
+    by tens near the maximum voltage, nearly exponentially in q, and the blend has two
+    continuous derivatives (the inertia's dM/dq term and its rate have no jumps, which the
+    steps' error control would see at each state crossed). Outside the states' range: the
+    nearest end's, slopes 0.
     """
 
     q: np.ndarray  #: (N,) increasing [m^3]
-    values: np.ndarray  #: (N, 8 + 4 K): M, C0, then A_1..A_K, each (2, 2) flattened
+    qq: np.ndarray  #: (N, P) the q-q entries of M, C0, A_1..A_K at each state
+    reference: np.ndarray  #: (P, 2, 2) the matrices at the reference state
     voltages: tuple  #: of the states [V]
 
     def at(self, q: float) -> tuple[np.ndarray, np.ndarray]:
-        """(values, d values / dq) at q."""
-        qs, vals = self.q, self.values
-        if q <= qs[0]:
-            return vals[0], np.zeros_like(vals[0])
-        if q >= qs[-1]:
-            return vals[-1], np.zeros_like(vals[-1])
-        i = int(np.searchsorted(qs, q)) - 1
-        dq = qs[i + 1] - qs[i]
-        t = (q - qs[i]) / dq
-        diff = vals[i + 1] - vals[i]
-        w = t * t * t * (10.0 + t * (6.0 * t - 15.0))
-        dw = 30.0 * t * t * (1.0 - t) ** 2 / dq
-        return vals[i] + w * diff, dw * diff
+        """(matrices (P, 2, 2), their slopes d/dq) at q."""
+        qs, qq = self.q, self.qq
+        top = np.max(qq, axis=0)
+        floor = np.where(top > 0.0, 1e-12 * top, 1.0)  # a column of zeros stays 0
+        logs = np.log(np.maximum(qq, 0.0) + floor)
+        if q <= qs[0] or q >= qs[-1]:
+            i = 0 if q <= qs[0] else -1
+            L, dL = logs[i], np.zeros(qq.shape[1])
+        else:
+            i = int(np.searchsorted(qs, q)) - 1
+            dq = qs[i + 1] - qs[i]
+            t = (q - qs[i]) / dq
+            w = t * t * t * (10.0 + t * (6.0 * t - 15.0))
+            dw = 30.0 * t * t * (1.0 - t) ** 2 / dq
+            L = logs[i] + w * (logs[i + 1] - logs[i])
+            dL = dw * (logs[i + 1] - logs[i])
+        a = np.where(top > 0.0, np.maximum(np.exp(L) - floor, 0.0), 0.0)
+        da = np.where(top > 0.0, (a + floor) * dL, 0.0)
+        ref = self.reference
+        a_ref = ref[:, 0, 0]
+        have = a_ref > 0.0
+        sc = np.where(have, np.sqrt(np.maximum(a, 0.0) / np.where(have, a_ref, 1.0)), 0.0)
+        dsc = np.where(have & (a > 0.0), da / (2.0 * np.sqrt(np.maximum(a, 1e-300)
+                                                           * np.where(have, a_ref, 1.0))), 0.0)
+        X = ref.copy()
+        X[:, 0, 0] = a
+        X[:, 0, 1] = X[:, 1, 0] = sc * ref[:, 0, 1]
+        dX = np.zeros_like(ref)
+        dX[:, 0, 0] = da
+        dX[:, 0, 1] = dX[:, 1, 0] = dsc * ref[:, 0, 1]
+        return X, dX
 
 
 @dataclass(frozen=True)
@@ -147,9 +172,8 @@ class DynamicModel:
         if self.table is None:
             A = np.array(self.masses, float).reshape(K, 2, 2)
             return self.mass, ZERO2, self.damping, A, np.zeros_like(A)
-        v, d = self.table.at(q)
-        return (v[:4].reshape(2, 2), d[:4].reshape(2, 2), v[4:8].reshape(2, 2),
-                v[8:].reshape(K, 2, 2), d[8:].reshape(K, 2, 2))
+        X, dX = self.table.at(q)
+        return X[0], dX[0], X[1], X[2:], dX[2:]
 
 
 ZERO2 = np.zeros((2, 2))
@@ -174,24 +198,6 @@ def _coefficients_at(act, voltage, band, consts, source_resistance):
         else:
             M = M + model.fluid.high_frequency_mass(band[1])
     return M, C0, masses
-
-
-def _follow_q(X, X_ref):
-    """A state's matrix as the table holds it: its q-q entry its own, the reference's
-    eps-eps entry, the reference's q-eps entry scaled with the root of the q-q ratio (the
-    congruence diag(s, 1) X_ref diag(s, 1): positive semi-definite stays so).
-
-    The eps coordinate's own inertia and damping depend on the shape's field, which the
-    static branch ties to q: along q they would give a shape that has already taken its
-    field (a step's first milliseconds, at q ~ 0) the field-free shape's inertia, some
-    times lighter; so they stay the reference's. Where the reference's q-q entry is 0 (a
-    fluid rate its fit left out) the state's q-q entry stands alone.
-    """
-    if X_ref[0, 0] > 0.0:
-        sc = math.sqrt(max(X[0, 0], 0.0) / X_ref[0, 0])
-        return np.array([[sc * sc * X_ref[0, 0], sc * X_ref[0, 1]],
-                         [sc * X_ref[1, 0], X_ref[1, 1]]])
-    return np.array([[max(X[0, 0], 0.0), 0.0], [0.0, X_ref[1, 1]]])
 
 
 def _stroke_volume(act, state, rest) -> float:
@@ -284,19 +290,17 @@ def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membran
         rates = tuple(sorted({nu for row in rows for nu in row[3]}))
         masses = tuple(dict(zip(map(float, r.rates), r.masses)).get(nu, ZERO2)
                        for nu in rates) if masses else tuple(ZERO2 for _ in rates)
-        own = [M, np.asarray(C0, float), *masses]
-        values = np.array([np.concatenate([
-            _follow_q(X, X_ref).ravel()
-            for X, X_ref in zip([Mi, Ci, *(Ai.get(nu, ZERO2) for nu in rates)], own)])
-            for _, Mi, Ci, Ai in rows])
-        table = CoefficientTable(np.array([row[0] for row in rows]), values, tuple(volts))
+        own = np.array([M, np.asarray(C0, float), *masses])
+        qq = np.array([[Mi[0, 0], Ci[0, 0], *(Ai.get(nu, ZERO2)[0, 0] for nu in rates)]
+                       for _, Mi, Ci, Ai in rows])
+        table = CoefficientTable(np.array([row[0] for row in rows]), qq, own, tuple(volts))
         nus = np.array(rates, float)
         # each state's damping of q at the reference's natural frequency: Re Z(wn)
-        resonant = values[:, 4] + (values[:, 8::4] * nus * wn ** 2 / (nus ** 2 + wn ** 2)).sum(1)
+        resonant = qq[:, 1] + (qq[:, 2:] * nus * wn ** 2 / (nus ** 2 + wn ** 2)).sum(1)
         ref["coefficient_states"] = [{"voltage": V, "stroke_volume": float(q),
-                                      "effective_mass": float(v[0]) / xq ** 2,
+                                      "effective_mass": float(row[0]) / xq ** 2,
                                       "damping": float(c) / xq ** 2}
-                                     for V, q, v, c in zip(volts, table.q, values, resonant)]
+                                     for V, q, row, c in zip(volts, table.q, qq, resonant)]
     return DynamicModel(M, np.asarray(C0, float), masses, tuple(rates), float(source_resistance),
                         wn, (q_scale, e_scale), ref, table)
 
