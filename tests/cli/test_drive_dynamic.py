@@ -39,6 +39,10 @@ def one_line_error(capsys) -> str:
       "--fluid-viscosity", "-3"], "--fluid-viscosity: must be finite and >= 0"),
     (["--waveform", "step", "--to", "1 kV", "--duration", "1 s", "--dynamic",
       "--fluid", "honey"], "honey"),
+    (["--waveform", "step", "--to", "1 kV", "--duration", "1 s", "--dynamic",
+      "--coefficient-states", "0"], "--coefficient-states: must be an integer in [1, 64]"),
+    (["--waveform", "step", "--to", "1 kV", "--duration", "1 s", "--coefficient-states", "3"],
+     "--coefficient-states: only with --dynamic"),
 ])
 def test_bad_dynamic_options_are_one_line_errors(args, text, capsys):
     assert main(["drive", *args]) == 2
