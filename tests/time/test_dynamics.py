@@ -104,7 +104,8 @@ def test_water_step_to_099_of_the_maximum_snaps_dynamically(elastic):
     va, vmax = elastic
     r = dynamic_drive(va, Step(0.99 * vmax, 0.1), points=100, **WATER)
     # statically stable (0.791 mm), the swing carries the active membrane past the volume it
-    # can hold at this voltage: it snaps at 17.5 ms (after two swings of its shape)
+    # can hold at this voltage: it snaps at 16.3 ms (17.5 ms with the reference state's
+    # coefficients throughout)
     assert r.snap_through_time is not None
     assert 0.010 < r.snap_through_time < 0.025
     assert r.snap_through_voltage == pytest.approx(0.99 * vmax)
@@ -122,7 +123,7 @@ def test_overdamped_step_settles_on_the_static_stroke_without_overshoot(elastic)
     assert r.snap_through_time is None and r.end_cause is None
     assert r.overshoot == 0.0
     assert r.peak_stroke <= r.static_stroke * (1 + 1e-6)
-    # within 2 % in 45 ms (the volume); the shape's redistribution takes ~1 s more
+    # within 2 % in 43 ms (the volume); the shape's redistribution takes ~1 s more
     assert r.settling_time is not None and 0.02 < r.settling_time < 0.1
     assert r.apical_displacement[-1] == pytest.approx(r.static_stroke, rel=1e-4)
     assert r.model.reference["natural_frequency"] == pytest.approx(103.3, rel=0.01)
@@ -131,7 +132,9 @@ def test_overdamped_step_settles_on_the_static_stroke_without_overshoot(elastic)
 @pytest.mark.slow
 def test_100_pas_at_half_the_maximum_rings_once_as_its_frequency_response_says(elastic):
     """100 Pa s is not overdamped in this lens at 1.5 kV: the frequency response peaks at
-    1.39 x its static gain (Q = 1.03); the step overshoots by 0.31, then settles."""
+    1.39 x its static gain (Q = 1.03); the step overshoots by 0.33 (0.31 with the reference
+    state's coefficients throughout: a step from rest starts where the fluid damps least), then
+    settles."""
     va, vmax = elastic
     r = dynamic_drive(va, Step(0.5 * vmax, 2.0), points=200, **viscous(100.0))
     assert r.snap_through_time is None
@@ -148,7 +151,7 @@ def test_100_pas_at_099_of_the_maximum_settles_on_the_static_stroke_no_snap(elas
     assert r.snap_through_time is None and r.end_cause is None
     # the volume follows in ms; the active membrane's shape, at a held volume, redistributes
     # the fluid through a strongly sheared film: ~70 s to its static shape
-    assert r.settling_time is not None and 10.0 < r.settling_time < 100.0  # 42 s seen
+    assert r.settling_time is not None and 10.0 < r.settling_time < 100.0  # 32 s seen
     assert r.apical_displacement[-1] == pytest.approx(r.static_stroke, rel=1e-4)
     assert r.static_stroke == pytest.approx(7.9128e-4, rel=1e-3)
     assert abs(r.energy["balance_error"]) < 1e-3

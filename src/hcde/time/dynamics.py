@@ -21,19 +21,21 @@ dC/deps at a held volume (a difference of two solves). The motion is
 x = (q, eps), M the membranes' mass matrix plus the fluid's high-frequency added mass, and
 (C0, A_k, nu_k) the fluid's impedance matrix realised as states
 (:meth:`hcde.time.impedance.ImpedanceMatrix.realization`, fitted over two decades either
-side of the natural frequency). The coefficients are those of the small-signal modes at a
-reference state (the waveform's largest voltage, or a sine's offset; the glassy tangent,
-as in :mod:`hcde.time.oscillator`): an approximation where the motion is large (the mass
-changes by some per cent along a stroke), exact in the forces at every amplitude. With a
-source of resistance R in series, Q' = (V_source - Phi) / R with Q = C Phi.
+side of the natural frequency). The coefficients are those of the small-signal modes (the
+glassy tangent, as in :mod:`hcde.time.oscillator`) at states along the static branch,
+followed in q (:class:`CoefficientTable`: the fluid's damping of q grows ~70-fold from rest
+to 0.98 of the maximum voltage), or at one reference state (the waveform's largest voltage,
+or a sine's offset). With M = M(q) the motion is Lagrange's (:func:`motion_force`); the
+forces of the membranes are exact at every amplitude. With a source of resistance R in
+series, Q' = (V_source - Phi) / R with Q = C Phi.
 
 Time stepping: variable-step BDF2 (backward Euler to start), the same formula for x, x',
 z_k, Q and the branches' internal variables (:func:`hcde.time.stepper.bdf2_frozen`), each
 step a Newton iteration in x (and Phi with a resistance) around the membranes' own solves,
 error control on x and x'.
 
-Energy: the source's work int V_source dQ equals the kinetic energy (x'.M x'/2 and
-z_k.A_k z_k/2), the stored energy (the membranes' stretch and branch energies and the
+Energy: the source's work int V_source dQ equals the kinetic energy (x'.M(q) x'/2 and
+z_k.A_k(q) z_k/2), the stored energy (the membranes' stretch and branch energies and the
 electrostatic Q Phi / 2, :class:`hcde.time.drive.Energies`) and the energy dissipated (the
 fluid's, the branches', the resistor's, and at a jump of an ideal source what the jump
 costs, C V^2 / 2). :class:`DynamicResult` reports each term and their balance.
