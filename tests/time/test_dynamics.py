@@ -12,17 +12,16 @@ from hcde.design import table1_design
 from hcde.errors import ConfigError
 from hcde.materials.branches import ViscousBranch
 from hcde.time import frequency_response, stepper
-from hcde.time.creep import ViscoelasticActuator
-from hcde.time.drive import drive
-from hcde.time.dynamics import (
-    SETTLING_BAND,
+from hcde.time.coefficients import (
     CoefficientTable,
     DynamicModel,
-    dynamic_drive,
     dynamic_model,
     kinetic_energy,
     motion_force,
 )
+from hcde.time.creep import ViscoelasticActuator
+from hcde.time.drive import drive
+from hcde.time.dynamics import SETTLING_BAND, dynamic_drive
 from hcde.time.loads import Ramp, Sine, Step
 
 STEPS = 60
