@@ -21,19 +21,22 @@ dC/deps at a held volume (a difference of two solves). The motion is
 x = (q, eps), M the membranes' mass matrix plus the fluid's high-frequency added mass, and
 (C0, A_k, nu_k) the fluid's impedance matrix realised as states
 (:meth:`hcde.time.impedance.ImpedanceMatrix.realization`, fitted over two decades either
-side of the natural frequency). The coefficients are those of the small-signal modes at a
-reference state (the waveform's largest voltage, or a sine's offset; the glassy tangent,
-as in :mod:`hcde.time.oscillator`): an approximation where the motion is large (the mass
-changes by some per cent along a stroke), exact in the forces at every amplitude. With a
-source of resistance R in series, Q' = (V_source - Phi) / R with Q = C Phi.
+side of the natural frequency). The coefficients are those of the small-signal modes (the
+glassy tangent, as in :mod:`hcde.time.oscillator`) at states along the static branch,
+followed in q (:class:`hcde.time.coefficients.CoefficientTable`: the fluid's damping of q
+grows ~70-fold from rest to 0.98 of the maximum voltage), or at one reference state (the
+waveform's largest voltage, or a sine's offset). With M = M(q) the motion is Lagrange's
+(:func:`hcde.time.coefficients.motion_force`); the membranes' forces are exact at every
+amplitude. With a source of resistance R in series, Q' = (V_source - Phi) / R with
+Q = C Phi.
 
 Time stepping: variable-step BDF2 (backward Euler to start), the same formula for x, x',
 z_k, Q and the branches' internal variables (:func:`hcde.time.stepper.bdf2_frozen`), each
 step a Newton iteration in x (and Phi with a resistance) around the membranes' own solves,
 error control on x and x'.
 
-Energy: the source's work int V_source dQ equals the kinetic energy (x'.M x'/2 and
-z_k.A_k z_k/2), the stored energy (the membranes' stretch and branch energies and the
+Energy: the source's work int V_source dQ equals the kinetic energy (x'.M(q) x'/2 and
+z_k.A_k(q) z_k/2), the stored energy (the membranes' stretch and branch energies and the
 electrostatic Q Phi / 2, :class:`hcde.time.drive.Energies`) and the energy dissipated (the
 fluid's, the branches', the resistor's, and at a jump of an ideal source what the jump
 costs, C V^2 / 2). :class:`DynamicResult` reports each term and their balance.
@@ -69,78 +72,24 @@ from hcde.materials.viscous import relaxed_target
 from hcde.membrane import kernel as K
 from hcde.time import stepper
 from hcde.time.checks import END_CAUSES, OK, SNAP_THROUGH, SNAPPED
+from hcde.time.coefficients import (
+    COEFFICIENT_STATES,
+    DynamicModel,
+    dynamic_model,
+    kinetic_energy,
+    motion_force,
+)
 from hcde.time.creep import ViscoelasticActuator
 from hcde.time.drive import Energies, drive
-from hcde.time.oscillator import build_model
 
-#: error weight of the stroke volume: a fraction of the reference state's own q
-Q_SCALE_FLOOR = 1e-3
 #: settling band: the dynamic stroke within this fraction of the quasi-static one
 SETTLING_BAND = 0.02
 #: Newton's step tolerance, relative to the reference state's (q, eps): the membranes'
 #: solves carry noise of ~1e-11 (normalised), which the forces take to ~1e-9 of x
 NEWTON_TOL = 1e-8
-#: fit band of the fluid's states around the natural frequency (decades either side)
-FIT_DECADES = 2.0
-
-
-@dataclass(frozen=True)
-class DynamicModel:
-    """The constant coefficients of the motion of x = (q, eps) (SI, per unit q [m^3] and
-    eps [-])."""
-
-    mass: np.ndarray  #: M (2, 2)
-    damping: np.ndarray  #: C0 (2, 2)
-    masses: tuple  #: A_k (2, 2) each
-    rates: tuple  #: nu_k [1/s]
-    resistance: float  #: R [ohm]
-    natural_frequency: float  #: of q at the reference [rad/s]
-    scales: tuple  #: (q, eps) of the reference state: the error weights
-    reference: dict = field(default_factory=dict)  #: voltage, modes, fluid, realisation
-
-    @property
-    def states(self) -> int:
-        return len(self.masses)
-
-
-def dynamic_model(va: ViscoelasticActuator, reference_voltage: float, *, membrane_density=None,
-                  fluid_density=None, fluid_viscosity=None, source_resistance: float = 0.0
-                  ) -> DynamicModel:
-    """The coefficients at the relaxed state of ``reference_voltage`` [V] (the modes' glassy
-    tangent), from the small-signal model of :func:`hcde.time.oscillator.build_model`."""
-    act = va.elastic
-    model, _ = build_model(act, reference_voltage, membrane_density=membrane_density,
-                           fluid_density=fluid_density, fluid_viscosity=fluid_viscosity,
-                           source_resistance=source_resistance)
-    wn = model.natural_frequency()
-    if wn is None:
-        raise ConfigError("drive --dynamic: no inertia (membrane and fluid densities 0): use "
-                          "the quasi-static drive")
-    C0, masses, rates, err = np.zeros((2, 2)), (), (), 0.0
-    M = np.array(model.mass_matrix, float)
-    fluid = {}
-    if model.fluid is not None:
-        band = (wn * 10 ** -FIT_DECADES, min(wn * 10 ** FIT_DECADES, model.fluid.reach))
-        if model.fluid.viscosity > 0.0:
-            r = model.fluid.realization(*band)
-            C0, masses, rates, err = r.damping, r.masses, r.rates, r.error
-            M = M + r.mass
-        else:
-            M = M + model.fluid.high_frequency_mass(band[1])
-        fluid = {"density": model.fluid.density, "viscosity": model.fluid.viscosity,
-                 "realization_error": err, "realization_band": [b / (2 * math.pi) for b in band],
-                 "states": len(masses)}
-    xq = model.mode_stroke
-    stroke = float(np.real(model.quasi_static_gain([0.0])[0])) * reference_voltage
-    q_scale = max(abs(stroke / xq), Q_SCALE_FLOOR * act.total_volume * act.design.top.volume_unit)
-    e_scale = max((reference_voltage / act.design.bottom.voltage_unit) ** 2, 1e-6)
-    ref = {"voltage": float(reference_voltage), "mode_stroke": xq,
-           "effective_mass": (M[0, 0] + float(sum(A[0, 0] for A in masses))) / xq ** 2,
-           "membrane_mass": model.membrane_mass / xq ** 2,
-           "creeping_damping": float(C0[0, 0]) / xq ** 2, "fluid": fluid,
-           "natural_frequency": wn / (2 * math.pi)}
-    return DynamicModel(M, np.asarray(C0, float), tuple(np.asarray(A, float) for A in masses),
-                        tuple(rates), float(source_resistance), wn, (q_scale, e_scale), ref)
+#: the smallest Newton correction (relative to the scales) Broyden's update of the stiffness
+#: is carried to the next steps from: the solves' noise over it stays below ~1e-4 of it
+LEARN_FLOOR = 1e-6
 
 
 @dataclass
@@ -206,9 +155,8 @@ class _Membranes:
     def capacitance(self, pair, bottom) -> tuple[float, np.ndarray]:
         """(C [F], its stretches at the history grid) of the bottom membrane's shape."""
         lq = pair.bottom.stretches(K.APEX, *bottom)
-        m = lq.shape[1]
-        both = np.concatenate([np.ones((2, m)), lq], axis=1)  # the top's are not read
-        return self.energies.charge(both, 1.0), lq
+        # Energies.charge's sum over the bottom's half, without building both halves
+        return float(np.sum(self.energies.charge_w * (lq[0] * lq[1]) ** 2)), lq
 
     def solve(self, pair, t: float, x, phi: float, *, guess=None) -> _Point:
         """Both membranes at x = (q, eps) and the generalised forces under the voltage Phi
@@ -393,7 +341,6 @@ class _Run:
         self.mem = _Membranes(va, self.energies)
         self.mem.eps_scale = model.scales[1]
         self.limits = (breakdown_field, stretch_limit, va.design.bottom.field_unit)
-        self.A = np.array(model.masses).reshape(-1, 2, 2)
         self.nu = np.array(model.rates, float)
         self.R = model.resistance
         a0 = va.initial_history()
@@ -424,6 +371,8 @@ class _Run:
         self.rejected = 0
         self.kq = None  # the membranes' stiffness in q at the last accepted step [Pa/m^3]
         self.k_eps = None  # and in eps [J]
+        self.K = None  # -dF/dx learnt by the Newton iterations (2, 2)
+        self.K_trial = None  # as the last solved step left it, kept if the step is accepted
 
     def stored(self, point, a) -> float:
         return self.energies.stored(point.lq, a, point.phi)
@@ -431,10 +380,9 @@ class _Run:
     def rates(self, point, y) -> tuple[float, float, float]:
         """Dissipated power of the fluid, the branches and the resistor [W]."""
         v, z = y["v"], y["z"]
-        fl = float(v @ self.model.damping @ v)
-        for A, nu, zk in zip(self.A, self.nu, z):
-            d = v - zk
-            fl += nu * float(d @ A @ d)
+        _, _, C0, A, _ = self.model.coefficients(point.q)
+        d = v[None] - z
+        fl = float(v @ C0 @ v) + float(np.einsum("k,ki,kij,kj->", self.nu, d, A, d))
         br = self.energies.dissipation_rate(point.lq, y["a"]) if self.va.n_branches else 0.0
         res = ((float(self.waveform.voltage(point.t)) - point.phi) ** 2 / self.R
                if self.R > 0 else 0.0)
@@ -450,31 +398,37 @@ class _Run:
         return stepper.bdf2_frozen(y["a"], self.hist[-2][1]["a"], h,
                                    self.hist[-1][0] - self.hist[-2][0], tau, tn)
 
-    def _residual(self, pair, tn, Vs, coef, x, phi):
-        """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals."""
+    def _residual(self, pair, tn, Vs, coef, x, phi, guess):
+        """(r (2,), r_circuit, point, v, z): the motion's and the circuit's residuals
+        (``guess``: the membranes' (stretch, pressure) to start their solves from)."""
         Yx, Yv, Yz, YQ, beta = coef
-        M, C0, A, nu, R = self.model.mass, self.model.damping, self.A, self.nu, self.R
-        last = self.points[-1]
-        pt = self.mem.solve(pair, tn, x, phi, guess=[last.top[0][:2], last.bottom[0][:2]])
+        nu, R = self.nu, self.R
+        pt = self.mem.solve(pair, tn, x, phi, guess=guess)
         v = (x - Yx) / beta
         z = (Yz + beta * nu[:, None] * v[None]) / (1 + beta * nu[:, None])
         acc = (v - Yv) / beta
-        fl = C0 @ v
-        for Ak, nk, zk in zip(A, nu, z):
-            fl = fl + nk * (Ak @ (v - zk))
-        r = M @ acc + fl - pt.force
+        r = motion_force(self.model.coefficients(float(x[0])), nu, v, acc, z) - pt.force
         rc = (pt.charge - YQ - beta * (Vs - phi) / R) if R > 0 else 0.0
         return r, rc, pt, v, z
 
-    def _jacobian(self, beta, pair, point):
-        """The motion's Jacobian in x: inertia and damping of the step and the last step's
-        stiffnesses (inertia M / beta^2 rules it at the steps the motion takes)."""
-        M, C0, A, nu = self.model.mass, self.model.damping, self.A, self.nu
-        Cb = C0 + sum((nk / (1 + beta * nk)) * Ak for Ak, nk in zip(A, nu)) if nu.size else C0
-        if self.kq is None:
-            self.kq = self.mem.stiffness(pair, point)
-            self.k_eps = self._k_eps(point)
-        return M / beta ** 2 + Cb / beta + np.diag([-self.kq, self.k_eps])
+    def _inertia(self, beta, q):
+        """The motion's Jacobian in x less the stiffness: inertia and damping of the step
+        at the stroke volume q (inertia M / beta^2 rules it at the steps the motion takes;
+        the coefficients' slopes in q are left to Broyden's updates)."""
+        M, _, C0, A, _ = self.model.coefficients(q)
+        nu = self.nu
+        Cb = C0 + np.einsum("k,kij->ij", nu / (1 + beta * nu), A)
+        return M / beta ** 2 + Cb / beta
+
+    def _stiffness(self, pair, point):
+        """-dF/dx as the steps have learnt it (Broyden's updates carried from step to step),
+        or at the start the last point's own slopes without the coupling of q and eps."""
+        if self.K is None:
+            if self.kq is None:
+                self.kq = self.mem.stiffness(pair, point)
+                self.k_eps = self._k_eps(point)
+            self.K = np.diag([-self.kq, self.k_eps])
+        return self.K
 
     def _k_eps(self, point) -> float:
         """-dF_eps/deps ~ U^2 C_eps / 2 at the point [J]."""
@@ -491,41 +445,60 @@ class _Run:
         coef = (Yx, _bdf("v", h, self.hist)[0], _bdf("z", h, self.hist)[0],
                 _bdf("Q", h, self.hist)[0], beta)
         scales = np.array(self.model.scales)
+        last = self.points[-1]
+        guess = [last.top[0][:2], last.bottom[0][:2]]
         if len(self.hist) >= 3:
             ts = [s_[0] for s_ in self.hist[-3:]]
             x = _lagrange(ts, [s_[1]["x"] for s_ in self.hist[-3:]], tn)
+            # the membranes' unknowns on the same quadratic as x: their Newton starts within
+            # the predictor's error (~1e-5), a shot or two from their answer
+            for j, side in enumerate(("top", "bottom")):
+                g = _lagrange(ts, [np.array(getattr(p_, side)[0][:2]) for p_ in self.points[-3:]],
+                              tn)
+                if g[0] > 1e-3:
+                    guess[j] = (float(g[0]), float(g[1]))
         else:
             x = y["x"] + h * y["v"]
         phi = Vs if self.R == 0 else self.points[-1].phi
-        J = self._jacobian(beta, pair, self.points[-1])
+        base = self._inertia(beta, float(x[0]))
+        K = self._stiffness(pair, self.points[-1]).copy()
+        J = base + K
         r_prev = dx_prev = None
         for _ in range(25):
-            r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
+            r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi, guess)
+            guess = [pt.top[0][:2], pt.bottom[0][:2]]
+            if r_prev is not None:  # Broyden's update of the stale Jacobian
+                dr = r - r_prev
+                update = np.outer(dr - J @ dx_prev, dx_prev) / float(dx_prev @ dx_prev)
+                J = J + update
+                # a correction near the solves' noise would teach the next steps that noise
+                if np.max(np.abs(dx_prev) / scales) > LEARN_FLOOR:
+                    K = K + update
             if self.R > 0:
                 dphi = 1e-6 * max(abs(phi), 1.0)
-                rp, rcp, *_ = self._residual(pair, tn, Vs, coef, x, phi + dphi)
+                rp, rcp, *_ = self._residual(pair, tn, Vs, coef, x, phi + dphi, guess)
                 Jf = np.zeros((3, 3))
                 Jf[:2, :2] = J
                 Jf[:2, 2] = (rp - r) / dphi
                 Jf[2, 2] = (rcp - rc) / dphi
                 Jf[2, :2] = phi * np.array(pt.slopes)  # dQ/dx = Phi (C_V, C_eps)
                 dx = np.linalg.solve(Jf, -np.concatenate([r, [rc]]))
+                # converged: the point just solved stands, no solve at a corrected x
+                if np.all(np.abs(dx[:2]) < NEWTON_TOL * scales) and abs(dx[2]) < NEWTON_TOL * max(
+                        abs(phi), 1.0):
+                    break
+                # no Broyden update here: Phi moves too, so r's change is not x's alone
                 x, phi = x + dx[:2], phi + dx[2]
-                done = np.all(np.abs(dx[:2]) < NEWTON_TOL * scales) and abs(dx[2]) < NEWTON_TOL * max(
-                    abs(phi), 1.0)
             else:
-                if r_prev is not None:  # Broyden's update of the stale Jacobian
-                    dr = r - r_prev
-                    J = J + np.outer(dr - J @ dx_prev, dx_prev) / float(dx_prev @ dx_prev)
-                dx = np.linalg.solve(J, -r)
+                dx = _solve2(J, r)
+                if np.all(np.abs(dx) < NEWTON_TOL * scales):
+                    break
                 x = x + dx
                 r_prev, dx_prev = r, dx
-                done = np.all(np.abs(dx) < NEWTON_TOL * scales)
-            if done:
-                break
         else:
+            self.K = None  # start again from the membranes' own slopes
             raise SolverError("drive --dynamic: Newton did not converge in a time step")
-        r, rc, pt, v, z = self._residual(pair, tn, Vs, coef, x, phi)
+        self.K_trial = K
         pt.act = pair
         self.mem.with_stretches(pair, pt)
         a_new = fr.complete(relaxed_target(pt.lq[0], pt.lq[1])) if fr is not None else y["a"]
@@ -573,6 +546,7 @@ class _Run:
         self.points.append(pt)
         self.kq = kq
         self.k_eps = self._k_eps(pt)
+        self.K = self.K_trial
         failure = _end_of(pt, pt.act, *self.limits)
         return failure if failure in END_STATUS else None
 
@@ -593,10 +567,7 @@ class _Run:
     def energy(self) -> dict:
         """The terms of the energy balance [J] and its relative error."""
         y, p = self.hist[-1][1], self.points[-1]
-        v = y["v"]
-        kinetic = 0.5 * float(v @ self.model.mass @ v)
-        for A, zk in zip(self.A, y["z"]):
-            kinetic += 0.5 * float(zk @ A @ zk)
+        kinetic = kinetic_energy(self.model.coefficients(p.q), y["v"], y["z"])
         stored = self.stored(p, y["a"]) - self.stored0 + self.jump["stored"]
         diss = {k: val[-1] for k, val in self.diss.items()}
         jump_loss = self.jump["work"] - self.jump["stored"]
@@ -612,7 +583,8 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
                   membrane_density=None, fluid_density=None, fluid_viscosity=None,
                   source_resistance: float = 0.0, rtol: float = 1e-4,
                   breakdown_field: float | None = None, stretch_limit: float | None = None,
-                  static=None, progress=None, model: DynamicModel | None = None,
+                  static=None, model: DynamicModel | None = None,
+                  coefficient_states: int = COEFFICIENT_STATES,
                   max_steps: int = 200_000) -> DynamicResult:
     """Drive ``va`` from its rest (t = 0-) by ``waveform`` with inertia (module docstring).
 
@@ -636,12 +608,17 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     static : callable, optional
         ``static(times) -> stroke [m]`` of the quasi-static course (for the overshoot and
         the settling); default :func:`quasi_static_course`.
-    progress : optional
-        A progress bar (``update(dt)`` with the simulated time).
     model : DynamicModel, optional
         The coefficients (default :func:`dynamic_model` at the reference voltage).
+    coefficient_states : int
+        States along the static branch at which the mass and the fluid's damping are
+        tabulated, from rest to twice the static stroke volume of the waveform's largest
+        voltage (1: the reference state's everywhere).
     max_steps : int
         Safety limit on the accepted and rejected steps.
+
+    Each accepted step is reported to :func:`hcde.time.stepper.watching` (a progress bar),
+    as the quasi-static integrations report theirs.
     """
     T = float(waveform.duration)
     if times is None:
@@ -654,14 +631,17 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     R = float(source_resistance)
     if not (math.isfinite(R) and R >= 0):
         raise ConfigError(f"source resistance must be >= 0 ohm, got {source_resistance!r}")
+    coefficient_states = limits.check("coefficient_states", coefficient_states)
     if model is None:
         model = dynamic_model(va, reference_voltage(va, waveform),
                               membrane_density=membrane_density, fluid_density=fluid_density,
-                              fluid_viscosity=fluid_viscosity, source_resistance=R)
+                              fluid_viscosity=fluid_viscosity, source_resistance=R,
+                              states=coefficient_states, top_voltage=_largest_voltage(waveform))
     run = _Run(va, waveform, model, rtol, breakdown_field, stretch_limit)
     t = 0.0
     h = min(1.0 / (50.0 * model.natural_frequency), T / 50.0)
     end, end_message = None, ""
+    stepper.tell_watchers(0.0, 0.0, T)
     while t < T * (1 - 1e-12):
         if len(run.points) + run.rejected > max_steps:
             raise SolverError(f"drive --dynamic: more than {max_steps} steps at t = {t:g} s")
@@ -683,8 +663,7 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
             continue
         failure = run.accept(pt, y_new, h)
         t += h
-        if progress is not None:
-            progress.update(h)
+        stepper.tell_watchers(0.0, t, T)
         if failure is not None:
             end, end_message = failure, f"the motion reached a named end of the branch: " \
                 f"{END_CAUSES_DYNAMIC[failure]}"
@@ -698,6 +677,14 @@ def dynamic_drive(va: ViscoelasticActuator, waveform, times=None, *, points: int
     return _result(va, waveform, times, run.points, model, run.energy(), run.snap, end,
                    end_message, len(run.points) - 1, run.rejected, static, breakdown_field,
                    stretch_limit)
+
+
+def _solve2(J, r):
+    """-J^-1 r of a 2 x 2 system (numpy's solve costs ~20 times more at this size)."""
+    det = J[0, 0] * J[1, 1] - J[0, 1] * J[1, 0]
+    if det == 0.0 or not math.isfinite(det):
+        raise SolverError("drive --dynamic: singular Newton matrix in a time step")
+    return np.array([J[0, 1] * r[1] - J[1, 1] * r[0], J[1, 0] * r[0] - J[0, 0] * r[1]]) / det
 
 
 def _lagrange(ts, ys, t):
@@ -793,6 +780,11 @@ def _result(va, waveform, times, pts, model, energy, snap, end, end_message, n_s
                                 "reached the last output time"))
 
 
+def _largest_voltage(waveform) -> float:
+    ts = np.linspace(0.0, float(waveform.duration), 401)
+    return float(np.max(np.abs(waveform.voltage(ts))))
+
+
 def reference_voltage(va: ViscoelasticActuator, waveform) -> float:
     """The voltage of the coefficients' reference state: a sine's offset, else the
     waveform's largest voltage, kept below 0.98 of the relaxed maximum (where the relaxed
@@ -800,8 +792,7 @@ def reference_voltage(va: ViscoelasticActuator, waveform) -> float:
     if getattr(waveform, "name", "") == "sine":
         v = abs(float(waveform.offset))
     else:
-        ts = np.linspace(0.0, float(waveform.duration), 401)
-        v = float(np.max(np.abs(waveform.voltage(ts))))
+        v = _largest_voltage(waveform)
     fold = va.relaxed_max_voltage()
     if fold is not None:
         v = min(v, 0.98 * fold.state.voltage)
@@ -835,5 +826,6 @@ def quasi_static_course(va: ViscoelasticActuator, waveform):
     return course
 
 
-__all__ = ["END_CAUSES_DYNAMIC", "SETTLING_BAND", "DynamicModel", "DynamicResult",
-           "dynamic_drive", "dynamic_model", "quasi_static_course", "reference_voltage"]
+__all__ = ["COEFFICIENT_STATES", "END_CAUSES_DYNAMIC", "SETTLING_BAND", "DynamicModel",
+           "DynamicResult", "dynamic_drive", "dynamic_model", "quasi_static_course",
+           "reference_voltage"]
