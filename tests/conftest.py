@@ -13,6 +13,8 @@ import pytest
 from hypothesis import settings
 
 from hcde import Actuator, Gent, table1_design
+from hcde.time.creep import ViscoelasticActuator
+from tests.designs import FAST_BRANCHES, TIME_STEPS
 
 #: markers of kinds of test that are slow by their kind: each of them is also ``slow``
 SLOW_KINDS = ("docs", "browser", "cluster", "cli")
@@ -82,3 +84,16 @@ def snapping():
     """A Gent actuator whose voltage response is S-shaped (snap-through and snap-back)."""
     d = table1_design().with_membranes(prestretch=2.0, material=Gent(100.0))
     return Actuator(replace(d, apex_height=1.0 * d.top.length_unit))
+
+
+@pytest.fixture(scope="module")
+def va():
+    """Table 1 with the two fast branches (:data:`tests.designs.FAST_BRANCHES`)."""
+    return ViscoelasticActuator(table1_design().with_membranes(branches=FAST_BRANCHES),
+                                steps=TIME_STEPS)
+
+
+@pytest.fixture(scope="module")
+def maxima(va):
+    """The relaxed and the glassy maximum voltage of :func:`va` [V]."""
+    return va.relaxed_max_voltage().state.voltage, va.glassy_max_voltage().state.voltage

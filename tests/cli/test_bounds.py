@@ -11,15 +11,9 @@ import pytest
 
 from hcde.cli import COMMANDS, build_parser, main
 from hcde.time import stepper
+from tests.designs import ONE_BRANCH
 
-DESIGN = """
-based_on = "table1"
-[[membrane.branches]]
-shear_modulus = "20 kPa"
-relaxation_time = "0.1 s"
-[fluid]
-apex_height = "1.78 mm"
-"""
+DESIGN = ONE_BRANCH
 
 
 @pytest.fixture()

@@ -15,15 +15,9 @@ import pytest
 from hcde.cli import build_parser, main, progress
 from hcde.io import output
 from hcde.time import stepper
+from tests.designs import ONE_BRANCH
 
-DESIGN = """
-based_on = "table1"
-[[membrane.branches]]
-shear_modulus = "20 kPa"
-relaxation_time = "0.1 s"
-[fluid]
-apex_height = "1.78 mm"
-"""
+DESIGN = ONE_BRANCH
 
 #: the commands that can take more than ~2 s, each with the option
 LONG = ("reproduce", "sweep", "bistability", "envelope", "fit", "survey", "optimize", "creep",

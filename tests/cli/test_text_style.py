@@ -10,18 +10,12 @@ import pytest
 
 from hcde import table1_design
 from hcde.cli import main
+from tests.designs import ONE_BRANCH
 
 #: a number followed by an SI unit that the text output shows in mm, kV, mN, µJ instead
 SI_IN_TEXT = re.compile(r"\d (V|m|N|J|kg|m/V|N/m|N/V)(?![\w/^])|\bu[mJ]\b")
 
-VISCO = """
-based_on = "table1"
-[[membrane.branches]]
-shear_modulus = "20 kPa"
-relaxation_time = "0.1 s"
-[fluid]
-apex_height = "1.78 mm"
-"""
+VISCO = ONE_BRANCH
 
 
 def text_of(capsys, *argv) -> str:

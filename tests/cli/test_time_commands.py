@@ -7,40 +7,13 @@ import json
 
 import pytest
 
-from hcde.design import table1_design
-from hcde.materials.branches import ViscousBranch
-from hcde.time.creep import ViscoelasticActuator
-
-STEPS = 60
-
-
-BRANCHES = (ViscousBranch(20e3, 0.1), ViscousBranch(10e3, 1.0))
-
-
-@pytest.fixture(scope="module")
-def va():
-    return ViscoelasticActuator(table1_design().with_membranes(branches=BRANCHES), steps=STEPS)
-
-
-@pytest.fixture(scope="module")
-def maxima(va):
-    return va.relaxed_max_voltage().state.voltage, va.glassy_max_voltage().state.voltage
-
+from tests.designs import TIME_STEPS as STEPS
+from tests.designs import TWO_BRANCHES
 
 # --- the command --------------------------------------------------------------------------------
 
 
-DESIGN = """
-based_on = "table1"
-[[membrane.branches]]
-shear_modulus = "20 kPa"
-relaxation_time = "0.1 s"
-[[membrane.branches]]
-shear_modulus = "10 kPa"
-relaxation_time = "1 s"
-[fluid]
-apex_height = "1.78 mm"
-"""
+DESIGN = TWO_BRANCHES
 
 
 def _hcde(capsys, *args):

@@ -15,18 +15,11 @@ from hcde.cli import main
 from hcde.cli.timejson import TIME_NORMALIZED_UNITS
 from hcde.io.config import load_design
 from hcde.results import unit_scales
+from tests.designs import TWO_BRANCHES
 
 STEPS = "40"
 
-DESIGN = """
-based_on = "table1"
-[[membrane.branches]]
-shear_modulus = "20 kPa"
-relaxation_time = "0.1 s"
-[[membrane.branches]]
-shear_modulus = "10 kPa"
-relaxation_time = "1 s"
-"""
+DESIGN = TWO_BRANCHES
 
 #: the runs, each as short as still reaches every key of its JSON
 RUNS = {

@@ -10,21 +10,8 @@ from hcde.design import table1_design
 from hcde.materials.branches import ViscousBranch
 from hcde.materials.viscous_history import prestretch_history
 from hcde.time.creep import ViscoelasticActuator
-
-STEPS = 60
-#: two fast branches: the time course relaxes within ~20 s, so the tests stay short
-BRANCHES = (ViscousBranch(20e3, 0.1), ViscousBranch(10e3, 1.0))
-
-
-@pytest.fixture(scope="module")
-def va():
-    return ViscoelasticActuator(table1_design().with_membranes(branches=BRANCHES), steps=STEPS)
-
-
-@pytest.fixture(scope="module")
-def maxima(va):
-    return va.relaxed_max_voltage().state.voltage, va.glassy_max_voltage().state.voltage
-
+from tests.designs import FAST_BRANCHES as BRANCHES
+from tests.designs import TIME_STEPS as STEPS
 
 # --- limits --------------------------------------------------------------------------------------
 

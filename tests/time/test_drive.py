@@ -18,20 +18,7 @@ from hcde.time.drive import (
     snap_voltage_by_rate,
 )
 from hcde.time.loads import Ramp, Sine, Table
-
-STEPS = 60
-BRANCHES = (ViscousBranch(20e3, 0.1), ViscousBranch(10e3, 1.0))
-
-
-@pytest.fixture(scope="module")
-def va():
-    return ViscoelasticActuator(table1_design().with_membranes(branches=BRANCHES), steps=STEPS)
-
-
-@pytest.fixture(scope="module")
-def maxima(va):
-    return va.relaxed_max_voltage().state.voltage, va.glassy_max_voltage().state.voltage
-
+from tests.designs import TIME_STEPS as STEPS
 
 # --- waveforms ----------------------------------------------------------------------------------
 
