@@ -92,7 +92,7 @@ def test_a_kernel_called_with_arguments_of_other_types_does_not_compile():
 def test_a_second_process_compiles_alongside_and_is_waited_for(monkeypatch, tmp_path):
     import sys
 
-    monkeypatch.setattr(jit, "_ALONGSIDE", {"listening": False, "process": None, "trigger": None})
+    monkeypatch.setattr(jit, "_ALONGSIDE", {"listening": False, "process": None, "waited": False})
     marker = tmp_path / "done"
     script = (f"import pathlib, time; time.sleep(0.5); "
               f"pathlib.Path({str(marker)!r}).write_text('written')")
@@ -109,17 +109,21 @@ def test_a_second_process_compiles_alongside_and_is_waited_for(monkeypatch, tmp_
         fn.__qualname__ = name
         return njit(fn)
 
-    listener = jit.compile_alongside("alongside_trigger", command_for)
+    listener = jit.compile_alongside(("alongside_start", "alongside_wait"), command_for,
+                                     wait_after="alongside_wait")
     try:
-        assert jit.compile_alongside("alongside_trigger", command_for) is None  # once
+        assert jit.compile_alongside("alongside_start", command_for) is None  # once
         assert compiled("unrelated", 1)(1) == 2
         assert asked == [] and jit._ALONGSIDE["process"] is None
-        assert compiled("alongside_trigger_one", 2)(1) == 3
-        # the trigger's compilation ended only once the other process had
-        assert asked == ["alongside_trigger_one"] and marker.read_text() == "written"
-        assert jit._ALONGSIDE["process"].returncode == 0
-        assert compiled("alongside_trigger_two", 3)(1) == 4
-        assert asked == ["alongside_trigger_one"]  # once per process
+        assert compiled("alongside_start_one", 2)(1) == 3
+        # started, not waited for: its first function is not the one to wait after
+        assert asked == ["alongside_start_one"] and not jit._ALONGSIDE["waited"]
+        assert compiled("alongside_wait_one", 3)(1) == 4
+        # that one's compilation ended only once the other process had
+        assert marker.read_text() == "written" and jit._ALONGSIDE["process"].returncode == 0
+        assert compiled("alongside_start_two", 4)(1) == 5
+        assert compiled("alongside_wait_two", 5)(1) == 6
+        assert asked == ["alongside_start_one"]  # once per process
     finally:
         event.unregister("numba:compile", listener)
 

@@ -94,21 +94,22 @@ def announce_compiling(stream=None, message: str = COMPILING_MESSAGE):
 ensure_cache_dir()
 
 
-_ALONGSIDE: dict = {"listening": False, "process": None, "trigger": None}
+_ALONGSIDE: dict = {"listening": False, "process": None, "waited": False}
 
 
-def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
+def compile_alongside(start_on, command_for, *, wait_after=None, timeout: float = 120.0):
     """On a cold cache, compile in a second process while this one compiles.
 
-    When this process starts compiling a function whose qualified name starts with
-    ``prefix``, ``command_for(qualname)`` gives a command (or None) that compiles into the
-    cache, in another process, what this one will need after it; that process runs while
-    this one compiles its function, and this one waits for it (at most ``timeout``
-    seconds) when its function is compiled, so that what follows loads from the cache
-    rather than being compiled a second time. Once per process; a warm cache never
-    triggers it (numba signals only compilations). Whatever the other process did not
-    write (it failed, it was slow) is compiled here as before: nothing depends on it but
-    the time. Returns the listener (None if one is registered already).
+    When this process first starts compiling a function whose qualified name starts with
+    ``start_on`` (a prefix or a tuple of them), ``command_for(qualname)`` gives a command
+    (or None) that compiles into the cache, in another process, what this one will need
+    later. This one waits for it (at most ``timeout`` seconds) once it has compiled a
+    function whose name starts with ``wait_after`` (default: ``start_on``), so that what
+    follows loads from the cache rather than being compiled a second time. Once per
+    process; a warm cache never starts it (numba signals only compilations). Whatever the
+    other process did not write (it failed, it was slow) is compiled here as before:
+    nothing depends on it but the time. Returns the listener (None if one is registered
+    already).
     """
     if _ALONGSIDE["listening"]:
         return None
@@ -116,15 +117,16 @@ def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
 
     from numba.core import event  # lazy: as in announce_compiling
 
+    wait_after = start_on if wait_after is None else wait_after
+
+    def name_of(ev) -> str:
+        return getattr(getattr(ev.data.get("dispatcher"), "py_func", None), "__qualname__", "")
+
     class _Alongside(event.Listener):
         def on_start(self, ev):
-            if _ALONGSIDE["trigger"] is not None or _ALONGSIDE["process"] is not None:
+            if _ALONGSIDE["process"] is not None or not name_of(ev).startswith(start_on):
                 return
-            dispatcher = ev.data.get("dispatcher")
-            name = getattr(getattr(dispatcher, "py_func", None), "__qualname__", "")
-            if not name.startswith(prefix):
-                return
-            command = command_for(name)
+            command = command_for(name_of(ev))
             if not command:
                 return
             try:
@@ -132,15 +134,15 @@ def compile_alongside(prefix: str, command_for, *, timeout: float = 120.0):
                     command, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                     stderr=subprocess.DEVNULL)
             except OSError:
-                return
-            _ALONGSIDE["trigger"] = dispatcher
+                _ALONGSIDE["process"] = False  # no second process: all is compiled here
 
         def on_end(self, ev):
-            if ev.data.get("dispatcher") is not _ALONGSIDE["trigger"]:
+            process = _ALONGSIDE["process"]
+            if not process or _ALONGSIDE["waited"] or not name_of(ev).startswith(wait_after):
                 return
-            _ALONGSIDE["trigger"] = False  # done: never again in this process
+            _ALONGSIDE["waited"] = True  # once: never again in this process
             try:
-                _ALONGSIDE["process"].wait(timeout)
+                process.wait(timeout)
             except subprocess.TimeoutExpired:
                 pass  # it goes on writing the cache; what it has not written is compiled here
 

@@ -19,6 +19,8 @@ def test_the_commands_name_the_law_of_the_tangent_being_compiled():
         sys.executable, "-m", "hcde.actuator.warm", "gent_rk4"]
     assert warm.command_for(f"tangent__neo_hookean_rk6__{stamp}") is None  # no compiled Newton
     assert warm.command_for(f"integrate__gent_rk4__{stamp}") is None
+    assert warm.command_for("values_array__ogden__4") == [
+        sys.executable, "-m", "hcde.actuator.warm", "ogden_rk4"]
     assert warm.law_code("mooney_rivlin_rk4") == 2
     assert warm.main(["no_such_law_rk4"]) == 2
 

@@ -5,8 +5,9 @@ compile time of a first ``hcde reproduce``), its plain shot, the membrane's and 
 pair's compiled Newton iterations. Only the first is needed before the others can be
 used, and none of the others needs it compiled: the command line
 (:func:`hcde.cli.run`) has :func:`hcde.jit.compile_alongside` start
-``python -m hcde.actuator.warm LAW_SCHEME`` as it starts compiling the tangent, so that
-the second core compiles the rest into the cache meanwhile. The answers do not depend on
+``python -m hcde.actuator.warm LAW_rk4`` as it starts compiling the law (its values, then
+its tangent), so that the second core compiles the rest into the cache meanwhile; the
+first process waits for it once its tangent is compiled. The answers do not depend on
 which process compiled what (the same compiler, the same code).
 """
 
@@ -23,6 +24,11 @@ from hcde.membrane import kernel as K
 
 #: the prefix of a built-in law's tangent kernel in the cache (its qualified name)
 TANGENT_PREFIX = "tangent__"
+#: the law's compiled values, the first function a run compiles (before the tangent): the
+#: second process starts there
+VALUES_PREFIX = "values_array__"
+#: the functions whose first compilation starts the second process
+START_ON = (VALUES_PREFIX, TANGENT_PREFIX)
 
 
 def law_code(suffix: str) -> int | None:
@@ -35,11 +41,15 @@ def law_code(suffix: str) -> int | None:
 
 
 def command_for(qualname: str) -> list[str] | None:
-    """The command that compiles what follows the tangent ``qualname``
-    ("tangent__neo_hookean_rk4__<stamp>"), or None for any other function."""
-    if not qualname.startswith(TANGENT_PREFIX):
+    """The command that compiles what follows a law's tangent, from the name of the law's
+    first compiled function ("values_array__neo_hookean__4" or
+    "tangent__neo_hookean_rk4__<stamp>"), or None for any other function."""
+    if qualname.startswith(TANGENT_PREFIX):
+        suffix = qualname[len(TANGENT_PREFIX):].rsplit("__", 1)[0]
+    elif qualname.startswith(VALUES_PREFIX):
+        suffix = qualname[len(VALUES_PREFIX):].rsplit("__", 1)[0] + "_rk4"
+    else:
         return None
-    suffix = qualname[len(TANGENT_PREFIX):].rsplit("__", 1)[0]
     if law_code(suffix) is None:
         return None
     return [sys.executable, "-m", "hcde.actuator.warm", suffix]
