@@ -116,6 +116,10 @@ MIN_S1, MIN_S2, MIN_S11, MAX_AREAL, MAX_L1, MAX_L2 = 5, 6, 7, 8, 9, 10
 # the names bound in each compiled variant by clone_kernels (these defaults: the built-in
 # laws, elastic, no tangent columns, for rhs and apex_series below)
 TANGENT = False
+#: with TANGENT, also the derivatives of the extremes (a jac of N_OUT rows): a variant of
+#: its own, since only a shot asked for them needs them (its code is a third of the
+#: tangent's compile time)
+EXTREME_DERIVATIVES = False
 HISTORY = False
 INTEGRATE = None  # the variant's own state kernel, for the finite differences
 #: the scheme's tableau (see shotgrid.scheme_constants)
@@ -478,7 +482,7 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         Am = np.empty((5, 6))
         D = np.empty((5, 3))
         want_ext = jac.shape[0] >= N_OUT
-        if want_ext:
+        if EXTREME_DERIVATIVES and want_ext:
             df = np.zeros((2, X.N_EXTREMES, m))  # this node's values' derivatives, the last's
             dR_prev = np.zeros(m)
             got_c = np.zeros(X.N_EXTREMES, np.bool_)
@@ -541,12 +545,12 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         # fields at the node, for the extremes (the last node is evaluated too)
         X.node_values(fields, y[3], fv)
         if TANGENT:
-            if want_ext:
+            if EXTREME_DERIVATIVES and want_ext:
                 for e in range(X.N_EXTREMES):
                     got_c[e] = fl[e, 0]
         X.track(xs, fl, fv, R, R_prev, i == 0)
         if TANGENT:
-            if want_ext:
+            if EXTREME_DERIVATIVES and want_ext:
                 now = df[i % 2]
                 X.node_derivatives(fields, y[3], e2, R, Y, dR, de2, now)
                 X.track_derivatives(fl, now, df[(i + 1) % 2], dR, dR_prev, got_c, dxs)
@@ -686,9 +690,13 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         for j in range(5):
             for c in range(m):
                 jac[j, c] = Y[j, c]
-        if want_ext:
+        if EXTREME_DERIVATIVES and want_ext:
             for e in range(X.N_EXTREMES):
                 X.derivative(xs, fl, dxs, e, jac, MIN_S1 + e)
+        elif want_ext:  # a variant without them: no number that looks like one
+            for e in range(X.N_EXTREMES):
+                for c in range(m):
+                    jac[MIN_S1 + e, c] = np.nan
     if HISTORY:
         if out.size > N_OUT:
             out[N_OUT] = b_edge if kind != APEX else 0.0
@@ -800,7 +808,7 @@ def _stamp() -> str:
 
 
 def clone_kernels(*, four, three=None, scheme="rk4", tangent=False, history=False,
-                  suffix=None) -> dict:
+                  extremes=False, suffix=None) -> dict:
     """The entry points of one variant: the law ``four`` (W1, W2, W11, W12) (and ``three``,
     its eight values, for the tangent), the scheme's name, and the flags.
 
@@ -816,7 +824,7 @@ def clone_kernels(*, four, three=None, scheme="rk4", tangent=False, history=Fals
     namespace = dict(globals())
     namespace.update(scheme_constants(scheme))
     namespace.update(material_derivs=four, material_derivs3=three, TANGENT=tangent,
-                     HISTORY=history)
+                     HISTORY=history, EXTREME_DERIVATIVES=tangent and extremes)
 
     def compiled(name, role=None):
         py = _PY[name]
@@ -833,7 +841,8 @@ def clone_kernels(*, four, three=None, scheme="rk4", tangent=False, history=Fals
     # compiled into the entry points (linked there), not called from Python
     namespace["_rhs"] = compiled("_rhs")
     namespace["_apex_series"] = compiled("_apex_series")
-    march = compiled("_march", "tangent" if tangent else "integrate")
+    march = compiled("_march", ("tangent_extremes" if extremes else "tangent") if tangent
+                     else "integrate")
     if tangent:
         return {"tangent": march, "shoot": None}
     namespace["INTEGRATE"] = march
@@ -845,10 +854,14 @@ def _law_set(four, three, scheme, suffix):
     (None without third derivatives)."""
     tag = None if suffix is None else f"{suffix}_{scheme}"
     fns = clone_kernels(four=four, scheme=scheme, suffix=tag)
-    fns["tangent"] = None
+    fns["tangent"] = fns["tangent_extremes"] = None
     if three is not None:
         fns["tangent"] = clone_kernels(four=four, three=three, scheme=scheme, tangent=True,
                                        suffix=tag)["tangent"]
+        # the extremes' derivatives too, compiled on the first shot that asks for them
+        fns["tangent_extremes"] = clone_kernels(
+            four=four, three=three, scheme=scheme, tangent=True, extremes=True,
+            suffix=None if tag is None else f"{tag}_ext")["tangent"]
     return fns
 
 
@@ -883,7 +896,9 @@ def kernels(derivs, mp, scheme: str = "rk4") -> dict:
     dict
         ``integrate`` (mp, kind, s, p, e2, B, n, ngeo, out, prof), ``tangent``
         (mp, kind, s, p, e2, B, n, ngeo, out, prof, want, jac), None for a law without
-        third derivatives (see :func:`_march`), ``shoot`` (mp, kind, x, n, want,
+        third derivatives (see :func:`_march`; a ``jac`` of N_OUT rows gets NaN
+        derivatives of the extremes), ``tangent_extremes`` (the same, with the
+        extremes' derivatives in those rows), ``shoot`` (mp, kind, x, n, want,
         central, out, jac) by finite differences (:func:`_shoot_fd`),
         and ``suffix``: the name under which clones of them are cached on disk, or
         None for a user's law (compiled in each process). Nothing is compiled before
@@ -934,9 +949,9 @@ def shoot(derivs, mp, kind, x, n, want, central, out, jac, *, exact=False, schem
     """
     fns = kernels(derivs, mp, scheme)
     if exact and fns["tangent"] is not None and want.size:
+        tangent = fns["tangent_extremes"] if jac.shape[0] >= N_OUT else fns["tangent"]
         ngeo = start_steps(kind, x[3], n)
-        return fns["tangent"](mp, kind, x[0], x[1], x[2], x[3], n, ngeo, out, _NO_PROFILE, want,
-                              jac)
+        return tangent(mp, kind, x[0], x[1], x[2], x[3], n, ngeo, out, _NO_PROFILE, want, jac)
     if jac.shape[0] > 5:
         jac[5:] = np.nan
     return fns["shoot"](mp, kind, x, n, want, central, out, jac[:5] if jac.shape[0] > 5 else jac)

@@ -201,6 +201,8 @@ class Membrane:
         object.__setattr__(self, "_plain", fns["integrate"])
         # the same for a shot with its exact Jacobian (None: differences, through K.shoot)
         object.__setattr__(self, "_tangent", fns["tangent"] if self.jacobian == "exact" else None)
+        object.__setattr__(self, "_tangent_extremes",
+                           fns["tangent_extremes"] if self.jacobian == "exact" else None)
         object.__setattr__(self, "_wants", {})
 
     # --- raw kernel access ------------------------------------------------------------
@@ -260,8 +262,9 @@ class Membrane:
         if exact is None and self._tangent is not None:
             # the default exact shot, straight to its kernel
             ngeo = K.start_steps(kind, B, self.steps) if kind == K.PUNCH else 0
-            st = self._tangent(self._mp, kind, s, p, e2, B, self.steps, ngeo, out, _NO_PROFILE,
-                               want, jac)
+            tangent = self._tangent_extremes if extremes else self._tangent
+            st = tangent(self._mp, kind, s, p, e2, B, self.steps, ngeo, out, _NO_PROFILE, want,
+                         jac)
             return Shot(int(st), out, jac)
         x = np.array([s, p, e2, B], dtype=float)
         if exact is None:
