@@ -31,6 +31,7 @@ def test_what_is_compiled_ahead_is_the_specialisation_a_solve_calls():
     # be compiled ahead for nothing)
     warm.compile_after_tangent(0)
     plain = K.kernels(None, np.array([0.0]))["integrate"]
+    C.precompile_newton()  # the first process's share, as it compiles it
     functions = {"integrate": plain, "membrane Newton": C._free_membrane_newton,
                  "pair Newton": fastpair._free_pair_newton}
     ahead = {name: list(fn.signatures) for name, fn in functions.items()}
@@ -53,6 +54,6 @@ def test_the_second_process_compiles_into_an_empty_cache(tmp_path):
     assert done.returncode == 0, done.stderr
     names = {p.name.split("-")[0] for p in tmp_path.rglob("*.nbi")}
     assert any(n.startswith("kernel.integrate__neo_hookean_rk4") for n in names), names
-    assert any(n.startswith("compiled.free_membrane_newton") for n in names), names
     assert any(n.startswith("fastpair.free_pair_newton") for n in names), names
-    assert not any("tangent__" in n for n in names), names  # the first process's share
+    # the first process's share
+    assert not any("tangent__" in n or "free_membrane_newton" in n for n in names), names

@@ -2,12 +2,13 @@
 
 On a cold cache a run compiles, in order, the law's tangent kernel (about half of the
 compile time of a first ``hcde reproduce``), its plain shot, the membrane's and the
-pair's compiled Newton iterations. Only the first is needed before the others can be
-used, and none of the others needs it compiled: the command line
+pair's compiled Newton iterations. None of the others needs the tangent compiled: the
+command line
 (:func:`hcde.cli.run`) has :func:`hcde.jit.compile_alongside` start
 ``python -m hcde.actuator.warm LAW_rk4`` as it starts compiling the law (its values, then
-its tangent), so that the second core compiles the rest into the cache meanwhile; the
-first process waits for it once its tangent is compiled. The answers do not depend on
+its tangent), so that the second core compiles the plain shot and the pair's Newton into
+the cache meanwhile; the first process compiles the membrane's Newton after the tangent
+and then waits for the second. The answers do not depend on
 which process compiled what (the same compiler, the same code).
 """
 
@@ -55,12 +56,17 @@ def command_for(qualname: str) -> list[str] | None:
     return [sys.executable, "-m", "hcde.actuator.warm", suffix]
 
 
+#: the function after whose compilation the first process waits for the second: the
+#: membrane's Newton, which the first compiles itself after the tangent (the two
+#: processes' shares are then about even: 7.5 and 8 s on an idle 2-core machine)
+WAIT_AFTER = "free_membrane_newton__"
+
+
 def compile_after_tangent(code: int) -> None:
-    """Compile (or load) into the cache the law's plain shot and the compiled Newton
-    iterations, for the argument types a run calls them with."""
+    """Compile (or load) into the cache the law's plain shot and the pair's compiled
+    Newton, for the argument types a run calls them with, in the order it needs them."""
     mp = np.array([float(code)])
     C.kernel_address(K.kernels(None, mp)["integrate"], C.INTEGRATE_ARGS)
-    C.precompile_newton()
     fastpair.precompile_newton()
 
 

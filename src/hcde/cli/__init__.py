@@ -105,7 +105,7 @@ def run() -> None:
     if sys.stderr.isatty():  # a person waiting at a terminal, not a log read by a program
         announce_compiling(NOTICES)
     # a first run: the second core compiles what follows a law's tangent kernel meanwhile
-    compile_alongside(warm.START_ON, warm.command_for, wait_after=warm.TANGENT_PREFIX)
+    compile_alongside(warm.START_ON, warm.command_for, wait_after=warm.WAIT_AFTER)
     code = main()
     if code == 0 and quick_exit_allowed():
         try:
