@@ -31,3 +31,22 @@ relaxation_time = "1 s"
 [fluid]
 apex_height = "1.78 mm"
 """
+
+
+def braille_dot(bottom_ring: str, bottom_thickness: str, apex_height: str) -> str:
+    """A Braille dot's design file: a 0.72 mm top ring on a wider bottom one, VHB 4910 at
+    prestretch 3 (a value may be a ``{placeholder}`` for ``str.format``)."""
+    return f"""
+name = "dot"
+[membrane]
+prestretch = 3.0
+thickness = "20 um"
+material = "vhb4910-wang2012"
+[top]
+ring_radius = "0.72 mm"
+[bottom]
+ring_radius = "{bottom_ring}"
+thickness = "{bottom_thickness}"
+[fluid]
+apex_height = "{apex_height}"
+"""

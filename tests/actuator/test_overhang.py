@@ -10,21 +10,9 @@ import pytest
 from hcde import Actuator
 from hcde.analysis.paths import voltage_path
 from hcde.io.config import loads_design
+from tests.designs import braille_dot
 
-DOT = """
-name = "dot"
-[membrane]
-prestretch = 3.0
-thickness = "20 um"
-material = "vhb4910-wang2012"
-[top]
-ring_radius = "0.72 mm"
-[bottom]
-ring_radius = "1.17 mm"
-thickness = "60 um"
-[fluid]
-apex_height = "{h0}"
-"""
+DOT = braille_dot("1.17 mm", "60 um", "{h0}")
 
 
 def test_a_1_mm_dot_on_a_072_mm_ring_overhangs():

@@ -11,21 +11,9 @@ from hcde.errors import Infeasible
 from hcde.io.config import loads_design
 from hcde.membrane import characteristics as C
 from hcde.membrane.model import Membrane
+from tests.designs import braille_dot
 
-DOT = """
-name = "dot"
-[membrane]
-prestretch = 3.0
-thickness = "20 um"
-material = "vhb4910-wang2012"
-[top]
-ring_radius = "0.72 mm"
-[bottom]
-ring_radius = "1.6 mm"
-thickness = "{bottom}"
-[fluid]
-apex_height = "{h0}"
-"""
+DOT = braille_dot("1.6 mm", "{bottom}", "{h0}")
 
 
 def _counting(monkeypatch):

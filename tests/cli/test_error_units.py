@@ -21,6 +21,7 @@ from hcde.io.config import loads_design
 from hcde.limits import check
 from hcde.time.loads import Ramp, Sine, Table
 from hcde.units import quoted, shown_range
+from tests.designs import braille_dot
 
 T1 = 'based_on = "table1"\n'
 
@@ -130,20 +131,7 @@ def test_the_api_quotes_an_si_load_in_mm_beside_its_metres():
 
 # --- rest states -------------------------------------------------------------------------------
 
-DOT = """
-name = "dot"
-[membrane]
-prestretch = 3.0
-thickness = "20 um"
-material = "vhb4910-wang2012"
-[top]
-ring_radius = "0.72 mm"
-[bottom]
-ring_radius = "1.6 mm"
-thickness = "30 um"
-[fluid]
-apex_height = "0.6 mm"
-"""
+DOT = braille_dot("1.6 mm", "30 um", "0.6 mm")
 
 
 def test_a_fluid_no_equilibrium_holds_is_quoted_in_mm(tmp_path, capsys):

@@ -14,21 +14,9 @@ from hcde.cli import main
 from hcde.errors import ConfigError, StrokeNotReached
 from hcde.surveys import loads_survey, run_survey
 from hcde.surveys.metrics import evaluate_design, outcome, parse_metrics
+from tests.designs import braille_dot
 
-DOT = """
-name = "dot"
-[membrane]
-prestretch = 3.0
-thickness = "20 um"
-material = "vhb4910-wang2012"
-[top]
-ring_radius = "0.72 mm"
-[bottom]
-ring_radius = "2.0 mm"
-thickness = "90 um"
-[fluid]
-apex_height = "0.7 mm"
-"""
+DOT = braille_dot("2.0 mm", "90 um", "0.7 mm")
 
 SURVEY = """
 design = "dot.toml"
