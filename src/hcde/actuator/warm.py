@@ -1,15 +1,14 @@
-"""What a first run compiles after a law's tangent kernel, compiled in a second process.
+"""What a first run compiles besides a law's tangent kernel, compiled in a second process.
 
-On a cold cache a run compiles, in order, the law's tangent kernel (about half of the
-compile time of a first ``hcde reproduce``), its plain shot, the membrane's and the
-pair's compiled Newton iterations. None of the others needs the tangent compiled: the
-command line
-(:func:`hcde.cli.run`) has :func:`hcde.jit.compile_alongside` start
-``python -m hcde.actuator.warm LAW_rk4`` as it starts compiling the law (its values, then
-its tangent), so that the second core compiles the plain shot and the pair's Newton into
-the cache meanwhile; the first process compiles the membrane's Newton after the tangent
-and then waits for the second. The answers do not depend on
-which process compiled what (the same compiler, the same code).
+On a cold cache a run compiles, in order, the law's values, its tangent kernel (about
+half of the compile time of a first ``hcde reproduce``), its plain shot, and the
+membrane's and the pair's compiled Newton iterations; none of them needs another one
+compiled first. The command line (:func:`hcde.cli.run`) has
+:func:`hcde.jit.compile_alongside` start ``python -m hcde.actuator.warm LAW_rk4`` as the
+law's first function starts compiling: that process compiles the plain shot and the pair's
+Newton into the cache while this one compiles the tangent and the membrane's Newton, then
+waits for it and loads the rest. The answers do not depend on which process compiled what
+(the same compiler, the same code).
 """
 
 from __future__ import annotations
