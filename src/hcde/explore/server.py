@@ -66,6 +66,7 @@ from hcde.analysis.paths import voltage_path
 from hcde.errors import ConfigError, HCDEError
 from hcde.io.config import KEY_KINDS, dump_design, override, with_material_set
 from hcde.io.output import json_text
+from hcde.io.timejson import time_json
 from hcde.materials.sets import MATERIAL_SETS
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.time.creep import ViscoelasticActuator
@@ -300,7 +301,7 @@ class Explorer:
             out, _ = creep_report(design, inputs["voltage"], inputs["times"],
                                   rtol=inputs["rtol"], method="bdf2",
                                   breakdown_field=inputs["breakdown_field"])
-            return json_text(out)
+            return json_text(time_json(out, design))  # with the twins, as hcde creep --json
 
         return self.creep_answers.get(key, compute)
 

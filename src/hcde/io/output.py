@@ -157,5 +157,51 @@ class _Notices:
 NOTICES = _Notices()
 
 
+def with_normalized_twins(out: dict, design, units: dict, *, nested: bool = False) -> dict:
+    """``out`` with ``name_normalized`` beside each key of ``units`` (a number or a list of
+    numbers; None and non-finite values stay None), in the order of the keys.
+
+    Parameters
+    ----------
+    out : dict
+        The JSON-ready answer, SI.
+    design : ActuatorDesign
+        The design whose units normalise it.
+    units : dict
+        key -> function of the design giving the key's unit (its SI value per normalised one).
+    nested : bool, default False
+        Twin the keys of nested tables and of lists of tables too. A key whose twin is
+        there already (a state's report) is left as it is.
+
+    Returns
+    -------
+    dict
+        A new dict; ``out`` is not changed.
+    """
+
+    def scaled(value, unit):
+        if hasattr(value, "tolist"):  # a numpy array or scalar: its plain numbers
+            value = value.tolist()
+        if isinstance(value, (list, tuple)):
+            return [scaled(v, unit) for v in value]
+        if value is None or isinstance(value, bool) or not isinstance(value, (int, float)):
+            return None
+        return value / unit if math.isfinite(value) else None
+
+    def twin(obj):
+        if isinstance(obj, dict):
+            return with_normalized_twins(obj, design, units, nested=True)
+        if isinstance(obj, list) and obj and all(isinstance(v, dict) for v in obj):
+            return [twin(v) for v in obj]
+        return obj
+
+    twinned = {}
+    for key, value in out.items():
+        twinned[key] = twin(value) if nested else value
+        if key in units and key + "_normalized" not in out:
+            twinned[key + "_normalized"] = scaled(value, units[key](design))
+    return twinned
+
+
 __all__ = ["NOTICES", "PROGRESS", "clean", "csv_text", "json_text", "notice", "print_json",
-           "progress_bar", "progress_shown", "set_progress"]
+           "progress_bar", "progress_shown", "set_progress", "with_normalized_twins"]
