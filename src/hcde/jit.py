@@ -11,7 +11,9 @@ before any compiled function is defined): with neither directory writable (a rea
 install and no writable home) numba refuses to define a cached function at all, so hcde
 then caches in a directory of its own under the system's temporary directory.
 :func:`announce_compiling` prints one line on the first compilation of a process (the
-command line calls it).
+command line calls it). :func:`compile_alongside` has a second process compile, on the
+other core, what a first run needs later; :func:`compile_without_vectorizers` compiles
+hcde's functions without LLVM's vectorizers (the kernels' modules call it).
 """
 
 from __future__ import annotations
