@@ -61,19 +61,26 @@ def neo_hookean_derivs(l1, l2, mp):
     return w1, w2, w11, w12
 
 
+# --- laws of the first invariant alone, W = F(I): Gent and Yeoh ----------------------------------
+# With g = 2 dF/dI and its I-derivatives gp, gpp, and n_a = (dI/dl_a) / 2, the chain rule gives
+# W_a = g n_a, W_ab = 2 gp n_a n_b + g m_ab and W_abc = 4 gpp n_a n_b n_c
+# + 2 gp (m_ab n_c + m_ac n_b + m_bc n_a) + g t_abc, with m and t the halves of I's second and
+# third derivatives: one code for both laws, which differ only in g(I).
+
+
 @njit(cache=True, error_model="numpy", inline="always")
-def gent_derivs(l1, l2, mp):
-    jm = mp[1]
+def _invariant(l1, l2):
+    """(1/(l1 l2), l2/(l1 l2), l1/(l1 l2), 1/(l1 l2)^2, I - 3) of the stretches."""
     inv = 1.0 / (l1 * l2)
     i1 = inv * l2
     i2 = inv * l1
     d = inv * inv
-    excess = l1 * l1 + l2 * l2 + d - 3.0
-    room = jm - excess
-    if room <= 0.0:
-        return np.nan, np.nan, np.nan, np.nan
-    g = jm / room
-    gp = g * g / jm
+    return inv, i1, i2, d, l1 * l1 + l2 * l2 + d - 3.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _of_invariant(l1, l2, inv, i1, i2, d, g, gp):
+    """(W1, W2, W11, W12) of W = F(I) from g = 2 F'(I) and gp = dg/dI (see above)."""
     n1 = l1 - d * i1  # (dI/dl1)/2
     n2 = l2 - d * i2
     w1 = g * n1
@@ -81,6 +88,35 @@ def gent_derivs(l1, l2, mp):
     w11 = 2.0 * gp * n1 * n1 + g * (1.0 + 3.0 * d * i1 * i1)
     w12 = 2.0 * gp * n1 * n2 + g * (2.0 * d * inv)
     return w1, w2, w11, w12
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _of_invariant3(l1, l2, inv, i1, i2, d, g, gp, gpp):
+    """(W22, W111, W112, W122) of W = F(I), with gpp = d2g/dI2 (see above)."""
+    n1 = l1 - d * i1  # (dI/dl_a) / 2
+    n2 = l2 - d * i2
+    m11 = 1.0 + 3.0 * d * i1 * i1  # (d2I/dl_a dl_b) / 2
+    m12 = 2.0 * d * inv
+    m22 = 1.0 + 3.0 * d * i2 * i2
+    t111 = -12.0 * d * i1 * i1 * i1  # (d3I/dl_a dl_b dl_c) / 2
+    t112 = -6.0 * d * i1 * inv
+    t122 = -6.0 * d * i2 * inv
+    w22 = 2.0 * gp * n2 * n2 + g * m22
+    w111 = 4.0 * gpp * n1 * n1 * n1 + 6.0 * gp * m11 * n1 + g * t111
+    w112 = 4.0 * gpp * n1 * n1 * n2 + 2.0 * gp * (m11 * n2 + 2.0 * m12 * n1) + g * t112
+    w122 = 4.0 * gpp * n1 * n2 * n2 + 2.0 * gp * (m22 * n1 + 2.0 * m12 * n2) + g * t122
+    return w22, w111, w112, w122
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def gent_derivs(l1, l2, mp):
+    jm = mp[1]
+    inv, i1, i2, d, excess = _invariant(l1, l2)
+    room = jm - excess
+    if room <= 0.0:
+        return np.nan, np.nan, np.nan, np.nan
+    g = jm / room
+    return _of_invariant(l1, l2, inv, i1, i2, d, g, g * g / jm)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -171,27 +207,11 @@ def gent_derivs3(l1, l2, mp):
     if not (w1 == w1):  # beyond the stretch limit: NaN throughout
         return w1, w1, w1, w1, w1, w1, w1, w1
     jm = mp[1]
-    inv = 1.0 / (l1 * l2)
-    i1 = inv * l2
-    i2 = inv * l1
-    d = inv * inv
-    g = jm / (jm - (l1 * l1 + l2 * l2 + d - 3.0))
+    inv, i1, i2, d, excess = _invariant(l1, l2)
+    g = jm / (jm - excess)
     gp = g * g / jm  # dg/dI
     gpp = 2.0 * g * gp / jm  # d2g/dI2
-    n1 = l1 - d * i1  # (dI/dl_a) / 2
-    n2 = l2 - d * i2
-    m11 = 1.0 + 3.0 * d * i1 * i1  # (d2I/dl_a dl_b) / 2
-    m12 = 2.0 * d * inv
-    m22 = 1.0 + 3.0 * d * i2 * i2
-    t111 = -12.0 * d * i1 * i1 * i1  # (d3I/dl_a dl_b dl_c) / 2
-    t112 = -6.0 * d * i1 * inv
-    t122 = -6.0 * d * i2 * inv
-    # W = F(I) with dF/dI = g/2, d2F/dI2 = gp/2, d3F/dI3 = gpp/2 and dI/dl_a = 2 n_a:
-    # W_abc = 8 F3 n_a n_b n_c + 4 F2 (m_ab n_c + m_ac n_b + m_bc n_a) + 2 F1 t_abc
-    w22 = 2.0 * gp * n2 * n2 + g * m22
-    w111 = 4.0 * gpp * n1 * n1 * n1 + 6.0 * gp * m11 * n1 + g * t111
-    w112 = 4.0 * gpp * n1 * n1 * n2 + 2.0 * gp * (m11 * n2 + 2.0 * m12 * n1) + g * t112
-    w122 = 4.0 * gpp * n1 * n2 * n2 + 2.0 * gp * (m22 * n1 + 2.0 * m12 * n2) + g * t122
+    w22, w111, w112, w122 = _of_invariant3(l1, l2, inv, i1, i2, d, g, gp, gpp)
     return w1, w2, w11, w12, w22, w111, w112, w122
 
 
@@ -298,27 +318,17 @@ def builtin_derivs3_array(l1, l2, mp):
 # Its constants are mp[0] = k2 and mp[1] = k3 (no law code: the Yeoh law reaches the membrane
 # kernels as a compiled law of its own, :class:`hcde.materials.laws.Yeoh`, not through the
 # dispatch above). With g = dW/dI * 2 = 1 + 2 k2 x + 3 k3 x^2, the derivatives are those of
-# any W = F(I), as in gent_derivs3.
+# any W = F(I) (:func:`_of_invariant`, :func:`_of_invariant3`).
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def yeoh_derivs(l1, l2, mp):
     k2 = mp[0]
     k3 = mp[1]
-    inv = 1.0 / (l1 * l2)
-    i1 = inv * l2
-    i2 = inv * l1
-    d = inv * inv
-    x = l1 * l1 + l2 * l2 + d - 3.0
+    inv, i1, i2, d, x = _invariant(l1, l2)
     g = 1.0 + (2.0 * k2 + 3.0 * k3 * x) * x
     gp = 2.0 * k2 + 6.0 * k3 * x  # dg/dI
-    n1 = l1 - d * i1  # (dI/dl1) / 2
-    n2 = l2 - d * i2
-    w1 = g * n1
-    w2 = g * n2
-    w11 = 2.0 * gp * n1 * n1 + g * (1.0 + 3.0 * d * i1 * i1)
-    w12 = 2.0 * gp * n1 * n2 + g * (2.0 * d * inv)
-    return w1, w2, w11, w12
+    return _of_invariant(l1, l2, inv, i1, i2, d, g, gp)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -326,24 +336,9 @@ def yeoh_derivs3(l1, l2, mp):
     w1, w2, w11, w12 = yeoh_derivs(l1, l2, mp)
     k2 = mp[0]
     k3 = mp[1]
-    inv = 1.0 / (l1 * l2)
-    i1 = inv * l2
-    i2 = inv * l1
-    d = inv * inv
-    x = l1 * l1 + l2 * l2 + d - 3.0
+    inv, i1, i2, d, x = _invariant(l1, l2)
     g = 1.0 + (2.0 * k2 + 3.0 * k3 * x) * x
     gp = 2.0 * k2 + 6.0 * k3 * x
     gpp = 6.0 * k3  # d2g/dI2
-    n1 = l1 - d * i1
-    n2 = l2 - d * i2
-    m11 = 1.0 + 3.0 * d * i1 * i1
-    m12 = 2.0 * d * inv
-    m22 = 1.0 + 3.0 * d * i2 * i2
-    t111 = -12.0 * d * i1 * i1 * i1
-    t112 = -6.0 * d * i1 * inv
-    t122 = -6.0 * d * i2 * inv
-    w22 = 2.0 * gp * n2 * n2 + g * m22
-    w111 = 4.0 * gpp * n1 * n1 * n1 + 6.0 * gp * m11 * n1 + g * t111
-    w112 = 4.0 * gpp * n1 * n1 * n2 + 2.0 * gp * (m11 * n2 + 2.0 * m12 * n1) + g * t112
-    w122 = 4.0 * gpp * n1 * n2 * n2 + 2.0 * gp * (m22 * n1 + 2.0 * m12 * n2) + g * t122
+    w22, w111, w112, w122 = _of_invariant3(l1, l2, inv, i1, i2, d, g, gp, gpp)
     return w1, w2, w11, w12, w22, w111, w112, w122
