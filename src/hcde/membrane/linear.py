@@ -51,6 +51,7 @@ from numba import njit
 
 from hcde.errors import ConfigError, SolverError
 from hcde.materials.kernels import builtin_derivs3
+from hcde.membrane.kernel import OK, apex_series
 from hcde.membrane.shotgrid import APEX, grid_node
 
 #: the grid's node radius, compiled to inline where the shot below calls it
@@ -110,28 +111,6 @@ def _pert_rhs(R, y, fields, p, C, u, dp, de2, du):
 
 
 @njit(cache=True, error_model="numpy")
-def _bias_start(mp, R, l0, p, e2, y):
-    """The apex series of the kernel (elastic law), to O(R^4)."""
-    w1, _, w11, w12, _, _, _, _ = builtin_derivs3(l0, l0, mp)
-    s0 = w1 - e2 * l0**3
-    alpha = w11 - e2 * l0 * l0
-    beta = w12 - 2.0 * e2 * l0 * l0
-    k = l0 * l0 * p / (2.0 * s0)
-    a = 3.0 / (8.0 * alpha) * ((3.0 * beta - alpha) * l0 * k * k / 6.0 - s0 * k * k / 2.0)
-    b = a / 3.0 - l0 * k * k / 6.0
-    sig1 = alpha * a + beta * b
-    sig2 = beta * a + alpha * b
-    cc = (2.0 * k * (a + b) / l0 + k**3 / 6.0 - k * (sig1 + sig2) / s0) / 4.0
-    R2 = R * R
-    y[0] = l0 * R + b * R2 * R
-    y[1] = -(l0 * k * R2 / 2.0 + (a * k + l0 * (cc - k**3 / 6.0)) * R2 * R2 / 4.0)
-    y[2] = k * R + cc * R2 * R
-    y[3] = l0 + a * R2
-    y[4] = math.pi * l0**3 * k * R2 * R2 / 4.0
-    return s0 > 0.0 and alpha > 0.0 and math.isfinite(s0 + alpha)
-
-
-@njit(cache=True, error_model="numpy")
 def _pert_start(mp, R, l0, p, e2, C, d, u):
     """Leading order of the perturbation's apex series for the start d = (dl0, dp, de2)."""
     w1, _, w11, w12, _, _, _, _ = builtin_derivs3(l0, l0, mp)
@@ -169,7 +148,7 @@ def _integrate(mp, l0, p, e2, n, C, starts, out, bias_end, prof, bias_prof):
     f3 = np.empty(6)
     f4 = np.empty(6)
     R = _grid_node(APEX, 0.0, n, 0, 0)
-    if not _bias_start(mp, R, l0, p, e2, y):
+    if apex_series(mp, R, l0, p, e2, y) != OK:  # the kernel's own start (elastic law)
         return 1
     u = np.empty((nc, ncol, 5), dtype=np.complex128)
     ut = np.empty(5, dtype=np.complex128)
