@@ -240,13 +240,18 @@ def run(args) -> int:
         "run_status": result.run.status,
         "message": result.run.message,
     }
-    if args.out is not None:
+    return _finish(args, out, result, design, _print, hysteresis=bool(cycles))
 
+
+def _finish(args, out: dict, result, design, printer, *, hysteresis: bool = False) -> int:
+    """Write DIR/drive.csv and .png (and the hysteresis loop's with ``hysteresis``) with
+    ``--out``; print the JSON with its twins, or the text by ``printer``."""
+    if args.out is not None:
         folder = output_directory(args.out)
         files = {"csv": folder / "drive.csv", "png": folder / "drive.png"}
         write_output(files["csv"], csv_text(result.columns()))
         save(plot_drive(result).figure, files["png"])
-        if cycles:
+        if hysteresis:
             files["hysteresis_csv"] = folder / "hysteresis.csv"
             files["hysteresis_png"] = folder / "hysteresis.png"
             write_output(files["hysteresis_csv"], csv_text(result.loop_columns()))
@@ -255,7 +260,7 @@ def run(args) -> int:
     if args.json:
         common.print_json(time_json(out, design))
         return 0
-    _print(out, result, design)
+    printer(out, result, design)
     return 0
 
 
@@ -308,17 +313,7 @@ def run_dynamic(args, design, va, wf, resistance: float) -> int:
             "ended" if result.end_cause is not None else "completed"),
         "message": result.message,
     }
-    if args.out is not None:
-        folder = output_directory(args.out)
-        files = {"csv": folder / "drive.csv", "png": folder / "drive.png"}
-        write_output(files["csv"], csv_text(result.columns()))
-        save(plot_drive(result).figure, files["png"])
-        out["files"] = {k: str(v) for k, v in files.items()}
-    if args.json:
-        common.print_json(time_json(out, design))
-        return 0
-    _print_dynamic(out, result, design)
-    return 0
+    return _finish(args, out, result, design, _print_dynamic)
 
 
 def _print_dynamic(out, result, design) -> None:
