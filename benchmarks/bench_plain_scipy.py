@@ -45,7 +45,7 @@ LAM = 4.0
 R0 = 1e-4  # start radius of the plain shots (series error ~R0^3, far below rtol)
 
 
-def _plain_rhs(R, y, p, e2):
+def plain_rhs(R, y, p, e2):
     r, _, th, l1, _ = y
     l2 = r / R
     d = 1.0 / (l1 * l1 * l2 * l2)
@@ -65,7 +65,7 @@ def plain_shot(l0, p, e2):
     s0 = (l0 - l0**-5) - e2 * l0**3
     k = l0 * l0 * p / (2.0 * s0)
     y0 = [l0 * R0, -l0 * k * R0**2 / 2, k * R0, l0, math.pi * l0**3 * k * R0**4 / 4]
-    sol = solve_ivp(_plain_rhs, (R0, 1.0), y0, method="DOP853", rtol=1e-10, atol=1e-12,
+    sol = solve_ivp(plain_rhs, (R0, 1.0), y0, method="DOP853", rtol=1e-10, atol=1e-12,
                     args=(p, e2))
     return sol.y[:, -1]
 

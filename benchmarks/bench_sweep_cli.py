@@ -44,6 +44,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from bench_plain_scipy import plain_rhs  # the plain way's right-hand side, beside this script
 from report import print_results  # benchmarks/report.py, beside this script
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
@@ -63,15 +64,6 @@ def plain_fields(l1, l2, e2):
     s11 = 1.0 + 3.0 * d / (l1 * l1) - e2 * l2 * l2
     s12 = 2.0 * d / (l1 * l2) - 2.0 * e2 * l1 * l2
     return s1, s2, s11, s12
-
-
-def plain_rhs(R, y, p, e2):
-    r, _, th, l1, _ = y
-    l2 = r / R
-    s1, s2, s11, s12 = plain_fields(l1, l2, e2)
-    c, sn = math.cos(th), math.sin(th)
-    return [l1 * c, -l1 * sn, l1 * l2 * p / s1 - s2 * sn / (s1 * R),
-            (s2 * c - s1 - s12 * (l1 * c - l2)) / (R * s11), math.pi * r * r * l1 * sn]
 
 
 def plain_shot(l0, p, e2):
