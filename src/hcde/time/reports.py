@@ -82,7 +82,8 @@ def creep_report(design, voltage: float, times, *, rtol: float = 1e-5, method: s
         "pressure": result.pressure,
         "max_true_field": result.max_true_field,
         "top_apex_height": result.top_apex_height,
-        "status": row_status(result.status, result.apical_displacement),
+        # the rows as hcde creep prints them (hcde.cli.timecommon.finish), for every front end
+        "status": row_status(result.status, result.apical_displacement, result.pressure),
         "first_failure": result.first_failure,
         **limit_reports(va, result, "creep", breakdown_field=breakdown_field),
         "snap_through_time": result.snap_through_time,
