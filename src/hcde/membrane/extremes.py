@@ -1,5 +1,11 @@
 r"""The extremes of a shot along its grid, continuous in the grid: compiled helpers that
-the kernels (:mod:`hcde.membrane.kernel`) inline.
+the kernels (:mod:`hcde.membrane.kernel`) call.
+
+The per-node helpers (:func:`node_values`, :func:`track` and their tangent twins) are
+inlined into the kernels, where they run at every node; those that run once a shot
+(:func:`start`, :func:`value`, :func:`derivative` and the cubic's least value under them)
+are compiled functions of their own: inlined, they were about a sixth of the tangent
+kernel's compile time (1.2 s of a first run) for no measurable gain in a shot.
 
 A shot reports six extremes along the membrane: the least s1, s2 and ds1/dl1 and the
 largest areal stretch, l1 and l2. Taken at the grid's nodes, an extreme jumps by O(h^2)
@@ -64,7 +70,7 @@ _LEAST, _COUNT, _AT, _COPIED = 30, 31, 32, 33
 _LIVE, _NOW, _SLOT = 0, 1, 2
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def start(xs, fl):
     """An empty tracker."""
     for e in range(N_EXTREMES):
@@ -141,7 +147,7 @@ def _dnode(xs, dxs, e, k, c):
     return dxs[0, _RING_R + q, c], dxs[e, _RING_F + q, c]
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def _step_least(xs, e, k0, j):
     """The interior least value of the cubic through stencil nodes k0 .. k0+3 on the step
     from stencil node j to j+1: (value, R* - R_k0, c1, c2, c3) with p = f_k0 + c1 t + c2 t^2
@@ -183,7 +189,7 @@ def _step_least(xs, e, k0, j):
     return y0 + ts * (c1 + ts * (c2 + ts * c3)), ts, c1, c2, c3
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def _least(xs, e):
     """Extreme e as a least value: (value, k0, t*, c1, c2, c3), k0 the first stencil node
     of the cubic that holds it (-1: the least node's own value)."""
@@ -211,7 +217,7 @@ def _least(xs, e):
     return v, k_best, t_best, cb1, cb2, cb3
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def value(xs, fl, e):
     """Extreme e (in its own sign: a largest value is returned as such)."""
     v = _least(xs, e)[0]
@@ -260,7 +266,7 @@ def track_derivatives(fl, df, df_prev, dR, dR_prev, got_c, dxs):
         dxs[0, _RING_R + slot, c] = dR[c]
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def derivative(xs, fl, dxs, e, out, row):
     """d extreme e / d unknowns into out[row, :] (in the extreme's own sign)."""
     sign = -1.0 if e >= 3 else 1.0
