@@ -129,7 +129,7 @@ def track(xs, fl, f, R, R_prev, first):
     fl[0, _SLOT + 2] = (slot & 4) != 0
 
 
-@njit(error_model="numpy", inline="always")
+@njit(error_model="numpy")
 def _node(xs, e, k):
     """(R, f) of node b-3+k of extreme e: copied out, or still in the ring."""
     if xs[e, _COPIED] > 0.0:
