@@ -124,6 +124,9 @@ HISTORY = False
 INTEGRATE = None  # the variant's own state kernel, for the finite differences
 #: the scheme's tableau (see shotgrid.scheme_constants)
 STAGE_C = STAGE_FACTOR = STAGE_A = STAGE_ONE = WEIGHTS = DENOMINATOR = NSTAGES = None
+#: every stage after the first adds one earlier stage only (RK4): the general row sum is
+#: pruned from the compiled march
+SINGLE_TERM_STAGES = False
 
 #: the rows of the state that enter the right-hand side (r, theta, l1): the only ones a
 #: stage needs (z and V are integrated, never read)
@@ -602,7 +605,9 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
                 fh = fa * h
                 one = STAGE_ONE[a]
                 for j in _STAGE_ROWS:
-                    if one >= 0:
+                    if SINGLE_TERM_STAGES:
+                        acc = STAGE_A[a, one] * k[one, j]
+                    elif one >= 0:
                         acc = STAGE_A[a, one] * k[one, j]
                     else:
                         acc = 0.0
@@ -619,7 +624,9 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
                     if TANGENT:
                         # the derivative of y + (factor h) acc, column by column
                         for c in range(m):
-                            if one >= 0:
+                            if SINGLE_TERM_STAGES:
+                                dacc = STAGE_A[a, one] * Kt[one, j, c]
+                            elif one >= 0:
                                 dacc = STAGE_A[a, one] * Kt[one, j, c]
                             else:
                                 dacc = 0.0

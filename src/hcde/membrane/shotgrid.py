@@ -129,4 +129,4 @@ def scheme_constants(scheme):
     one = np.array([int(np.flatnonzero(row)[0]) if np.count_nonzero(row) == 1 else -1 for row in a])
     return {"STAGE_C": c, "STAGE_FACTOR": factor, "STAGE_A": a,
             "STAGE_ONE": one, "WEIGHTS": np.array(weights), "DENOMINATOR": denominator,
-            "NSTAGES": ns}
+            "NSTAGES": ns, "SINGLE_TERM_STAGES": bool(np.all(one[1:] >= 0))}
