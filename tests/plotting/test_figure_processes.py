@@ -79,3 +79,15 @@ def test_a_design_with_a_law_of_four_values_is_reproduced_by_two_processes(tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [f"{n}.{e}" for n in figures.PANELS for e in ("csv", "png")]
         + ["summary.json", "summary.txt"])
+
+
+def test_the_second_process_starts_on_what_runs_now_not_on_the_load_average(monkeypatch):
+    from hcde.plotting import figures
+
+    usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    assert figures._other_running() >= 0
+    monkeypatch.setattr(os, "getloadavg", lambda: (50.0, 50.0, 50.0))  # a busy past minute
+    monkeypatch.setattr(figures, "_other_running", lambda: 0)
+    assert figures._fork_helps() is (usable >= 2 and figures.threading.active_count() == 1)
+    monkeypatch.setattr(figures, "_other_running", lambda: usable)
+    assert figures._fork_helps() is False

@@ -742,11 +742,22 @@ def _fork_helps() -> bool:
     have children; a process with other threads may deadlock a forked child)."""
 
     usable = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    busy = os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
-    return ((usable or 1) >= 2 and busy < (usable or 1) - 1
+    return ((usable or 1) >= 2 and _other_running() < (usable or 1) - 1
             and "fork" in multiprocessing.get_all_start_methods()
             and not multiprocessing.current_process().daemon
             and threading.active_count() == 1)
+
+
+def _other_running() -> float:
+    """How many other processes run now: on Linux the kernel's count of runnable tasks at
+    this instant, less this one; elsewhere the one-minute load average. The average is not
+    used where the count is known: it still holds the work that just ended (a cold run's
+    compile, ``pip install``), and kept the second process from starting on an idle machine."""
+    try:
+        with open("/proc/loadavg") as f:
+            return max(int(f.read().split()[3].split("/")[0]) - 1, 0)
+    except (OSError, ValueError, IndexError):
+        return os.getloadavg()[0] if hasattr(os, "getloadavg") else 0.0
 
 
 def _start_child():
