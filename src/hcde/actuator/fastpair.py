@@ -44,6 +44,31 @@ _STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.newton")._
 INFO_SIZE = 6
 
 
+@njit(cache=True)
+def _pair_residual(out_t, out_b, lam_t, lam_b, kv, total, vscale, F):
+    """The pair's residual (both clamps, the fluid volume) from the two shots, into F;
+    returns max |F|."""
+    F[0] = out_t[0] - lam_t
+    F[1] = out_b[0] - lam_b
+    # the volume row summed in the order of PairProblem._linear_rows: the same residual
+    F[2] = ((out_t[4] - total) + kv * out_b[4]) / vscale
+    return max(abs(F[0]), abs(F[1]), abs(F[2]))
+
+
+@njit(cache=True)
+def _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J):
+    """The pair's 3 x 3 Jacobian in (st, p, sb) from the membranes' shot Jacobians, into J."""
+    J[0, 0] = jac_t[0, 0]
+    J[0, 1] = jac_t[0, 1]
+    J[0, 2] = 0.0
+    J[1, 0] = 0.0
+    J[1, 1] = kp * jac_b[0, 1]
+    J[1, 2] = jac_b[0, 0]
+    J[2, 0] = jac_t[4, 0] / vscale
+    J[2, 1] = (jac_t[4, 1] + kv * kp * jac_b[4, 1]) / vscale
+    J[2, 2] = kv * jac_b[4, 0] / vscale
+
+
 def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale,
                            e2, same, field_column, x, tol, maxiter, out_t, out_b, jac_t, jac_b,
                            info):
@@ -84,11 +109,7 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
     info[4] = x[1]
     info[5] = x[2]
     F = np.empty(3)
-    F[0] = out_t[0] - lam_t
-    F[1] = out_b[0] - lam_b
-    # the volume row summed in the order of PairProblem._linear_rows: the same residual
-    F[2] = ((out_t[4] - total) + kv * out_b[4]) / vscale
-    norm = max(abs(F[0]), abs(F[1]), abs(F[2]))
+    norm = _pair_residual(out_t, out_b, lam_t, lam_b, kv, total, vscale, F)
     info[2] = norm
     J = np.zeros((3, 3))
     dx = np.empty(3)
@@ -107,15 +128,7 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
         if it == maxiter:
             return
         if fresh:
-            J[0, 0] = jac_t[0, 0]
-            J[0, 1] = jac_t[0, 1]
-            J[0, 2] = 0.0
-            J[1, 0] = 0.0
-            J[1, 1] = kp * jac_b[0, 1]
-            J[1, 2] = jac_b[0, 0]
-            J[2, 0] = jac_t[4, 0] / vscale
-            J[2, 1] = (jac_t[4, 1] + kv * kp * jac_b[4, 1]) / vscale
-            J[2, 2] = kv * jac_b[4, 0] / vscale
+            _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J)
         if not _solve3(J, F, dx):
             return
         # the damped Newton's caps on a step (stretches 0.5) and its bounds (stretches > 1e-3)
@@ -136,10 +149,7 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
                                              prof))
             if st != 0:
                 return
-        Fn[0] = ot[0] - lam_t
-        Fn[1] = ob[0] - lam_b
-        Fn[2] = ((ot[4] - total) + kv * ob[4]) / vscale
-        nn = max(abs(Fn[0]), abs(Fn[1]), abs(Fn[2]))
+        nn = _pair_residual(ot, ob, lam_t, lam_b, kv, total, vscale, Fn)
         if not nn < norm:
             return
         contraction = nn / norm
@@ -173,6 +183,13 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
 #: Newton takes that level over); or the ramp's own stop at a level (the stroke stops
 #: growing, or the answer lies far from its prediction: another branch)
 RAMP_DONE, RAMP_HANDOVER, RAMP_STOP = 0, 1, 2
+#: the solutions a ramp's predictor passes its polynomial through. On a sweep of 1650
+#: states of the Table 1 actuator to 3 kV, 1572 converge at their prediction with six (one
+#: pair of tangent shots, no Newton step and check), 371 with three; on sweeps of 400
+#: states of four unlike designs, 56-85 % with six against 1-10 % with three, and no sweep
+#: of 20 to 400 states takes more iterations; eight gain little on three of the designs
+#: and lose on the fourth, a tall dome, whose answers' round-off they amplify more
+RAMP_HISTORY = 6
 
 
 @njit(cache=True)
@@ -188,6 +205,23 @@ def ramp_prediction(done_e, done_x, n_done, e2, guess):
                 w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
         for k in range(3):
             guess[k] += w * done_x[a, k]
+
+
+@njit(cache=True)
+def predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, vscale, kept):
+    """The point a ramp's predictor keeps for a state x that converged at its prediction
+    (its shots and Jacobians at x itself), into ``kept``: x moved by the Newton step of its
+    own Jacobian. x is within the tolerance only (~1e-10), an error the polynomial's
+    extrapolation would grow ~30-fold and fail the next prediction; the step's point is
+    ~1e-16 from the answer (quadratic convergence). x itself where the step fails."""
+    F = np.empty(3)
+    J = np.zeros((3, 3))
+    dx = np.empty(3)
+    _pair_residual(out_t, out_b, lam_t, lam_b, kv, total, vscale, F)
+    _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J)
+    ok = _solve3(J, F, dx)
+    for k in range(3):
+        kept[k] = x[k] - dx[k] if ok else x[k]
 
 
 @njit(cache=True)
@@ -210,15 +244,18 @@ def ramp_goes_on(x, guess, last_x, n_done, d, d_last):
 
 def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same,
                     levels, done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, guesses, outs_t,
-                    outs_b, jacs_t, jacs_b, infos, ended):
+                    outs_b, jacs_t, jacs_b, infos, kept, ended):
     """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
-    from :func:`ramp_prediction` through the last ``n_done`` (<= 3) solutions ``done_e``,
-    ``done_x`` (updated in place).
+    from :func:`ramp_prediction` through the last ``n_done`` (<= RAMP_HISTORY) solutions
+    ``done_e``, ``done_x`` (updated in place).
 
     Row i of the outputs is level i's: x, its prediction, the shots at x, the Jacobians and
-    their point, the info of the iteration. Returns the number of levels solved and sets
-    ``ended[0]`` to RAMP_DONE, RAMP_HANDOVER or RAMP_STOP (at the level after them) with
-    :func:`ramp_goes_on` (the stroke: apex height h0 + z at the clamp).
+    their point, the info of the iteration, and ``kept``: the point the predictor keeps for
+    the level (x, or x moved by the Newton step of its own Jacobian where the prediction
+    itself converged: the next predictions start from a point closer than the tolerance).
+    Returns the number of levels solved and sets ``ended[0]`` to RAMP_DONE, RAMP_HANDOVER
+    or RAMP_STOP (at the level after them) with :func:`ramp_goes_on` (the stroke: apex
+    height h0 + z at the clamp).
     """
     x = np.empty(3)
     for i in range(levels.size):
@@ -240,8 +277,14 @@ def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, 
             ended[0] = RAMP_STOP
             return i
         d_last = d
-        if n_done == 3:
-            for a in range(2):
+        if infos[i, 1] == 0:
+            predictor_point(x, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i], lam_t, lam_b, kp, kv,
+                            total, vscale, kept[i])
+        else:
+            for k in range(3):
+                kept[i, k] = x[k]
+        if n_done == done_e.size:
+            for a in range(n_done - 1):
                 done_e[a] = done_e[a + 1]
                 for k in range(3):
                     done_x[a, k] = done_x[a + 1, k]
@@ -249,7 +292,7 @@ def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, 
             n_done += 1
         done_e[n_done - 1] = e2
         for k in range(3):
-            done_x[n_done - 1, k] = x[k]
+            done_x[n_done - 1, k] = kept[i, k]
     ended[0] = RAMP_DONE
     return levels.size
 

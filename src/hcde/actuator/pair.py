@@ -40,7 +40,8 @@ import numpy as np
 
 from hcde.actuator.fastpair import CONVERGED as FAST_CONVERGED
 from hcde.actuator.fastpair import INFO_SIZE as FAST_INFO_SIZE
-from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp
+from hcde.actuator.fastpair import RAMP_HISTORY
+from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp, predictor_point
 from hcde.errors import ConfigError
 from hcde.membrane import kernel as K
 from hcde.membrane.compiled import COARSE_STEPS, coarse_start
@@ -166,6 +167,9 @@ class PairProblem:
         self._central = False
         self.last = None  # (x, Evaluation) of the latest evaluation
         self.last_jacobian = None  # the same for the latest evaluation with a Jacobian
+        # where the latest solve converged at its start, the point a ramp's predictor keeps
+        # for it (fastpair.predictor_point), else None
+        self.predictor = None
 
     def _layout(self, punched: bool) -> tuple:
         """Index of the unknowns, the kernel columns each membrane differentiates and the
@@ -426,6 +430,7 @@ class PairProblem:
         compiled one already gave up from x0)."""
         if len(self.unknowns) != len(self.equations):
             raise ConfigError("a curve (one unknown more than equations) is traced, not solved")
+        self.predictor = None
         result = self._quick_solve(x0, tol, far) if quick else None
         if result is not None:
             return result
@@ -464,6 +469,11 @@ class PairProblem:
         x = coarse_start(run, x, min(pair.top.steps, pair.bottom.steps), far)
         if not run(False, x, tol):
             return None
+        self.predictor = None
+        if info[1] == 0:  # converged at its start: a ramp's predictor keeps a closer point
+            self.predictor = np.empty(3)
+            predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, vscale,
+                            self.predictor)
         # the evaluations the damped Newton would leave behind: at the answer, and at the
         # point of the last Jacobian (the slopes of the verdict, the branch's tangent)
         x_j = info[3:6].copy()
@@ -504,7 +514,7 @@ class PairProblem:
         (count, ended, arrays): the levels solved, how the ramp ended (RAMP_DONE,
         RAMP_HANDOVER or RAMP_STOP at level ``count``) and a dict of per-level rows
         ``x``, ``guess`` (the prediction), ``top_out``, ``bottom_out``, ``top_jac``,
-        ``bottom_jac``, ``info``.
+        ``bottom_jac``, ``info``, ``kept`` (the point its predictor keeps for the level).
         """
         fn = self._free_compiled(free_pair_ramp)
         if fn is None:
@@ -513,7 +523,8 @@ class PairProblem:
         n = len(levels)
         rows = {"x": np.empty((n, 3)), "guess": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
                 "bottom_out": np.empty((n, K.N_OUT)), "top_jac": np.zeros((n, 5, 2)),
-                "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE))}
+                "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE)),
+                "kept": np.empty((n, 3))}
         done_e, done_x, n_done = ramp_arrays(done)
         ended = np.zeros(1, dtype=np.int64)
         lam_t, lam_b, kp, kv, total, vscale, same = self._compiled_constants()
@@ -521,7 +532,8 @@ class PairProblem:
                    pair.bottom.steps, lam_t, lam_b, kp, kv, total, vscale, same,
                    np.asarray(levels, dtype=float), done_e, done_x, n_done, tol,
                    QUICK_ITERATIONS, h0, d_last, rows["x"], rows["guess"], rows["top_out"],
-                   rows["bottom_out"], rows["top_jac"], rows["bottom_jac"], rows["info"], ended)
+                   rows["bottom_out"], rows["top_jac"], rows["bottom_jac"], rows["info"], rows["kept"],
+                   ended)
         return int(count), int(ended[0]), rows
 
     def adopt_jacobian(self, x_j: np.ndarray, top_jac: np.ndarray, bottom_jac: np.ndarray):
@@ -550,12 +562,13 @@ def _compiled_columns(jac_t, jac_b, field_column: bool):
 
 
 def ramp_arrays(done):
-    """(e2s, xs, count) of a ramp's last solutions ``done`` [(e2, x)] (up to three), as
+    """(e2s, xs, count) of a ramp's last solutions ``done`` [(e2, x)] (up to
+    :data:`~hcde.actuator.fastpair.RAMP_HISTORY`), as
     :func:`hcde.actuator.fastpair.ramp_prediction` takes them."""
-    done_e, done_x = np.zeros(3), np.zeros((3, 3))
-    for i, (e, x) in enumerate(done[-3:]):
+    done_e, done_x = np.zeros(RAMP_HISTORY), np.zeros((RAMP_HISTORY, 3))
+    for i, (e, x) in enumerate(done[-RAMP_HISTORY:]):
         done_e[i], done_x[i] = e, x
-    return done_e, done_x, min(len(done), 3)
+    return done_e, done_x, min(len(done), RAMP_HISTORY)
 
 
 def build_pair(design, steps: int) -> Pair:

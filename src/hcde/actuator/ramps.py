@@ -18,7 +18,13 @@ from __future__ import annotations
 import numpy as np
 
 from hcde.actuator.ends import inside_branch_ends
-from hcde.actuator.fastpair import RAMP_DONE, RAMP_STOP, ramp_goes_on, ramp_prediction
+from hcde.actuator.fastpair import (
+    RAMP_DONE,
+    RAMP_HISTORY,
+    RAMP_STOP,
+    ramp_goes_on,
+    ramp_prediction,
+)
 from hcde.actuator.pair import PairProblem, SolvedPoint, ramp_arrays
 from hcde.actuator.states import solve_point
 from hcde.actuator.verdict import close
@@ -145,9 +151,10 @@ def field_slope(problem: PairProblem, x: np.ndarray) -> np.ndarray | None:
 def ramp_states(act, levels, *, progress=None) -> list[State]:
     """States at rising squared fields ``levels`` along the ramp from rest (a sweep).
 
-    Each state starts from the polynomial in e2 through the last three solutions
-    (Newton only: no trace of the branch, one Jacobian and one residual check
-    per state from a close start) and is built with its verdict. The Newton
+    Each state starts from the polynomial in e2 through the last
+    :data:`~hcde.actuator.fastpair.RAMP_HISTORY` solutions (Newton only: no trace of the
+    branch; most states converge at the prediction, one Jacobian, the others take a step
+    and a residual check) and is built with its verdict. The Newton
     iterations of a run of levels are compiled in one call
     (:meth:`~hcde.actuator.pair.PairProblem.quick_ramp`, :data:`RAMP_CHUNK` levels);
     a level it gives up on is solved by the damped Newton. The ramp stops
@@ -180,8 +187,9 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
     d_last = 0.0
     levels = [float(v) for v in levels]
 
-    def accept(i, level, prob, pt) -> bool:
-        # the checks a ramp's state passes besides its stroke and its prediction
+    def accept(i, level, prob, pt, kept=None) -> bool:
+        # the checks a ramp's state passes besides its stroke and its prediction; ``kept``:
+        # the point the predictor keeps for the level (the compiled ramp's), else pt.x
         nonlocal done, d_last
         if not inside_branch_ends(act, [*pt.x, level], pt.top_out, pt.bottom_out):
             return False
@@ -189,7 +197,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
         if not clearly_stable(act, state):
             return False
         states.append(state)
-        done = done[-2:] + [(level, pt.x)]
+        done = done[1 - RAMP_HISTORY:] + [(level, pt.x if kept is None else kept)]
         d_last = h0 + float(pt.top_out[OUT.z_end])
         if progress is not None:
             progress(i + 1, len(levels))
@@ -220,7 +228,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
                 prob.adopt_jacobian(info[3:6], rows["top_jac"][k], rows["bottom_jac"][k])
                 pt = SolvedPoint(rows["x"][k], rows["top_out"][k], rows["bottom_out"][k],
                                  float(info[2]))
-                if not accept(i + k, levels[i + k], prob, pt):
+                if not accept(i + k, levels[i + k], prob, pt, rows["kept"][k]):
                     return states
             i += count
             if ended == RAMP_STOP:
@@ -242,7 +250,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
             break
         d = h0 + float(pt.top_out[OUT.z_end])
         if not (ramp_goes_on(pt.x, guess, done_x[n_done - 1], n_done, d, d_last)
-                and accept(i, level, prob, pt)):
+                and accept(i, level, prob, pt, prob.predictor)):
             break
         i += 1
     return states
