@@ -341,10 +341,16 @@ PAIR_NEWTON_ARGS = (nbt.int64[::1], _F1, _F1, nbt.int64, nbt.int64, nbt.float64,
                     _F1)
 
 
+#: the argument types of :func:`predictor_point` as PairProblem._quick_solve calls it
+PREDICTOR_POINT_ARGS = (_F1, _F1, _F1, _F2, _F2) + (nbt.float64,) * 6 + (_F1,)
+
+
 def precompile_newton() -> None:
     """Compile (or load from the cache) the pair's Newton for :data:`PAIR_NEWTON_ARGS`
-    (:mod:`hcde.actuator.warm`, a first run's second process)."""
+    (:mod:`hcde.actuator.warm`, a first run's second process), and the ramp predictor's
+    point that a solve converged at its start keeps (:func:`predictor_point`)."""
     _free_pair_newton.compile(PAIR_NEWTON_ARGS)
+    predictor_point.compile(PREDICTOR_POINT_ARGS)
 
 
 
