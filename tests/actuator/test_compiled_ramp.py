@@ -122,18 +122,84 @@ def test_the_compiled_ramp_reports_its_levels_and_how_it_ended():
 
 
 def test_the_ramp_predicts_with_the_polynomial_through_its_solutions():
-    from hcde.actuator.fastpair import ramp_prediction
+    from hcde.actuator.fastpair import RAMP_HISTORY, ramp_prediction
     from hcde.actuator.pair import ramp_arrays
 
-    def exact(e):  # a quadratic in e2 per unknown: the three-point polynomial is exact
-        return np.array([1.0 + 2.0 * e - 3.0 * e * e, 0.5 - e + e * e, 4.0 + 0.1 * e * e])
+    def exact(e):  # of degree RAMP_HISTORY - 1: the polynomial through the window is exact
+        return np.array([1.0 + 2.0 * e - 3.0 * e * e, 0.5 - e + e ** (RAMP_HISTORY - 1),
+                         4.0 + 0.1 * e * e])
 
-    done = [(e, exact(e)) for e in (0.0, 0.01, 0.025, 0.04)]  # the last three are used
+    es = [0.01 * (k + 1) for k in range(RAMP_HISTORY + 2)]
+    # the two oldest are garbage: only the last RAMP_HISTORY solutions enter the polynomial
+    done = [(e, exact(e) + (1e3 if k < 2 else 0.0)) for k, e in enumerate(es)]
     guess = np.empty(3)
-    ramp_prediction(*ramp_arrays(done), 0.07, guess)
-    assert guess == pytest.approx(exact(0.07), rel=1e-12)
-    ramp_prediction(*ramp_arrays(done[:1]), 0.07, guess)  # from rest alone: the rest state
-    assert guess.tolist() == exact(0.0).tolist()
+    e_next = es[-1] + 0.01
+    ramp_prediction(*ramp_arrays(done), e_next, guess)
+    assert guess == pytest.approx(exact(e_next), rel=1e-9)
+    ramp_prediction(*ramp_arrays(done[-1:]), e_next, guess)  # one solution: itself
+    assert guess.tolist() == done[-1][1].tolist()
+
+
+def test_the_prediction_drops_old_solutions_that_would_amplify_their_errors():
+    from hcde.actuator.fastpair import PREDICTION_GROWTH, ramp_prediction
+    from hcde.actuator.pair import ramp_arrays
+
+    def line(e):
+        return np.array([1.0 + e, 2.0 - e, 3.0 + 2.0 * e])
+
+    es = [0.0, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2]  # a dense start, then a jump to 0.05
+    errors = [1e-10 * (-1) ** k for k in range(len(es))]  # a solver's tolerance, alternating
+    done = [(e, line(e) + d) for e, d in zip(es, errors)]
+    guess = np.empty(3)
+    ramp_prediction(*ramp_arrays(done), 0.05, guess)
+    # through all six the errors would grow ~5e13-fold (to ~1e3): the window keeps the
+    # growth below PREDICTION_GROWTH, and the line is predicted to that growth of 1e-10
+    assert np.abs(guess - line(0.05)).max() < PREDICTION_GROWTH * 1e-10
+    # equal steps keep every solution: the same prediction as the full polynomial's
+    even = [(0.01 * k, line(0.01 * k) + d) for k, d in enumerate(errors)]
+    ramp_prediction(*ramp_arrays(even), 0.06, guess)
+    assert np.abs(guess - line(0.06)).max() < 1e-7
+
+
+def test_a_ramp_on_uneven_levels_goes_as_far_as_on_even_ones():
+    # geometric levels to 0.99 of the maximum: the ramp vouches for every one (it stopped
+    # at 0.01 when its polynomial went through all six solutions)
+    from hcde.actuator.ramps import ramp_states
+
+    act = Actuator()
+    e2_max = act.max_voltage().state.e2
+    fractions = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.05, 0.2, 0.5, 0.8, 0.95, 0.99]
+    states = ramp_states(Actuator(), [f * e2_max for f in fractions])
+    assert len(states) == len(fractions)
+    assert states[-1].e2 == pytest.approx(0.99 * e2_max, rel=1e-12)
+    assert all(s.verdict == "ok" and s.residual < 1e-10 for s in states)
+
+
+def test_the_point_a_converged_level_keeps_is_one_newton_step_on():
+    act = Actuator()
+    rest = act.rest()
+    x_rest = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])
+    levels = list(np.linspace(0.01, 0.5, 60) * act.max_voltage().state.e2)
+    count, _, rows = act.voltage_problem(levels[0]).quick_ramp(
+        levels, [(0.0, x_rest)], rest.normalized("top_apex_height"), 0.0)
+    assert count == 60
+    iterations = rows["info"][:count, 1]
+    at_prediction = iterations == 0
+    assert at_prediction.any() and (~at_prediction).any()
+    moved = np.abs(rows["kept"][:count] - rows["x"][:count]).max(axis=1)
+    assert (moved[~at_prediction] == 0.0).all()  # after a step: x itself
+    assert (moved[at_prediction] < 1e-8).all()
+    # the kept point is closer to the answer than x: at the level whose residual is the
+    # largest among those converged at their prediction (~1e-10), its own is round-off
+    residuals = np.where(at_prediction, rows["info"][:count, 2], -1.0)
+    k = int(np.argmax(residuals))
+    prob = act.voltage_problem(levels[k])
+    at_x = np.abs(prob.evaluate(rows["x"][k]).F).max()
+    at_kept = np.abs(prob.evaluate(rows["kept"][k]).F).max()
+    assert at_kept < max(0.01 * at_x, 1e-12)
+    # a damped solve (no compiled iteration) keeps no point
+    prob.solve(rows["x"][k] + 1e-4, quick=False)
+    assert prob.kept_point is None
 
 
 def test_a_ramp_goes_on_while_the_stroke_grows_near_its_prediction():

@@ -187,24 +187,57 @@ RAMP_DONE, RAMP_HANDOVER, RAMP_STOP = 0, 1, 2
 #: states of the Table 1 actuator to 3 kV, 1572 converge at their prediction with six (one
 #: pair of tangent shots, no Newton step and check), 371 with three; on sweeps of 400
 #: states of four unlike designs, 56-85 % with six against 1-10 % with three, and no sweep
-#: of 20 to 400 states takes more iterations; eight gain little on three of the designs
-#: and lose on the fourth, a tall dome, whose answers' round-off they amplify more
+#: of 20 to 400 equal voltage steps takes more iterations; eight gain little on three of
+#: the designs and lose on the fourth, a tall dome, whose answers' round-off they amplify
+#: more. Uneven levels may drop the oldest (PREDICTION_GROWTH)
 RAMP_HISTORY = 6
+
+
+#: how much a ramp's prediction may grow its solutions' errors (the sum of the polynomial's
+#: |weights| at the new level): beyond it the oldest solutions are dropped, down to three.
+#: Equal steps in the voltage keep it below ~2e3 with six solutions; levels that jump after
+#: a dense start (1e-6 ... 1e-2, then 0.05 of the maximum) raise it to 5e13, and the
+#: solutions' ~1e-10 errors to a prediction off by ~4 in the stretch
+PREDICTION_GROWTH = 1e4
+
+
+@njit(cache=True)
+def _lagrange_weight(done_e, first, n_done, e2, a):
+    """The weight of solution ``a`` in the polynomial through solutions first .. n_done - 1
+    at ``e2``."""
+    w = 1.0
+    for b in range(first, n_done):
+        if b != a:
+            w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
+    return w
 
 
 @njit(cache=True)
 def ramp_prediction(done_e, done_x, n_done, e2, guess):
-    """The polynomial in e2 through the first ``n_done`` solutions (done_e[k], done_x[k])
-    of a ramp, at ``e2``, into ``guess``: the one predictor of a ramp's next state."""
+    """The polynomial in e2 through the last of the first ``n_done`` solutions (done_e[k],
+    done_x[k]) of a ramp, at ``e2``, into ``guess``: the one predictor of a ramp's next
+    state. It takes them all, or the fewest oldest dropped (down to three) that keep the
+    errors' growth below :data:`PREDICTION_GROWTH`."""
+    first = 0
+    while n_done - first > 3:
+        growth = 0.0
+        for a in range(first, n_done):
+            growth += abs(_lagrange_weight(done_e, first, n_done, e2, a))
+        if growth <= PREDICTION_GROWTH:
+            break
+        first += 1
     for k in range(3):
         guess[k] = 0.0
-    for a in range(n_done):
-        w = 1.0
-        for b in range(n_done):
-            if b != a:
-                w *= (e2 - done_e[b]) / (done_e[a] - done_e[b])
+    for a in range(first, n_done):
+        w = _lagrange_weight(done_e, first, n_done, e2, a)
         for k in range(3):
             guess[k] += w * done_x[a, k]
+
+
+#: the longest step (relative to 1 + |x|) by which predictor_point moves a converged
+#: state: within the tolerance, its step is ~1e-12 to 1e-9 (the largest measured near the
+#: maximum voltage of a tall dome)
+KEPT_STEP = 1e-8
 
 
 @njit(cache=True)
@@ -213,13 +246,16 @@ def predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, 
     (its shots and Jacobians at x itself), into ``kept``: x moved by the Newton step of its
     own Jacobian. x is within the tolerance only (~1e-10), an error the polynomial's
     extrapolation would grow ~30-fold and fail the next prediction; the step's point is
-    ~1e-16 from the answer (quadratic convergence). x itself where the step fails."""
+    ~1e-13 from the answer (quadratic convergence). x itself where the step fails or is
+    longer than :data:`KEPT_STEP` (a nearly singular Jacobian: its step means nothing)."""
     F = np.empty(3)
     J = np.zeros((3, 3))
     dx = np.empty(3)
     _pair_residual(out_t, out_b, lam_t, lam_b, kv, total, vscale, F)
     _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J)
     ok = _solve3(J, F, dx)
+    for k in range(3):
+        ok = ok and abs(dx[k]) <= KEPT_STEP * (1.0 + abs(x[k]))
     for k in range(3):
         kept[k] = x[k] - dx[k] if ok else x[k]
 

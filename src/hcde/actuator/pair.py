@@ -169,7 +169,7 @@ class PairProblem:
         self.last_jacobian = None  # the same for the latest evaluation with a Jacobian
         # where the latest solve converged at its start, the point a ramp's predictor keeps
         # for it (fastpair.predictor_point), else None
-        self.predictor = None
+        self.kept_point = None
 
     def _layout(self, punched: bool) -> tuple:
         """Index of the unknowns, the kernel columns each membrane differentiates and the
@@ -430,7 +430,7 @@ class PairProblem:
         compiled one already gave up from x0)."""
         if len(self.unknowns) != len(self.equations):
             raise ConfigError("a curve (one unknown more than equations) is traced, not solved")
-        self.predictor = None
+        self.kept_point = None
         result = self._quick_solve(x0, tol, far) if quick else None
         if result is not None:
             return result
@@ -469,11 +469,10 @@ class PairProblem:
         x = coarse_start(run, x, min(pair.top.steps, pair.bottom.steps), far)
         if not run(False, x, tol):
             return None
-        self.predictor = None
         if info[1] == 0:  # converged at its start: a ramp's predictor keeps a closer point
-            self.predictor = np.empty(3)
+            self.kept_point = np.empty(3)
             predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, vscale,
-                            self.predictor)
+                            self.kept_point)
         # the evaluations the damped Newton would leave behind: at the answer, and at the
         # point of the last Jacobian (the slopes of the verdict, the branch's tangent)
         x_j = info[3:6].copy()
@@ -509,7 +508,8 @@ class PairProblem:
         (:func:`hcde.actuator.fastpair.free_pair_ramp`), or None where there is no compiled
         iteration (another problem, membranes without compiled exact shots).
 
-        ``done`` holds the last (e2, x) solutions (up to three) the predictor starts from;
+        ``done`` holds the last (e2, x) solutions (up to
+        :data:`~hcde.actuator.fastpair.RAMP_HISTORY`) the predictor starts from;
         ``h0`` and ``d_last`` are the ramp's rest apex height and last stroke. Returns
         (count, ended, arrays): the levels solved, how the ramp ended (RAMP_DONE,
         RAMP_HANDOVER or RAMP_STOP at level ``count``) and a dict of per-level rows

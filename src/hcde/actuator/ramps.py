@@ -153,8 +153,8 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
 
     Each state starts from the polynomial in e2 through the last
     :data:`~hcde.actuator.fastpair.RAMP_HISTORY` solutions (Newton only: no trace of the
-    branch; most states converge at the prediction, one Jacobian, the others take a step
-    and a residual check) and is built with its verdict. The Newton
+    branch; on a fine sweep most states converge at the prediction, one Jacobian; the
+    others take a step and a residual check) and is built with its verdict. The Newton
     iterations of a run of levels are compiled in one call
     (:meth:`~hcde.actuator.pair.PairProblem.quick_ramp`, :data:`RAMP_CHUNK` levels);
     a level it gives up on is solved by the damped Newton. The ramp stops
@@ -189,7 +189,8 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
 
     def accept(i, level, prob, pt, kept=None) -> bool:
         # the checks a ramp's state passes besides its stroke and its prediction; ``kept``:
-        # the point the predictor keeps for the level (the compiled ramp's), else pt.x
+        # the point the predictor keeps for the level (fastpair.predictor_point, where it
+        # converged at its prediction), None for pt.x
         nonlocal done, d_last
         if not inside_branch_ends(act, [*pt.x, level], pt.top_out, pt.bottom_out):
             return False
@@ -197,7 +198,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
         if not clearly_stable(act, state):
             return False
         states.append(state)
-        done = done[1 - RAMP_HISTORY:] + [(level, pt.x if kept is None else kept)]
+        done = done[-(RAMP_HISTORY - 1):] + [(level, pt.x if kept is None else kept)]
         d_last = h0 + float(pt.top_out[OUT.z_end])
         if progress is not None:
             progress(i + 1, len(levels))
@@ -250,7 +251,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
             break
         d = h0 + float(pt.top_out[OUT.z_end])
         if not (ramp_goes_on(pt.x, guess, done_x[n_done - 1], n_done, d, d_last)
-                and accept(i, level, prob, pt, prob.predictor)):
+                and accept(i, level, prob, pt, prob.kept_point)):
             break
         i += 1
     return states
