@@ -40,8 +40,9 @@ _F1, _F2 = nbt.float64[::1], nbt.float64[:, ::1]
 _STAMP = source_stamp(__file__, importlib.import_module("hcde.solvers.newton").__file__,
                       importlib.import_module("hcde.membrane.compiled").__file__)
 
-#: info slots: status, iterations, residual at x, x of the Jacobian (3)
-INFO_SIZE = 6
+#: info slots: status, iterations, residual at x, x of the Jacobian (3), the point a ramp's
+#: predictor keeps for x (3; see :func:`_kept_point`)
+INFO_SIZE = 9
 
 
 @njit(cache=True)
@@ -87,7 +88,8 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
     branch's slope dx/de2 at no extra shot; it is taken only with ``field_column``, ~10 %
     of the bottom's tangent) at info[3:6], the point of the last Jacobian;
     info[0] is CONVERGED, GAVE_UP or a kernel status, info[1] the number of iterations,
-    info[2] max |F| at x.
+    info[2] max |F| at x, info[6:9] the point a ramp's predictor keeps for a converged x
+    (:func:`_kept_point`).
     """
     want = np.array([0, 1], dtype=np.int64)
     want_b = np.array([0, 1, 2], dtype=np.int64) if field_column else want
@@ -124,6 +126,12 @@ def _free_pair_newton_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, 
         if norm < tol:
             info[0] = CONVERGED
             info[1] = it
+            if it == 0:  # converged at its start: its own Jacobian's step, for the predictor
+                _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J)
+                _kept_point(x, J, F, info[6:9])
+            else:
+                for k in range(3):
+                    info[6 + k] = x[k]
             return
         if it == maxiter:
             return
@@ -234,25 +242,21 @@ def ramp_prediction(done_e, done_x, n_done, e2, guess):
             guess[k] += w * done_x[a, k]
 
 
-#: the longest step (relative to 1 + |x|) by which predictor_point moves a converged
+#: the longest step (relative to 1 + |x|) by which _kept_point moves a converged
 #: state: within the tolerance, its step is ~1e-12 to 1e-9 (the largest measured near the
 #: maximum voltage of a tall dome)
 KEPT_STEP = 1e-8
 
 
 @njit(cache=True)
-def predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, vscale, kept):
-    """The point a ramp's predictor keeps for a state x that converged at its prediction
-    (its shots and Jacobians at x itself), into ``kept``: x moved by the Newton step of its
-    own Jacobian. x is within the tolerance only (~1e-10), an error the polynomial's
-    extrapolation would grow ~30-fold and fail the next prediction; the step's point is
-    ~1e-13 from the answer (quadratic convergence). x itself where the step fails or is
-    longer than :data:`KEPT_STEP` (a nearly singular Jacobian: its step means nothing)."""
-    F = np.empty(3)
-    J = np.zeros((3, 3))
+def _kept_point(x, J, F, kept):
+    """The point a ramp's predictor keeps for a state x that converged at its start, into
+    ``kept``: x moved by the Newton step of its own Jacobian J (residual F at x). x is
+    within the tolerance only (~1e-10), an error the polynomial's extrapolation would grow
+    ~30-fold and fail the next prediction; the step's point is ~1e-13 from the answer
+    (quadratic convergence). x itself where the step fails or is longer than
+    :data:`KEPT_STEP` (a nearly singular Jacobian: its step means nothing)."""
     dx = np.empty(3)
-    _pair_residual(out_t, out_b, lam_t, lam_b, kv, total, vscale, F)
-    _pair_jacobian(jac_t, jac_b, kp, kv, vscale, J)
     ok = _solve3(J, F, dx)
     for k in range(3):
         ok = ok and abs(dx[k]) <= KEPT_STEP * (1.0 + abs(x[k]))
@@ -280,15 +284,15 @@ def ramp_goes_on(x, guess, last_x, n_done, d, d_last):
 
 def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, vscale, same,
                     levels, done_e, done_x, n_done, tol, maxiter, h0, d_last, xs, guesses, outs_t,
-                    outs_b, jacs_t, jacs_b, infos, kept, ended):
+                    outs_b, jacs_t, jacs_b, infos, ended):
     """The free pair at each squared field of ``levels`` in turn, by :func:`free_pair_newton`
     from :func:`ramp_prediction` through the last ``n_done`` (<= RAMP_HISTORY) solutions
     ``done_e``, ``done_x`` (updated in place).
 
     Row i of the outputs is level i's: x, its prediction, the shots at x, the Jacobians and
-    their point, the info of the iteration, and ``kept``: the point the predictor keeps for
-    the level (x, or x moved by the Newton step of its own Jacobian where the prediction
-    itself converged: the next predictions start from a point closer than the tolerance).
+    their point, the info of the iteration, with the point the predictor keeps for the
+    level (x, or x moved by the Newton step of its own Jacobian where the prediction itself
+    converged: the next predictions start from a point closer than the tolerance).
     Returns the number of levels solved and sets ``ended[0]`` to RAMP_DONE, RAMP_HANDOVER
     or RAMP_STOP (at the level after them) with :func:`ramp_goes_on` (the stroke: apex
     height h0 + z at the clamp).
@@ -313,12 +317,6 @@ def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, 
             ended[0] = RAMP_STOP
             return i
         d_last = d
-        if infos[i, 1] == 0:
-            predictor_point(x, outs_t[i], outs_b[i], jacs_t[i], jacs_b[i], lam_t, lam_b, kp, kv,
-                            total, vscale, kept[i])
-        else:
-            for k in range(3):
-                kept[i, k] = x[k]
         if n_done == done_e.size:
             for a in range(n_done - 1):
                 done_e[a] = done_e[a + 1]
@@ -328,7 +326,7 @@ def _pair_ramp_impl(kernels, mp_t, mp_b, n_t, n_b, lam_t, lam_b, kp, kv, total, 
             n_done += 1
         done_e[n_done - 1] = e2
         for k in range(3):
-            done_x[n_done - 1, k] = kept[i, k]
+            done_x[n_done - 1, k] = infos[i, 6 + k]
     ended[0] = RAMP_DONE
     return levels.size
 
@@ -377,16 +375,10 @@ PAIR_NEWTON_ARGS = (nbt.int64[::1], _F1, _F1, nbt.int64, nbt.int64, nbt.float64,
                     _F1)
 
 
-#: the argument types of :func:`predictor_point` as PairProblem._quick_solve calls it
-PREDICTOR_POINT_ARGS = (_F1, _F1, _F1, _F2, _F2) + (nbt.float64,) * 6 + (_F1,)
-
-
 def precompile_newton() -> None:
     """Compile (or load from the cache) the pair's Newton for :data:`PAIR_NEWTON_ARGS`
-    (:mod:`hcde.actuator.warm`, a first run's second process), and the ramp predictor's
-    point that a solve converged at its start keeps (:func:`predictor_point`)."""
+    (:mod:`hcde.actuator.warm`, a first run's second process)."""
     _free_pair_newton.compile(PAIR_NEWTON_ARGS)
-    predictor_point.compile(PREDICTOR_POINT_ARGS)
 
 
 

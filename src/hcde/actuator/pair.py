@@ -41,7 +41,7 @@ import numpy as np
 from hcde.actuator.fastpair import CONVERGED as FAST_CONVERGED
 from hcde.actuator.fastpair import INFO_SIZE as FAST_INFO_SIZE
 from hcde.actuator.fastpair import RAMP_HISTORY
-from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp, predictor_point
+from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp
 from hcde.errors import ConfigError
 from hcde.membrane import kernel as K
 from hcde.membrane.compiled import COARSE_STEPS, coarse_start
@@ -168,7 +168,7 @@ class PairProblem:
         self.last = None  # (x, Evaluation) of the latest evaluation
         self.last_jacobian = None  # the same for the latest evaluation with a Jacobian
         # where the latest solve converged at its start, the point a ramp's predictor keeps
-        # for it (fastpair.predictor_point), else None
+        # for it (fastpair._free_pair_newton_impl's info[6:9]), else None
         self.kept_point = None
 
     def _layout(self, punched: bool) -> tuple:
@@ -470,9 +470,7 @@ class PairProblem:
         if not run(False, x, tol):
             return None
         if info[1] == 0:  # converged at its start: a ramp's predictor keeps a closer point
-            self.kept_point = np.empty(3)
-            predictor_point(x, out_t, out_b, jac_t, jac_b, lam_t, lam_b, kp, kv, total, vscale,
-                            self.kept_point)
+            self.kept_point = info[6:9].copy()
         # the evaluations the damped Newton would leave behind: at the answer, and at the
         # point of the last Jacobian (the slopes of the verdict, the branch's tangent)
         x_j = info[3:6].copy()
@@ -523,8 +521,7 @@ class PairProblem:
         n = len(levels)
         rows = {"x": np.empty((n, 3)), "guess": np.empty((n, 3)), "top_out": np.empty((n, K.N_OUT)),
                 "bottom_out": np.empty((n, K.N_OUT)), "top_jac": np.zeros((n, 5, 2)),
-                "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE)),
-                "kept": np.empty((n, 3))}
+                "bottom_jac": np.zeros((n, 5, 3)), "info": np.empty((n, FAST_INFO_SIZE))}
         done_e, done_x, n_done = ramp_arrays(done)
         ended = np.zeros(1, dtype=np.int64)
         lam_t, lam_b, kp, kv, total, vscale, same = self._compiled_constants()
@@ -532,8 +529,8 @@ class PairProblem:
                    pair.bottom.steps, lam_t, lam_b, kp, kv, total, vscale, same,
                    np.asarray(levels, dtype=float), done_e, done_x, n_done, tol,
                    QUICK_ITERATIONS, h0, d_last, rows["x"], rows["guess"], rows["top_out"],
-                   rows["bottom_out"], rows["top_jac"], rows["bottom_jac"], rows["info"], rows["kept"],
-                   ended)
+                   rows["bottom_out"], rows["top_jac"], rows["bottom_jac"], rows["info"], ended)
+        rows["kept"] = rows["info"][:, 6:9]
         return int(count), int(ended[0]), rows
 
     def adopt_jacobian(self, x_j: np.ndarray, top_jac: np.ndarray, bottom_jac: np.ndarray):

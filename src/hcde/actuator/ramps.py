@@ -189,7 +189,7 @@ def ramp_states(act, levels, *, progress=None) -> list[State]:
 
     def accept(i, level, prob, pt, kept=None) -> bool:
         # the checks a ramp's state passes besides its stroke and its prediction; ``kept``:
-        # the point the predictor keeps for the level (fastpair.predictor_point, where it
+        # the point the predictor keeps for the level (fastpair._kept_point, where it
         # converged at its prediction), None for pt.x
         nonlocal done, d_last
         if not inside_branch_ends(act, [*pt.x, level], pt.top_out, pt.bottom_out):
