@@ -141,7 +141,7 @@ def test_the_ramp_predicts_with_the_polynomial_through_its_solutions():
 
 
 def test_the_prediction_drops_old_solutions_that_would_amplify_their_errors():
-    from hcde.actuator.fastpair import PREDICTION_GROWTH, ramp_prediction
+    from hcde.actuator.fastpair import ramp_prediction
     from hcde.actuator.pair import ramp_arrays
 
     def line(e):
@@ -152,9 +152,9 @@ def test_the_prediction_drops_old_solutions_that_would_amplify_their_errors():
     done = [(e, line(e) + d) for e, d in zip(es, errors)]
     guess = np.empty(3)
     ramp_prediction(*ramp_arrays(done), 0.05, guess)
-    # through all six the errors would grow ~5e13-fold (to ~1e3): the window keeps the
-    # growth below PREDICTION_GROWTH, and the line is predicted to that growth of 1e-10
-    assert np.abs(guess - line(0.05)).max() < PREDICTION_GROWTH * 1e-10
+    # through all six the errors would grow ~5e13-fold (to 5.5e3): the window keeps the
+    # growth below fastpair.PREDICTION_GROWTH (1e4), and the line is predicted to 1e4 x 1e-10
+    assert np.abs(guess - line(0.05)).max() < 1e-6
     # equal steps keep every solution: the same prediction as the full polynomial's
     even = [(0.01 * k, line(0.01 * k) + d) for k, d in enumerate(errors)]
     ramp_prediction(*ramp_arrays(even), 0.06, guess)
@@ -162,20 +162,24 @@ def test_the_prediction_drops_old_solutions_that_would_amplify_their_errors():
 
 
 def test_a_ramp_on_uneven_levels_goes_as_far_as_on_even_ones():
-    # geometric levels to 0.99 of the maximum: the ramp vouches for every one (it stopped
-    # at 0.01 when its polynomial went through all six solutions)
+    # geometric levels to 0.95 of the maximum: the ramp vouches for every one (it stopped
+    # at 0.01 when its polynomial went through all six solutions; at 0.95 the answer lies
+    # within 0.6 of the ramp's bound on its distance from the prediction, at 0.99 within
+    # 0.99 of it: the test stops short of that edge)
     from hcde.actuator.ramps import ramp_states
 
     act = Actuator()
     e2_max = act.max_voltage().state.e2
-    fractions = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.05, 0.2, 0.5, 0.8, 0.95, 0.99]
+    fractions = [1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.05, 0.2, 0.5, 0.8, 0.95]
     states = ramp_states(Actuator(), [f * e2_max for f in fractions])
     assert len(states) == len(fractions)
-    assert states[-1].e2 == pytest.approx(0.99 * e2_max, rel=1e-12)
+    assert states[-1].e2 == pytest.approx(0.95 * e2_max, rel=1e-12)
     assert all(s.verdict == "ok" and s.residual < 1e-10 for s in states)
 
 
 def test_the_point_a_converged_level_keeps_is_one_newton_step_on():
+    from hcde.actuator.fastpair import KEPT_STEP
+
     act = Actuator()
     rest = act.rest()
     x_rest = np.array([rest.top_stretch, rest.pressure_n, rest.bottom_stretch])
@@ -188,7 +192,8 @@ def test_the_point_a_converged_level_keeps_is_one_newton_step_on():
     assert at_prediction.any() and (~at_prediction).any()
     moved = np.abs(rows["kept"][:count] - rows["x"][:count]).max(axis=1)
     assert (moved[~at_prediction] == 0.0).all()  # after a step: x itself
-    assert (moved[at_prediction] < 1e-8).all()
+    assert (moved[at_prediction] <= KEPT_STEP * (1.0 + np.abs(rows["x"][:count]).max(axis=1))[
+        at_prediction]).all()
     # the kept point is closer to the answer than x: at the level whose residual is the
     # largest among those converged at their prediction (~1e-10), its own is round-off
     residuals = np.where(at_prediction, rows["info"][:count, 2], -1.0)

@@ -40,8 +40,7 @@ import numpy as np
 
 from hcde.actuator.fastpair import CONVERGED as FAST_CONVERGED
 from hcde.actuator.fastpair import INFO_SIZE as FAST_INFO_SIZE
-from hcde.actuator.fastpair import RAMP_HISTORY
-from hcde.actuator.fastpair import free_pair_newton, free_pair_ramp
+from hcde.actuator.fastpair import RAMP_HISTORY, free_pair_newton, free_pair_ramp
 from hcde.errors import ConfigError
 from hcde.membrane import kernel as K
 from hcde.membrane.compiled import COARSE_STEPS, coarse_start
