@@ -97,9 +97,8 @@ def node_values(fields, l1, f):
 
 
 @njit(error_model="numpy", inline="always")
-def track(xs, fl, f, R, R_prev, first):
-    """Take in the node at R with values f (``R_prev`` and ``first``, the previous node and
-    whether this is the grid's first, are kept in the tracker itself)."""
+def track(xs, fl, f, R):
+    """Take in the node at R with values f (the node's index is kept in the tracker)."""
     i = int(xs[0, _COUNT])
     slot = i & (_RING - 1)
     for e in range(N_EXTREMES):
@@ -218,7 +217,7 @@ def _least(xs, e):
 
 
 @njit(error_model="numpy")
-def value(xs, fl, e):
+def value(xs, e):
     """Extreme e (in its own sign: a largest value is returned as such)."""
     v = _least(xs, e)[0]
     return -v if e >= 3 else v
@@ -246,10 +245,10 @@ def node_derivatives(fields, l1, e2, R, Y, dR, de2, df):
 
 
 @njit(error_model="numpy", inline="always")
-def track_derivatives(fl, df, df_prev, dR, dR_prev, got_c, dxs):
-    """The tangent's share of :func:`track` at a node, called after it: ``dxs`` (6,
-    :data:`N_DTRACK`, m) holds d(R, f) in the columns of the tracker's (R, f); the previous
-    node's derivatives and ``got_c`` are not needed (the ring keeps them)."""
+def track_derivatives(fl, df, dR, dxs):
+    """The tangent's share of :func:`track` at a node, called after it, with the node's
+    derivatives df (6, m) and dR (m): ``dxs`` (6, :data:`N_DTRACK`, m) holds d(R, f) in the
+    columns of the tracker's (R, f) (the ring keeps the earlier nodes')."""
     m = df.shape[1]
     slot = int(fl[0, _SLOT]) + 2 * int(fl[0, _SLOT + 1]) + 4 * int(fl[0, _SLOT + 2])
     for e in range(N_EXTREMES):
@@ -267,7 +266,7 @@ def track_derivatives(fl, df, df_prev, dR, dR_prev, got_c, dxs):
 
 
 @njit(error_model="numpy")
-def derivative(xs, fl, dxs, e, out, row):
+def derivative(xs, dxs, e, out, row):
     """d extreme e / d unknowns into out[row, :] (in the extreme's own sign)."""
     sign = -1.0 if e >= 3 else 1.0
     m = dxs.shape[2]

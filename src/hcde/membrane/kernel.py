@@ -486,9 +486,7 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         D = np.empty((5, 3))
         want_ext = jac.shape[0] >= N_OUT
         if EXTREME_DERIVATIVES and want_ext:
-            df = np.zeros((2, X.N_EXTREMES, m))  # this node's values' derivatives, the last's
-            dR_prev = np.zeros(m)
-            got_c = np.zeros(X.N_EXTREMES, np.bool_)
+            df = np.zeros((X.N_EXTREMES, m))  # this node's values' derivatives
             dxs = np.zeros((X.N_EXTREMES, X.N_DTRACK, m))
     else:
         Am = _NO_JAC
@@ -534,7 +532,6 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
     fl = np.empty((X.N_EXTREMES, X.N_FLAGS), np.bool_)
     fv = np.empty(X.N_EXTREMES)
     X.start(xs, fl)
-    R_prev = R
     store = prof.shape[0] > 0
     last = _node_count(kind, n, ngeo) - 1
     for i in range(last + 1):
@@ -547,19 +544,11 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
         st, lo = _rhs(mp, R, y[0], y[2], y[3], pn, e2, k, first_stage, fields, Am, hist, lo)
         # fields at the node, for the extremes (the last node is evaluated too)
         X.node_values(fields, y[3], fv)
+        X.track(xs, fl, fv, R)
         if TANGENT:
             if EXTREME_DERIVATIVES and want_ext:
-                for e in range(X.N_EXTREMES):
-                    got_c[e] = fl[e, 0]
-        X.track(xs, fl, fv, R, R_prev, i == 0)
-        if TANGENT:
-            if EXTREME_DERIVATIVES and want_ext:
-                now = df[i % 2]
-                X.node_derivatives(fields, y[3], e2, R, Y, dR, de2, now)
-                X.track_derivatives(fl, now, df[(i + 1) % 2], dR, dR_prev, got_c, dxs)
-                for c in range(m):
-                    dR_prev[c] = dR[c]
-        R_prev = R
+                X.node_derivatives(fields, y[3], e2, R, Y, dR, de2, df)
+                X.track_derivatives(fl, df, dR, dxs)
         if store:
             prof[i, 0] = R
             for j in range(5):
@@ -692,14 +681,14 @@ def _march(mp, kind, s, p, e2, B, n, ngeo, out, prof, want=None, jac=None, hist=
     for j in range(5):
         out[j] = y[j]
     for e in range(X.N_EXTREMES):
-        out[MIN_S1 + e] = X.value(xs, fl, e)
+        out[MIN_S1 + e] = X.value(xs, e)
     if TANGENT:
         for j in range(5):
             for c in range(m):
                 jac[j, c] = Y[j, c]
         if EXTREME_DERIVATIVES and want_ext:
             for e in range(X.N_EXTREMES):
-                X.derivative(xs, fl, dxs, e, jac, MIN_S1 + e)
+                X.derivative(xs, dxs, e, jac, MIN_S1 + e)
         elif want_ext:  # a variant without them: no number that looks like one
             for e in range(X.N_EXTREMES):
                 for c in range(m):
