@@ -12,8 +12,8 @@ import math
 import pytest
 
 from hcde.cli import main
-from hcde.cli.timejson import TIME_NORMALIZED_UNITS
 from hcde.io.config import load_design
+from hcde.io.timejson import TIME_NORMALIZED_UNITS
 from hcde.results import unit_scales
 from tests.designs import TWO_BRANCHES
 

@@ -10,9 +10,9 @@ import numpy as np
 from hcde import limits
 from hcde.cli import COMMANDS, common, progress
 from hcde.cli.frequency_response import add_inertia_options, fluid_options, si_value
-from hcde.cli.timejson import time_json
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
+from hcde.io.timejson import time_json
 from hcde.io.waveform import read_waveform
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import plot_drive, plot_hysteresis, save

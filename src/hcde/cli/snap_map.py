@@ -8,9 +8,9 @@ import numpy as np
 
 from hcde.cli import COMMANDS, common
 from hcde.cli.drive import csv_text
-from hcde.cli.timejson import time_json
 from hcde.errors import ConfigError
 from hcde.io.data import output_directory, write_output
+from hcde.io.timejson import time_json
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import plot_snap_map, save
 from hcde.time.creep import ViscoelasticActuator

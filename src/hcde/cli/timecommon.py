@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from hcde.cli import common
 from hcde.cli.drive import csv_text
-from hcde.cli.timejson import time_json
 from hcde.io.data import output_directory, write_output
+from hcde.io.timejson import time_json
 from hcde.membrane.model import DEFAULT_STEPS
 from hcde.plotting.time import save
 from hcde.time import reports
